@@ -1,0 +1,90 @@
+"""Planar geometry and the angle conventions of seahelm.
+
+Internally yaw is counter-clockwise from east (the x axis of the local ENU frame) in radians.
+Njord/Gemini and the scenario files use heading in degrees clockwise from north; convert only
+with :func:`yaw_from_heading_deg` and :func:`heading_deg_from_yaw` at those boundaries.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "heading_deg_from_yaw",
+    "polygon_signed_distance",
+    "rectangle_corners",
+    "rot2",
+    "wrap_angle",
+    "yaw_from_heading_deg",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def wrap_angle(angle_rad: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def yaw_from_heading_deg(heading_deg: float) -> float:
+    """Heading in degrees clockwise from north -> yaw in radians counter-clockwise from east."""
+    return wrap_angle(math.pi / 2.0 - math.radians(heading_deg))
+
+
+def heading_deg_from_yaw(yaw_rad: float) -> float:
+    """Yaw in radians counter-clockwise from east -> heading in degrees [0, 360) from north."""
+    return math.degrees(math.pi / 2.0 - yaw_rad) % 360.0
+
+
+def rot2(yaw_rad: float) -> FloatArray:
+    """The rotation R_B(psi) in SO(2): body to world."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([[c, -s], [s, c]])
+
+
+def rectangle_corners(
+    x_m: float, y_m: float, yaw_rad: float, length_m: float, width_m: float
+) -> FloatArray:
+    """The four corners (4, 2) of an oriented rectangle, counter-clockwise.
+
+    The rectangle's length lies along its yaw direction.
+    """
+    half = np.array(
+        [[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]]
+    ) * np.array([length_m / 2.0, width_m / 2.0])
+    return half @ rot2(yaw_rad).T + np.array([x_m, y_m])
+
+
+def _edge_normals(poly: FloatArray) -> FloatArray:
+    edges = np.roll(poly, -1, axis=0) - poly
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+
+
+def _segment_point_distance(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
+    """Distances from points p (m, 2) to the segments a->b (n, 2): an (n, m) array."""
+    ab = b - a
+    ap = p[None, :, :] - a[:, None, :]
+    t = np.clip(np.einsum("nmk,nk->nm", ap, ab) / np.einsum("nk,nk->n", ab, ab)[:, None], 0, 1)
+    closest = a[:, None, :] + t[..., None] * ab[:, None, :]
+    return np.asarray(np.linalg.norm(p[None, :, :] - closest, axis=2))
+
+
+def polygon_signed_distance(p: FloatArray, q: FloatArray) -> float:
+    """Signed distance between two convex polygons given by their vertices (n, 2), (m, 2).
+
+    Positive: the Euclidean distance between them. Zero or negative: they touch or overlap,
+    and minus the value is the penetration depth along the best separating axis (SAT).
+    """
+    axes = np.vstack([_edge_normals(p), _edge_normals(q)])
+    proj_p = p @ axes.T
+    proj_q = q @ axes.T
+    gaps = np.maximum(proj_q.min(axis=0) - proj_p.max(axis=0), proj_p.min(axis=0) - proj_q.max(axis=0))
+    if np.all(gaps <= 0.0):
+        return float(gaps.max())
+    d1 = _segment_point_distance(p, np.roll(p, -1, axis=0), q).min()
+    d2 = _segment_point_distance(q, np.roll(q, -1, axis=0), p).min()
+    return float(min(d1, d2))

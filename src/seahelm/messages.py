@@ -1,0 +1,202 @@
+"""Messages exchanged between nodes: small frozen dataclasses that mirror ROS message types.
+
+The Njord/Gemini interface messages (`PoseStamped`, `TwistStamped`, `GeneralizedForce`) keep the
+field layout of their ROS types so that a ROS runtime can convert them one to one. The
+conventions of that interface are *not* the internal ones: on ``/nav/pose`` position.x is the
+latitude in degrees, position.y the longitude in degrees and position.z the heading in degrees
+clockwise from north. Convert them only in `seahelm.sim.sensors` (simulator side) and
+`seahelm.estimation` (vessel side), with the helpers of `seahelm.geometry`.
+
+seahelm's own messages carry SI units and name their frame in every field: ``*_world`` is the
+local East-North-Up plane of the scenario's geodetic origin (x east, y north), ``*_body`` the
+vessel's body axes (x forward, y to port), yaw is counter-clockwise from east in radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = [
+    "BSplinePath",
+    "GeneralizedForce",
+    "Header",
+    "MissionStatus",
+    "Obstacle",
+    "ObstacleArray",
+    "Odometry",
+    "Point",
+    "PoseStamped",
+    "Quaternion",
+    "SafetyStatus",
+    "Twist",
+    "TwistStamped",
+    "Vector3",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Header:
+    """std_msgs/Header (without seq): stamp in seconds of simulated or ROS time."""
+
+    stamp_s: float
+    frame_id: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Point:
+    """geometry_msgs/Point."""
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Quaternion:
+    """geometry_msgs/Quaternion."""
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    w: float = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class Vector3:
+    """geometry_msgs/Vector3."""
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Twist:
+    """geometry_msgs/Twist."""
+
+    linear: Vector3 = field(default_factory=Vector3)
+    angular: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass(frozen=True, slots=True)
+class PoseStamped:
+    """geometry_msgs/PoseStamped.
+
+    On Njord's ``/nav/pose``: position.x latitude [deg], position.y longitude [deg],
+    position.z heading [deg, clockwise from north]; orientation unused (identity).
+    """
+
+    header: Header
+    position: Point
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass(frozen=True, slots=True)
+class TwistStamped:
+    """geometry_msgs/TwistStamped.
+
+    On ``/nav/twist`` the body-frame velocity over ground (linear.x surge, linear.y sway,
+    angular.z yaw rate, counter-clockwise positive). As a velocity command
+    (``/seahelm/cmd_vel*``): linear.x surge speed [m/s], angular.z yaw rate [rad/s].
+    """
+
+    header: Header
+    twist: Twist
+
+
+@dataclass(frozen=True, slots=True)
+class GeneralizedForce:
+    """Njord's GeneralizedForce on ``/force_control``: forces x, y, z and moments k, m, n.
+
+    Only x (surge force), y (sway force) and n (yaw moment) act on the vessel; the simulator
+    clamps each to +-100 as Njord does.
+    """
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    k: float = 0.0
+    m: float = 0.0
+    n: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Odometry:
+    """The fused (or true) state of the own vessel: nav_msgs/Odometry plus acceleration.
+
+    A ROS runtime maps it to nav_msgs/Odometry (pose and body twist) and
+    geometry_msgs/AccelStamped (world acceleration).
+    """
+
+    stamp_s: float
+    x_world_m: float
+    y_world_m: float
+    yaw_rad: float
+    surge_mps: float
+    sway_mps: float
+    yaw_rate_rps: float
+    ax_world_mps2: float = 0.0
+    ay_world_mps2: float = 0.0
+    position_std_m: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Obstacle:
+    """A boat as an oriented rectangle in the world frame, with a constant velocity."""
+
+    id: int
+    x_world_m: float
+    y_world_m: float
+    yaw_rad: float
+    length_m: float
+    width_m: float
+    vx_world_mps: float = 0.0
+    vy_world_mps: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleArray:
+    """All obstacles known at ``stamp_s`` (an empty tuple when none)."""
+
+    stamp_s: float
+    obstacles: tuple[Obstacle, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class BSplinePath:
+    """A planar B-spline path x_d(gamma) = sum_i c_i B_i(gamma) (report eq. 4).
+
+    gamma is time-like: |dx_d/dgamma| is the planned speed in m/s. ``knots`` is the full
+    clamped knot vector, ``control_points_world_m`` the (n, 2) coefficients. ``id`` grows by
+    one with every new path so that followers can reset gamma.
+    """
+
+    stamp_s: float
+    id: int
+    degree: int
+    knots: tuple[float, ...]
+    control_points_world_m: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True, slots=True)
+class SafetyStatus:
+    """What the safety filter did in one control step (report eq. 13-15)."""
+
+    stamp_s: float
+    active: bool
+    barrier_values: tuple[float, ...]
+    solver_status: str
+    nominal_surge_mps: float
+    nominal_yaw_rate_rps: float
+
+
+@dataclass(frozen=True, slots=True)
+class MissionStatus:
+    """Progress of the outer loop along the mission."""
+
+    stamp_s: float
+    waypoint_index: int
+    waypoints_reached: int
+    finished: bool
+    path_error_m: float
+    gamma: float
