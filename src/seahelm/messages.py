@@ -195,7 +195,6 @@ class MissionStatus:
     """Progress of the outer loop along the mission."""
 
     stamp_s: float
-    waypoint_index: int
     waypoints_reached: int
     finished: bool
     path_error_m: float

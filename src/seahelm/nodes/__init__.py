@@ -1,0 +1,18 @@
+"""Nodes: thin wrappers that connect the algorithms to topics (report Fig. 5).
+
+Topic names are constants here so that every runtime uses the same ones.
+"""
+
+POSE = "/nav/pose"
+TWIST = "/nav/twist"
+FORCE = "/force_control"
+GROUND_TRUTH = "/sim/ground_truth"
+TRUE_OBSTACLES = "/sim/obstacles"
+STATE = "/seahelm/state"
+DETECTIONS = "/seahelm/detections"
+OBSTACLES = "/seahelm/obstacles"
+PATH = "/seahelm/path"
+MISSION = "/seahelm/mission"
+CMD_NOMINAL = "/seahelm/cmd_vel_nominal"
+CMD_SAFE = "/seahelm/cmd_vel"
+SAFETY = "/seahelm/safety"

@@ -1,0 +1,122 @@
+"""The ``seahelm`` command line: run scenarios, list them, benchmark.
+
+A user mistake (bad scenario file, unknown name) prints one line ``seahelm: error: ...`` and
+exits with code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+from seahelm.errors import SeahelmError
+from seahelm.scenario import bundled_scenarios, load_scenario
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="seahelm: autonomous surface vessel navigation.")
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks that print figures.")
+app.add_typer(bench_app, name="bench")
+console = Console(stderr=True)
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="bundled scenario name or path to a YAML file")],
+    out: Annotated[Path | None, typer.Option(help="output folder")] = None,
+    seed: Annotated[int | None, typer.Option(help="seed (default: the scenario's)")] = None,
+    perception: Annotated[str, typer.Option(help="perception: oracle")] = "oracle",
+    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+) -> None:
+    """Run the closed loop headless and write summary.json, timeseries.csv and plots."""
+    from seahelm.graph import PERCEPTION_MODES
+    from seahelm.plots import plot_control, plot_trajectory
+    from seahelm.runner import COLUMNS, run_scenario
+
+    if perception not in PERCEPTION_MODES:
+        raise SeahelmError(f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, "
+                           f"got {perception!r}")
+    sc = load_scenario(scenario)
+    seed = sc.seed if seed is None else seed
+    out = out or Path("runs") / f"{sc.name}-seed{seed}"
+    out.mkdir(parents=True, exist_ok=True)
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[t]}"),
+                  TimeElapsedColumn(), console=console, disable=quiet) as bar:
+        task = bar.add_task(f"{sc.name} seed {seed}", total=sc.duration_s, t="")
+
+        def progress(t_s: float, total_s: float) -> None:
+            if int(t_s) % 20 == 0:
+                bar.update(task, completed=t_s, t=f"{t_s:.0f}/{total_s:.0f} s")
+
+        result = run_scenario(sc, seed, perception, progress)
+        bar.update(task, completed=sc.duration_s)
+    (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+    np.savetxt(out / "timeseries.csv", result.table, delimiter=",", header=",".join(COLUMNS),
+               comments="", fmt="%.6g")
+    plot_trajectory(result, out / "trajectory.png")
+    plot_control(result, out / "control.png", sc.vessel.force_limit)
+    s = result.summary
+    console.print(
+        f"goals {s['goals_reached']}/{s['goals_total']}, collision {s['collision']}, "
+        f"min clearance {s['min_clearance_m']:.2f} m, sim {s['sim_time_s']:.0f} s in "
+        f"{s['wall_time_s']:.1f} s ({s['real_time_factor']}x real time)"
+    )
+    console.print(f"results in {out}/ (summary.json, timeseries.csv, trajectory.png, control.png)")
+
+
+@app.command()
+def scenarios() -> None:
+    """List the bundled scenarios."""
+    for name, path in bundled_scenarios().items():
+        sc = load_scenario(path)
+        print(f"{name:24s} {sc.description}")
+
+
+@bench_app.command("loop")
+def bench_loop(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    scenario: str = "paper-single-obstacle",
+) -> None:
+    """Closed-loop speed: simulated seconds per wall-clock second."""
+    from seahelm.runner import run_scenario
+
+    s = run_scenario(load_scenario(scenario)).summary
+    figures = {k: s[k] for k in ("scenario", "sim_time_s", "wall_time_s", "real_time_factor")}
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+@bench_app.command("safety")
+def bench_safety(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    samples: int = 2000,
+) -> None:
+    """Safety-filter QP solve time on random states."""
+    from seahelm.bench.safety import run as run_bench
+
+    figures = run_bench(samples=samples)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def main() -> None:
+    try:
+        app(standalone_mode=False)
+    except SeahelmError as exc:
+        print(f"seahelm: error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        sys.exit(130)
+    except Exception as exc:  # click usage errors carry their own exit code
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise

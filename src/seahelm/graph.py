@@ -1,0 +1,129 @@
+"""The node graph of the report's Fig. 5, built from a validated scenario.
+
+    traffic ─┐                      (simulator side: replaced by Njord's or a real vessel)
+    vessel_sim ─ /sim/ground_truth ─ sensors ─ /nav/pose, /nav/twist
+                                                  │
+    sensor_fusion ─ /seahelm/state ─┬─ obstacle_map ─ /seahelm/obstacles ─┐
+    perception ─ /seahelm/detections┘                                     │
+    outer_loop ─ /seahelm/cmd_vel_nominal ─ safety_control ─ /seahelm/cmd_vel ─ inner_loop
+                                                                  /force_control ─ vessel_sim
+
+This module is where scenario units become internal ones: headings in degrees clockwise from
+north become yaw in radians counter-clockwise from east.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from seahelm.control.inner_loop import NominalModel, make_inner_loop
+from seahelm.control.path_following import PathFollowingParams
+from seahelm.control.safety_filter import SafetyFilterParams, hull_radius_about
+from seahelm.estimation.ekf import FusionParams
+from seahelm.geometry import yaw_from_heading_deg
+from seahelm.messages import Obstacle
+from seahelm.nodes.control import InnerLoopNode, SafetyNode
+from seahelm.nodes.fusion import FusionNode
+from seahelm.nodes.outer_loop import OuterLoopNode
+from seahelm.nodes.perception import MapNode, OraclePerceptionNode
+from seahelm.nodes.simulator import SensorParams, SensorsNode, TrafficNode, VesselSimNode
+from seahelm.perception.oracle import OracleParams
+from seahelm.runtime.node import Node
+from seahelm.scenario import Scenario
+from seahelm.sim.environment import EnvironmentParams
+from seahelm.sim.sensors import GeodeticOrigin
+from seahelm.sim.vessel import VesselParams, VesselState
+
+__all__ = ["Graph", "PERCEPTION_MODES", "build_graph", "true_obstacles"]
+
+PERCEPTION_MODES = ("oracle",)
+
+
+@dataclass(frozen=True)
+class Graph:
+    """The nodes in execution order, and the parameters the metrics need."""
+
+    nodes: tuple[Node[Any], ...]
+    vessel: VesselParams
+    follower: PathFollowingParams
+    safety: SafetyNode
+    waypoints_world_m: tuple[tuple[float, float], ...]
+    goal_radius_m: float
+
+
+def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
+    return tuple(
+        Obstacle(i, o.east_m, o.north_m, yaw_from_heading_deg(o.heading_deg), o.length_m,
+                 o.width_m, o.velocity.east_mps, o.velocity.north_mps)
+        for i, o in enumerate(scenario.obstacles)
+    )
+
+
+def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
+    """Every node of the closed loop for ``scenario``, simulator first."""
+    v = scenario.vessel
+    vessel = VesselParams(v.model, v.length_m, v.width_m, v.mass_kg, v.yaw_inertia_kgm2,
+                          v.surge_drag_nspm, v.sway_drag_nspm, v.yaw_drag_nmsprad, v.force_limit)
+    start = VesselState(v.start.east_m, v.start.north_m, yaw_from_heading_deg(v.start.heading_deg),
+                        0.0, 0.0, 0.0)
+    env = scenario.environment
+    env_params = EnvironmentParams(env.current.east_mps, env.current.north_mps,
+                                   env.gusts.std_n, env.gusts.time_constant_s)
+    o = scenario.origin
+    origin = GeodeticOrigin(o.latitude_deg, o.longitude_deg, o.altitude_m)
+    s = scenario.sensors
+    sensors = SensorParams(
+        origin=origin,
+        pose_rate_hz=s.gnss.rate_hz,
+        gnss_noise_std_m=s.gnss.noise_std_m,
+        gnss_bias_walk_m_per_sqrt_s=s.gnss.bias_walk_m_per_sqrt_s,
+        heading_noise_std_deg=s.gnss.heading_noise_std_deg,
+        twist_rate_hz=s.velocity.rate_hz,
+        velocity_noise_std_mps=s.velocity.noise_std_mps,
+        yaw_rate_noise_std_rps=s.velocity.yaw_rate_noise_std_rps,
+        drop_probability=s.drop_probability,
+        dropouts=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts),
+    )
+    fusion = FusionParams(
+        position_std_m=max(s.gnss.noise_std_m, 0.05),
+        heading_std_rad=max(math.radians(s.gnss.heading_noise_std_deg), 1e-3),
+        velocity_std_mps=max(s.velocity.noise_std_mps, 0.01),
+        yaw_rate_std_rps=max(s.velocity.yaw_rate_noise_std_rps, 1e-3),
+    )
+    pf = scenario.control.path_following
+    follower = PathFollowingParams(pf.eps_m[0], pf.eps_m[1], pf.kp, pf.k_e)
+    sf = scenario.control.safety
+    safety_params = SafetyFilterParams(
+        alpha_per_s=sf.alpha_per_s,
+        surge_min_mps=sf.surge_min_mps,
+        surge_max_mps=sf.surge_max_mps,
+        yaw_rate_max_rps=sf.yaw_rate_max_rps,
+        disturbance_bound_mps=sf.disturbance_bound_mps,
+    )
+    inflation = hull_radius_about(np.array(pf.eps_m), v.length_m, v.width_m) + sf.margin_m
+    il = scenario.control.inner_loop
+    nominal = NominalModel(il.nominal_mass_kg, il.nominal_surge_drag_nspm,
+                           il.nominal_yaw_inertia_kgm2, il.nominal_yaw_drag_nmsprad, v.force_limit)
+    p = scenario.perception
+    if perception != "oracle":
+        raise ValueError(f"unknown perception {perception!r}: expected one of {PERCEPTION_MODES}")
+    waypoints = tuple((w.east_m, w.north_m) for w in scenario.mission.waypoints)
+    safety = SafetyNode(safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz)
+    nodes: tuple[Node[Any], ...] = (
+        TrafficNode(true_obstacles(scenario)),
+        VesselSimNode(vessel, env_params, start),
+        SensorsNode(sensors),
+        FusionNode(origin, fusion, pf.rate_hz),
+        OraclePerceptionNode(OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m),
+                             p.rate_hz),
+        MapNode(),
+        OuterLoopNode(waypoints, scenario.mission.cruise_speed_mps,
+                      scenario.mission.goal_radius_m, follower, pf.rate_hz),
+        safety,
+        InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz),
+    )
+    return Graph(nodes, vessel, follower, safety, waypoints, scenario.mission.goal_radius_m)

@@ -1,0 +1,112 @@
+"""Safety control and inner-loop nodes (report IV-C and IV-D)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from seahelm.control.inner_loop import InnerLoopController
+from seahelm.control.path_following import PathFollowingParams, control_point
+from seahelm.control.safety_filter import (
+    SafetyEllipse,
+    SafetyFilterParams,
+    ellipse_for_obstacle,
+    filter_command,
+)
+from seahelm.messages import (
+    GeneralizedForce,
+    Header,
+    ObstacleArray,
+    Odometry,
+    SafetyStatus,
+    Twist,
+    TwistStamped,
+    Vector3,
+)
+from seahelm.nodes import CMD_NOMINAL, CMD_SAFE, FORCE, OBSTACLES, SAFETY, STATE
+from seahelm.runtime.node import Inputs, Node, Step
+
+__all__ = ["InnerLoopNode", "SafetyNode"]
+
+
+@dataclass(slots=True)
+class _SafetyState:
+    obstacles: ObstacleArray | None = None
+    ellipses: tuple[SafetyEllipse, ...] = ()
+
+
+class SafetyNode(Node[_SafetyState]):
+    """Filters the nominal command through the CBF-QP (eq. 15) against every known obstacle.
+
+    The ellipses are inflated by the own hull's radius about the control point plus
+    ``margin_m``, so that the whole hull, not only x_eps, stays out of each obstacle's ellipse.
+    """
+
+    def __init__(
+        self,
+        params: SafetyFilterParams,
+        follower: PathFollowingParams,
+        axis_ratio: float,
+        inflation_m: float,
+        rate_hz: float = 10.0,
+    ) -> None:
+        self.name = "safety_control"
+        self.rate_hz = rate_hz
+        self.inputs = {STATE: Odometry, OBSTACLES: ObstacleArray, CMD_NOMINAL: TwistStamped}
+        self.outputs = {CMD_SAFE: TwistStamped, SAFETY: SafetyStatus}
+        self.params = params
+        self.follower = follower
+        self.eps_body_m = np.array([follower.eps1_m, follower.eps2_m])
+        self.axis_ratio = axis_ratio
+        self.inflation_m = inflation_m
+
+    def initial_state(self, rng: np.random.Generator) -> _SafetyState:
+        return _SafetyState()
+
+    def ellipses_for(self, obstacles: ObstacleArray) -> tuple[SafetyEllipse, ...]:
+        return tuple(ellipse_for_obstacle(o, self.axis_ratio, self.inflation_m)
+                     for o in obstacles.obstacles)
+
+    def step(self, t_s: float, state: _SafetyState, inputs: Inputs) -> Step[_SafetyState]:
+        est: Odometry | None = inputs.last(STATE)
+        nominal: TwistStamped | None = inputs.last(CMD_NOMINAL)
+        if est is None or nominal is None:
+            return Step(state)
+        obstacles: ObstacleArray | None = inputs.last(OBSTACLES)
+        if obstacles is not None and obstacles is not state.obstacles:
+            state.obstacles = obstacles
+            state.ellipses = self.ellipses_for(obstacles)
+        x_eps = np.array(control_point(est.x_world_m, est.y_world_m, est.yaw_rad, self.follower))
+        vn, wn = nominal.twist.linear.x, nominal.twist.angular.z
+        result = filter_command(vn, wn, x_eps, est.yaw_rad, self.eps_body_m, state.ellipses,
+                                self.params)
+        cmd = TwistStamped(Header(t_s, "base_link"),
+                           Twist(Vector3(result.surge_mps, 0.0, 0.0),
+                                 Vector3(0.0, 0.0, result.yaw_rate_rps)))
+        status = SafetyStatus(t_s, result.active, result.barrier_values, result.status, vn, wn)
+        return Step(state, {CMD_SAFE: cmd, SAFETY: status})
+
+
+class InnerLoopNode(Node[Any]):
+    """Velocity command -> generalized force on ``/force_control`` (MRAC or PI, eq. 16-17)."""
+
+    def __init__(self, controller: InnerLoopController[Any], rate_hz: float = 20.0) -> None:
+        self.name = "inner_loop"
+        self.rate_hz = rate_hz
+        self.inputs = {CMD_SAFE: TwistStamped, STATE: Odometry}
+        self.outputs = {FORCE: GeneralizedForce}
+        self.controller = controller
+
+    def initial_state(self, rng: np.random.Generator) -> Any:
+        return self.controller.initial_state()
+
+    def step(self, t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
+        cmd: TwistStamped | None = inputs.last(CMD_SAFE)
+        est: Odometry | None = inputs.last(STATE)
+        if cmd is None or est is None:
+            return Step(state, {FORCE: GeneralizedForce()})
+        out = self.controller.step(state, cmd.twist.linear.x, cmd.twist.angular.z,
+                                   est.surge_mps, est.yaw_rate_rps, 1.0 / self.rate_hz)
+        return Step(out.state, {FORCE: GeneralizedForce(x=out.surge_force_n, n=out.yaw_moment_nm)})

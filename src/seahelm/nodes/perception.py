@@ -1,0 +1,66 @@
+"""Perception and mapping nodes (report III and II)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from seahelm.messages import ObstacleArray, Odometry
+from seahelm.nodes import DETECTIONS, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
+from seahelm.perception.obstacle_map import MapEntry, predict_obstacles, update_map
+from seahelm.perception.oracle import OracleParams, visible_obstacles
+from seahelm.runtime.node import Inputs, Node, Step
+
+__all__ = ["MapNode", "OraclePerceptionNode"]
+
+
+class OraclePerceptionNode(Node[np.random.Generator]):
+    """Ground-truth boats within range and field of view of the true own pose."""
+
+    def __init__(self, params: OracleParams, rate_hz: float = 3.0) -> None:
+        self.name = "perception"
+        self.rate_hz = rate_hz
+        self.inputs = {GROUND_TRUTH: Odometry, TRUE_OBSTACLES: ObstacleArray}
+        self.outputs = {DETECTIONS: ObstacleArray}
+        self.params = params
+
+    def initial_state(self, rng: np.random.Generator) -> np.random.Generator:
+        return rng
+
+    def step(self, t_s: float, state: np.random.Generator, inputs: Inputs) -> Step[np.random.Generator]:
+        own: Odometry | None = inputs.last(GROUND_TRUTH)
+        truth: ObstacleArray | None = inputs.last(TRUE_OBSTACLES)
+        if own is None or truth is None:
+            return Step(state)
+        seen = visible_obstacles(own.x_world_m, own.y_world_m, own.yaw_rad, truth.obstacles,
+                                 self.params, state)
+        return Step(state, {DETECTIONS: ObstacleArray(t_s, seen)})
+
+
+@dataclass(slots=True)
+class _MapState:
+    entries: dict[int, MapEntry]
+    published_ids: tuple[int, ...] = ()
+
+
+class MapNode(Node[_MapState]):
+    """Keeps every obstacle perception found; publishes them all, closest first."""
+
+    def __init__(self, forget_after_s: float = 300.0, rate_hz: float = 10.0) -> None:
+        self.name = "obstacle_map"
+        self.rate_hz = rate_hz
+        self.inputs = {DETECTIONS: ObstacleArray, STATE: Odometry}
+        self.outputs = {OBSTACLES: ObstacleArray}
+        self.forget_after_s = forget_after_s
+
+    def initial_state(self, rng: np.random.Generator) -> _MapState:
+        return _MapState({})
+
+    def step(self, t_s: float, state: _MapState, inputs: Inputs) -> Step[_MapState]:
+        own: Odometry | None = inputs.last(STATE)
+        for msg in inputs.new[DETECTIONS]:
+            state.entries = update_map(state.entries, msg.obstacles, msg.stamp_s, self.forget_after_s)
+        state.entries = update_map(state.entries, (), t_s, self.forget_after_s)
+        x, y = (own.x_world_m, own.y_world_m) if own is not None else (0.0, 0.0)
+        return Step(state, {OBSTACLES: ObstacleArray(t_s, predict_obstacles(state.entries, t_s, x, y))})

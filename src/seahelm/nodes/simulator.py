@@ -1,0 +1,165 @@
+"""The built-in simulator as nodes behind the Njord/Gemini topics.
+
+``VesselSimNode`` integrates the hull under ``/force_control`` (clamped to +-100 as Njord),
+the current and the gusts, and publishes the truth on ``/sim/ground_truth``. ``SensorsNode``
+turns the truth into ``/nav/pose`` (latitude, longitude, heading in degrees clockwise from
+north) and ``/nav/twist`` with noise, bias and dropouts. ``TrafficNode`` moves the other boats.
+A real vessel or the Njord simulator replaces these three nodes and nothing else.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from seahelm.messages import GeneralizedForce, Obstacle, ObstacleArray, Odometry, PoseStamped, TwistStamped
+from seahelm.nodes import FORCE, GROUND_TRUTH, POSE, TRUE_OBSTACLES, TWIST
+from seahelm.runtime.node import Inputs, Node, Step
+from seahelm.sim.environment import EnvironmentParams, GustState, step_gusts
+from seahelm.sim.sensors import GeodeticOrigin, GnssBias, measure_pose, measure_twist, walk_bias
+from seahelm.sim.vessel import VesselParams, VesselState, clamp_force, step_vessel
+
+__all__ = ["SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]
+
+
+def _odometry(t_s: float, s: VesselState, ax: float = 0.0, ay: float = 0.0) -> Odometry:
+    return Odometry(t_s, s.x_world_m, s.y_world_m, s.yaw_rad, s.surge_mps, s.sway_mps,
+                    s.yaw_rate_rps, ax, ay)
+
+
+@dataclass(slots=True)
+class _VesselSimState:
+    vessel: VesselState
+    gust: GustState
+    rng: np.random.Generator
+
+
+class VesselSimNode(Node[_VesselSimState]):
+    """Rigid-body physics of the own vessel (see seahelm.sim.vessel)."""
+
+    def __init__(self, params: VesselParams, env: EnvironmentParams, start: VesselState,
+                 rate_hz: float = 20.0) -> None:
+        self.name = "vessel_sim"
+        self.rate_hz = rate_hz
+        self.inputs = {FORCE: GeneralizedForce}
+        self.optional_inputs = frozenset({FORCE})
+        self.outputs = {GROUND_TRUTH: Odometry}
+        self.params, self.env, self.start = params, env, start
+
+    def initial_state(self, rng: np.random.Generator) -> _VesselSimState:
+        return _VesselSimState(self.start, GustState(), rng)
+
+    def step(self, t_s: float, state: _VesselSimState, inputs: Inputs) -> Step[_VesselSimState]:
+        dt = 1.0 / self.rate_hz
+        if t_s == 0.0:  # publish the initial pose before moving
+            return Step(state, {GROUND_TRUTH: _odometry(t_s, state.vessel)})
+        cmd: GeneralizedForce | None = inputs.last(FORCE)
+        limit = self.params.force_limit
+        fx = clamp_force(cmd.x, limit) if cmd else 0.0
+        fy = clamp_force(cmd.y, limit) if cmd else 0.0
+        fn = clamp_force(cmd.n, limit) if cmd else 0.0
+        s = state.vessel
+        c, sn = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
+        g = state.gust
+        gx, gy = c * g.east_n + sn * g.north_n, -sn * g.east_n + c * g.north_n
+        new = step_vessel(s, fx + gx, fy + gy, fn, dt, self.params,
+                          self.env.current_east_mps, self.env.current_north_mps)
+        ax = (math.cos(new.yaw_rad) * new.surge_mps - math.sin(new.yaw_rad) * new.sway_mps
+              - (c * s.surge_mps - sn * s.sway_mps)) / dt
+        ay = (math.sin(new.yaw_rad) * new.surge_mps + math.cos(new.yaw_rad) * new.sway_mps
+              - (sn * s.surge_mps + c * s.sway_mps)) / dt
+        state.vessel = new
+        state.gust = step_gusts(g, dt, self.env, state.rng)
+        return Step(state, {GROUND_TRUTH: _odometry(t_s, new, ax, ay)})
+
+
+@dataclass(frozen=True, slots=True)
+class SensorParams:
+    origin: GeodeticOrigin
+    pose_rate_hz: float = 5.0
+    gnss_noise_std_m: float = 0.5
+    gnss_bias_walk_m_per_sqrt_s: float = 0.01
+    heading_noise_std_deg: float = 1.0
+    twist_rate_hz: float = 10.0
+    velocity_noise_std_mps: float = 0.05
+    yaw_rate_noise_std_rps: float = 0.01
+    drop_probability: float = 0.0
+    dropouts: tuple[tuple[str, float, float], ...] = ()  # (topic, start_s, end_s)
+
+
+@dataclass(slots=True)
+class _SensorsState:
+    bias: GnssBias
+    next_pose_s: float
+    next_twist_s: float
+    rng: np.random.Generator
+
+
+class SensorsNode(Node[_SensorsState]):
+    """GNSS/heading on ``/nav/pose`` and body twist on ``/nav/twist``, as Gemini publishes."""
+
+    def __init__(self, params: SensorParams, rate_hz: float = 20.0) -> None:
+        self.name = "sensors"
+        self.rate_hz = rate_hz
+        self.inputs = {GROUND_TRUTH: Odometry}
+        self.outputs = {POSE: PoseStamped, TWIST: TwistStamped}
+        self.params = params
+
+    def initial_state(self, rng: np.random.Generator) -> _SensorsState:
+        return _SensorsState(GnssBias(), 0.0, 0.0, rng)
+
+    def _dropped(self, topic: str, t_s: float, rng: np.random.Generator) -> bool:
+        if any(tp == topic and t0 <= t_s < t1 for tp, t0, t1 in self.params.dropouts):
+            return True
+        return self.params.drop_probability > 0.0 and rng.random() < self.params.drop_probability
+
+    def step(self, t_s: float, state: _SensorsState, inputs: Inputs) -> Step[_SensorsState]:
+        p = self.params
+        truth_msg: Odometry | None = inputs.last(GROUND_TRUTH)
+        if truth_msg is None:
+            return Step(state)
+        truth = VesselState(truth_msg.x_world_m, truth_msg.y_world_m, truth_msg.yaw_rad,
+                            truth_msg.surge_mps, truth_msg.sway_mps, truth_msg.yaw_rate_rps)
+        rng = state.rng
+        state.bias = walk_bias(state.bias, 1.0 / self.rate_hz, p.gnss_bias_walk_m_per_sqrt_s, rng)
+        out: dict[str, object] = {}
+        eps = 1e-9
+        if t_s + eps >= state.next_pose_s:
+            state.next_pose_s += 1.0 / p.pose_rate_hz
+            pose = measure_pose(t_s, truth, state.bias, p.origin, p.gnss_noise_std_m,
+                                p.heading_noise_std_deg, rng)
+            if not self._dropped(POSE, t_s, rng):
+                out[POSE] = pose
+        if t_s + eps >= state.next_twist_s:
+            state.next_twist_s += 1.0 / p.twist_rate_hz
+            twist = measure_twist(t_s, truth, p.velocity_noise_std_mps, p.yaw_rate_noise_std_rps, rng)
+            if not self._dropped(TWIST, t_s, rng):
+                out[TWIST] = twist
+        return Step(state, out)
+
+
+class TrafficNode(Node[None]):
+    """The other boats, moving with constant velocity; publishes the true rectangles."""
+
+    def __init__(self, obstacles: tuple[Obstacle, ...], rate_hz: float = 10.0) -> None:
+        self.name = "traffic"
+        self.rate_hz = rate_hz
+        self.inputs = {}
+        self.outputs = {TRUE_OBSTACLES: ObstacleArray}
+        self.obstacles = obstacles
+
+    def initial_state(self, rng: np.random.Generator) -> None:
+        return None
+
+    def step(self, t_s: float, state: None, inputs: Inputs) -> Step[None]:
+        if not any(o.vx_world_mps or o.vy_world_mps for o in self.obstacles):
+            # the same tuple every time: subscribers may cache what they derive from it
+            return Step(None, {TRUE_OBSTACLES: ObstacleArray(t_s, self.obstacles)})
+        moved = tuple(
+            replace(o, x_world_m=o.x_world_m + o.vx_world_mps * t_s,
+                    y_world_m=o.y_world_m + o.vy_world_mps * t_s)
+            for o in self.obstacles
+        )
+        return Step(None, {TRUE_OBSTACLES: ObstacleArray(t_s, moved)})

@@ -1,0 +1,51 @@
+"""Oracle perception: the ground-truth rectangles of the boats the camera could see.
+
+A boat is seen when one of its corners lies within ``range_m`` of the own vessel and within the
+camera's horizontal field of view (centred on the bow). Optional white noise
+(``noise_std_m``) perturbs the reported centre. This stands in for the camera pipeline of
+report III and publishes the same message.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from seahelm.geometry import rectangle_corners, wrap_angle
+from seahelm.messages import Obstacle
+
+__all__ = ["OracleParams", "visible_obstacles"]
+
+
+@dataclass(frozen=True, slots=True)
+class OracleParams:
+    range_m: float = 150.0
+    fov_rad: float = math.radians(100.0)
+    noise_std_m: float = 0.0
+
+
+def visible_obstacles(
+    x_world_m: float,
+    y_world_m: float,
+    yaw_rad: float,
+    obstacles: Sequence[Obstacle],
+    params: OracleParams,
+    rng: np.random.Generator,
+) -> tuple[Obstacle, ...]:
+    """The obstacles within range and field of view, with noise from ``rng``."""
+    seen = []
+    for ob in obstacles:
+        corners = rectangle_corners(ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m, ob.width_m)
+        rel = corners - np.array([x_world_m, y_world_m])
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        bearing = np.array([abs(wrap_angle(math.atan2(y, x) - yaw_rad)) for x, y in rel])
+        if np.any((dist <= params.range_m) & (bearing <= params.fov_rad / 2.0)):
+            if params.noise_std_m > 0.0:
+                dx, dy = rng.normal(0.0, params.noise_std_m, 2)
+                ob = replace(ob, x_world_m=ob.x_world_m + float(dx),
+                             y_world_m=ob.y_world_m + float(dy))
+            seen.append(ob)
+    return tuple(seen)

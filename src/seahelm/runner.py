@@ -1,0 +1,227 @@
+"""Run a scenario's closed loop headless, record it and score it.
+
+:func:`run_scenario` builds the graph (seahelm.graph), hosts it on the deterministic executor
+and records one row per control step (10 Hz by default) of true state, estimate, commands,
+forces, barrier values, clearance and path error. The run ends at ``duration_s`` or 10 s after
+the last waypoint is reached. Every figure of the summary is a function of the scenario and the
+seed, except ``wall_time_s`` and ``real_time_factor``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from seahelm.control.path_following import control_point
+from seahelm.control.safety_filter import SafetyEllipse, barrier
+from seahelm.geometry import polygon_signed_distance, rectangle_corners
+from seahelm.graph import Graph, build_graph
+from seahelm.messages import (
+    BSplinePath,
+    GeneralizedForce,
+    MissionStatus,
+    Obstacle,
+    ObstacleArray,
+    Odometry,
+    SafetyStatus,
+    TwistStamped,
+)
+from seahelm.nodes import (
+    CMD_SAFE,
+    FORCE,
+    GROUND_TRUTH,
+    MISSION,
+    PATH,
+    SAFETY,
+    STATE,
+    TRUE_OBSTACLES,
+)
+from seahelm.runtime.executor import Executor
+from seahelm.scenario import Scenario
+
+__all__ = ["COLUMNS", "RunResult", "run_scenario"]
+
+COLUMNS = (
+    "t_s", "x_true_m", "y_true_m", "yaw_true_rad", "surge_true_mps", "sway_true_mps",
+    "yaw_rate_true_rps", "x_est_m", "y_est_m", "yaw_est_rad", "surge_est_mps",
+    "yaw_rate_est_rps", "surge_nominal_mps", "yaw_rate_nominal_rps", "surge_cmd_mps",
+    "yaw_rate_cmd_rps", "surge_force_n", "yaw_moment_nm", "safety_active", "barrier_min_est",
+    "barrier_min_true", "clearance_m", "path_error_m", "gamma", "waypoints_reached",
+)
+SETTLE_S = 10.0
+
+
+@dataclass
+class RunResult:
+    summary: dict[str, Any]
+    table: np.ndarray  # (rows, len(COLUMNS))
+    paths: list[BSplinePath]
+    obstacles: tuple[Obstacle, ...]
+    ellipses: tuple[SafetyEllipse, ...]
+    waypoints_world_m: tuple[tuple[float, float], ...]
+
+
+@dataclass
+class _Recorder:
+    graph: Graph
+    latest: dict[str, Any] = field(default_factory=dict)
+    rows: list[tuple[float, ...]] = field(default_factory=list)
+    paths: list[BSplinePath] = field(default_factory=list)
+    true_reached: int = 0
+    min_clearance: float = math.inf
+    finished_at: float | None = None
+    _ellipse_key: object = None
+    _ellipses: tuple[SafetyEllipse, ...] = ()
+
+    def keep(self, topic: str) -> Callable[[float, Any], None]:
+        def callback(t_s: float, msg: Any) -> None:
+            self.latest[topic] = msg
+        return callback
+
+    def on_truth(self, t_s: float, msg: Odometry) -> None:
+        self.latest[GROUND_TRUTH] = msg
+        wps = self.graph.waypoints_world_m
+        if self.true_reached < len(wps):
+            wx, wy = wps[self.true_reached]
+            if math.hypot(msg.x_world_m - wx, msg.y_world_m - wy) <= self.graph.goal_radius_m:
+                self.true_reached += 1
+
+    def on_path(self, t_s: float, msg: BSplinePath) -> None:
+        self.paths.append(msg)
+
+    def on_mission(self, t_s: float, msg: MissionStatus) -> None:
+        self.latest[MISSION] = msg
+        if msg.finished and self.finished_at is None:
+            self.finished_at = t_s
+
+    def true_ellipses(self, obstacles: ObstacleArray) -> tuple[SafetyEllipse, ...]:
+        if obstacles.obstacles is not self._ellipse_key:
+            self._ellipse_key = obstacles.obstacles
+            self._ellipses = self.graph.safety.ellipses_for(obstacles)
+        return self._ellipses
+
+    def clearance(self, truth: Odometry, obstacles: tuple[Obstacle, ...]) -> float:
+        v = self.graph.vessel
+        own_r = 0.5 * math.hypot(v.length_m, v.width_m)
+        hull = None
+        best = math.inf
+        for ob in obstacles:
+            centre = math.hypot(ob.x_world_m - truth.x_world_m, ob.y_world_m - truth.y_world_m)
+            bound = centre - own_r - 0.5 * math.hypot(ob.length_m, ob.width_m)
+            if bound > min(best, self.min_clearance) and bound > 0.0:
+                best = min(best, bound)  # a lower bound is enough where it cannot be the minimum
+                continue
+            if hull is None:
+                hull = rectangle_corners(truth.x_world_m, truth.y_world_m, truth.yaw_rad,
+                                         v.length_m, v.width_m)
+            corners = rectangle_corners(ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m,
+                                        ob.width_m)
+            best = min(best, polygon_signed_distance(hull, corners))
+        return best
+
+    def on_safety(self, t_s: float, status: SafetyStatus) -> None:
+        truth: Odometry | None = self.latest.get(GROUND_TRUTH)
+        est: Odometry | None = self.latest.get(STATE)
+        cmd: TwistStamped | None = self.latest.get(CMD_SAFE)
+        force: GeneralizedForce = self.latest.get(FORCE, GeneralizedForce())
+        mission: MissionStatus | None = self.latest.get(MISSION)
+        obstacles: ObstacleArray | None = self.latest.get(TRUE_OBSTACLES)
+        if truth is None or est is None or cmd is None or mission is None or obstacles is None:
+            return
+        x_eps = np.array(control_point(truth.x_world_m, truth.y_world_m, truth.yaw_rad,
+                                       self.graph.follower))
+        h_true = min((barrier(x_eps, e) for e in self.true_ellipses(obstacles)), default=math.inf)
+        h_est = min(status.barrier_values, default=math.inf)
+        clearance = self.clearance(truth, obstacles.obstacles)
+        self.min_clearance = min(self.min_clearance, clearance)
+        self.rows.append((
+            t_s, truth.x_world_m, truth.y_world_m, truth.yaw_rad, truth.surge_mps,
+            truth.sway_mps, truth.yaw_rate_rps, est.x_world_m, est.y_world_m, est.yaw_rad,
+            est.surge_mps, est.yaw_rate_rps, status.nominal_surge_mps,
+            status.nominal_yaw_rate_rps, cmd.twist.linear.x, cmd.twist.angular.z, force.x,
+            force.n, float(status.active), h_est, h_true, clearance, mission.path_error_m,
+            mission.gamma, float(mission.waypoints_reached),
+        ))
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(values)))) if values.size else 0.0
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def summarize(scenario: Scenario, seed: int, table: np.ndarray, true_reached: int,
+              wall_time_s: float, paths: int) -> dict[str, Any]:
+    """The figures of ``summary.json`` from a recorded table."""
+    col = {name: table[:, i] for i, name in enumerate(COLUMNS)}
+    sim_time = float(col["t_s"][-1]) if len(table) else 0.0
+    moving = col["waypoints_reached"] < len(scenario.mission.waypoints)
+    total = len(scenario.mission.waypoints)
+    min_clearance = float(col["clearance_m"].min()) if len(table) else math.inf
+    dx = col["x_est_m"] - col["x_true_m"]
+    dy = col["y_est_m"] - col["y_true_m"]
+    return {
+        "scenario": scenario.name,
+        "seed": seed,
+        "sim_time_s": round(sim_time, 6),
+        "wall_time_s": round(wall_time_s, 3),
+        "real_time_factor": round(sim_time / wall_time_s, 1) if wall_time_s > 0 else None,
+        "goals_reached": true_reached,
+        "goals_total": total,
+        "all_goals_reached": true_reached == total,
+        "collision": bool(min_clearance <= 0.0),
+        "min_clearance_m": _finite(min_clearance),
+        "path_error_rms_m": _rms(col["path_error_m"][moving]),
+        "path_error_max_m": float(col["path_error_m"][moving].max()) if moving.any() else 0.0,
+        "surge_error_rms_mps": _rms(col["surge_cmd_mps"] - col["surge_true_mps"]),
+        "yaw_rate_error_rms_rps": _rms(col["yaw_rate_cmd_rps"] - col["yaw_rate_true_rps"]),
+        "safety_filter_active_fraction": float(col["safety_active"].mean()) if len(table) else 0.0,
+        "barrier_min_est": _finite(float(col["barrier_min_est"].min())) if len(table) else None,
+        "barrier_min_true": _finite(float(col["barrier_min_true"].min())) if len(table) else None,
+        "fusion_position_rms_m": _rms(np.hypot(dx, dy)),
+        "paths_planned": paths,
+        "control_steps": len(table),
+    }
+
+
+def run_scenario(
+    scenario: Scenario,
+    seed: int | None = None,
+    perception: str = "oracle",
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """Run the closed loop; ``progress(sim_time_s, duration_s)`` is called every simulated second."""
+    seed = scenario.seed if seed is None else seed
+    graph = build_graph(scenario, perception)
+    executor = Executor(graph.nodes, seed)
+    rec = _Recorder(graph)
+    for topic in (STATE, CMD_SAFE, FORCE, TRUE_OBSTACLES):
+        executor.tap(topic, rec.keep(topic))
+    executor.tap(GROUND_TRUTH, rec.on_truth)
+    executor.tap(MISSION, rec.on_mission)
+    executor.tap(PATH, rec.on_path)
+    executor.tap(SAFETY, rec.on_safety)
+    duration = scenario.duration_s
+    ticks_per_second = round(1.0 / executor.tick_s)
+
+    def stop() -> bool:
+        if progress is not None and executor.tick % ticks_per_second == 0:
+            progress(executor.time_s, duration)
+        return rec.finished_at is not None and executor.time_s >= rec.finished_at + SETTLE_S
+
+    start = time.perf_counter()
+    executor.run(duration, stop)
+    wall = time.perf_counter() - start
+    table = np.array(rec.rows, dtype=float).reshape(-1, len(COLUMNS))
+    summary = summarize(scenario, seed, table, rec.true_reached, wall, len(rec.paths))
+    obstacles_msg: ObstacleArray | None = rec.latest.get(TRUE_OBSTACLES)
+    obstacles = obstacles_msg.obstacles if obstacles_msg is not None else ()
+    ellipses = rec.true_ellipses(obstacles_msg) if obstacles_msg is not None else ()
+    return RunResult(summary, table, rec.paths, obstacles, ellipses, graph.waypoints_world_m)

@@ -1,0 +1,103 @@
+"""Simulated Njord/Gemini sensors: GNSS pose in latitude/longitude, body twist, heading.
+
+The own vessel's true ENU position plus a slow GNSS bias (a random walk of
+``bias_walk_m_per_sqrt_s`` per sqrt(second) per axis) plus white noise is converted to WGS-84
+latitude/longitude about the scenario origin with pymap3d, and published as Njord does on
+``/nav/pose``: position.x latitude [deg], position.y longitude [deg], position.z heading
+[deg clockwise from north] with white noise. ``/nav/twist`` carries the body-frame velocity
+over ground with white noise. Every draw comes from the generator passed in.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymap3d
+
+from seahelm.geometry import heading_deg_from_yaw
+from seahelm.messages import Header, Point, PoseStamped, Twist, TwistStamped, Vector3
+from seahelm.sim.vessel import VesselState
+
+__all__ = ["GeodeticOrigin", "GnssBias", "measure_pose", "measure_twist", "walk_bias"]
+
+
+@dataclass(frozen=True, slots=True)
+class GeodeticOrigin:
+    """Origin of the local East-North-Up frame."""
+
+    latitude_deg: float
+    longitude_deg: float
+    altitude_m: float = 0.0
+
+    def to_geodetic(self, east_m: float, north_m: float) -> tuple[float, float]:
+        """ENU metres -> (latitude, longitude) in degrees, WGS-84."""
+        # enu2ecef + ecef2geodetic is the same transform as enu2geodetic at half the cost
+        x, y, z = pymap3d.enu2ecef(
+            east_m, north_m, 0.0, self.latitude_deg, self.longitude_deg, self.altitude_m
+        )
+        lat, lon, _ = pymap3d.ecef2geodetic(x, y, z)
+        return float(lat), float(lon)
+
+    def to_enu(self, latitude_deg: float, longitude_deg: float) -> tuple[float, float]:
+        """(latitude, longitude) in degrees -> ENU metres (east, north), WGS-84."""
+        e, n, _ = pymap3d.geodetic2enu(
+            latitude_deg, longitude_deg, self.altitude_m,
+            self.latitude_deg, self.longitude_deg, self.altitude_m,
+        )
+        return float(e), float(n)
+
+
+@dataclass(frozen=True, slots=True)
+class GnssBias:
+    east_m: float = 0.0
+    north_m: float = 0.0
+
+
+def walk_bias(
+    bias: GnssBias, dt_s: float, walk_m_per_sqrt_s: float, rng: np.random.Generator
+) -> GnssBias:
+    """One step of the GNSS bias random walk."""
+    if walk_m_per_sqrt_s == 0.0:
+        return bias
+    de, dn = rng.normal(0.0, walk_m_per_sqrt_s * math.sqrt(dt_s), 2)
+    return GnssBias(bias.east_m + float(de), bias.north_m + float(dn))
+
+
+def measure_pose(
+    t_s: float,
+    truth: VesselState,
+    bias: GnssBias,
+    origin: GeodeticOrigin,
+    noise_std_m: float,
+    heading_noise_std_deg: float,
+    rng: np.random.Generator,
+) -> PoseStamped:
+    """A noisy ``/nav/pose`` in Njord's convention (latitude, longitude, heading degrees)."""
+    ne, nn, nh = rng.normal(0.0, 1.0, 3)
+    lat, lon = origin.to_geodetic(
+        truth.x_world_m + bias.east_m + noise_std_m * float(ne),
+        truth.y_world_m + bias.north_m + noise_std_m * float(nn),
+    )
+    heading = (heading_deg_from_yaw(truth.yaw_rad) + heading_noise_std_deg * float(nh)) % 360.0
+    return PoseStamped(Header(t_s, "wgs84"), Point(lat, lon, heading))
+
+
+def measure_twist(
+    t_s: float,
+    truth: VesselState,
+    noise_std_mps: float,
+    yaw_rate_noise_std_rps: float,
+    rng: np.random.Generator,
+) -> TwistStamped:
+    """A noisy ``/nav/twist``: body-frame velocity over ground and yaw rate."""
+    nu, nv, nr = rng.normal(0.0, 1.0, 3)
+    return TwistStamped(
+        Header(t_s, "base_link"),
+        Twist(
+            Vector3(truth.surge_mps + noise_std_mps * float(nu),
+                    truth.sway_mps + noise_std_mps * float(nv), 0.0),
+            Vector3(0.0, 0.0, truth.yaw_rate_rps + yaw_rate_noise_std_rps * float(nr)),
+        ),
+    )

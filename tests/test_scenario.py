@@ -1,0 +1,83 @@
+"""Scenario files: bundled ones load; each kind of bad file exits 2 with a one-line message."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from seahelm.errors import ScenarioError, UnknownNameError
+from seahelm.scenario import bundled_scenarios, load_scenario
+
+GOOD = """\
+name: tiny
+duration_s: 10
+mission:
+  waypoints:
+    - {east_m: 10.0, north_m: 0.0}
+"""
+
+
+def test_bundled_scenarios_load() -> None:
+    names = set(bundled_scenarios())
+    assert {"paper-single-obstacle", "paper-multi-obstacle", "open-water"} <= names
+    for name in names:
+        assert load_scenario(name).name == name
+
+
+def test_unknown_name_suggests_close_match() -> None:
+    with pytest.raises(UnknownNameError, match="did you mean paper-single-obstacle"):
+        load_scenario("paper-single-obstacl")
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "seahelm", *args], capture_output=True,
+                          text=True, timeout=120)
+
+
+BAD = {
+    "missing": (GOOD.replace("duration_s: 10\n", ""), "duration_s: expected a value"),
+    "wrong-type": (GOOD.replace("duration_s: 10", "duration_s: soon"), "duration_s: expected a valid number"),
+    "negative-size": (GOOD + "vessel: {length_m: -3}\n", "vessel.length_m: expected greater than 0, got -3"),
+    "unknown-key": (GOOD + "vesel: {}\n", "vesel: expected no such field (unknown key)"),
+    "unreadable-yaml": ("name: [unclosed\n", "expected valid YAML"),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(BAD))
+def test_bad_file_exits_2_with_one_line(kind: str, tmp_path: Path) -> None:
+    text, expected = BAD[kind]
+    path = tmp_path / f"{kind}.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError, match=expected.replace("(", r"\(").replace(")", r"\)")):
+        load_scenario(path)
+    proc = _cli("run", str(path), "--out", str(tmp_path / "out"), "--quiet")
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith(f"seahelm: error: {path}: ")
+    assert expected in lines[0]
+    assert "Traceback" not in proc.stderr
+
+
+def test_missing_file_exits_2(tmp_path: Path) -> None:
+    proc = _cli("run", str(tmp_path / "nope.yaml"), "--quiet")
+    assert proc.returncode == 2
+    assert "expected a readable file" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_nested_field_path_is_named(tmp_path: Path) -> None:
+    path = tmp_path / "nested.yaml"
+    path.write_text(GOOD + "obstacles:\n  - {east_m: 1, north_m: 2, length_m: 3}\n")
+    with pytest.raises(ScenarioError, match=r"obstacles\.0\.width_m: expected a value"):
+        load_scenario(path)
+
+
+def test_scenarios_command_lists_bundled() -> None:
+    proc = _cli("scenarios")
+    assert proc.returncode == 0
+    for name in bundled_scenarios():
+        assert name in proc.stdout
