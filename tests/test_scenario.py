@@ -33,14 +33,21 @@ def test_unknown_name_suggests_close_match() -> None:
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "seahelm", *args], capture_output=True,
-                          text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "seahelm", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 BAD = {
     "missing": (GOOD.replace("duration_s: 10\n", ""), "duration_s: expected a value"),
-    "wrong-type": (GOOD.replace("duration_s: 10", "duration_s: soon"), "duration_s: expected a valid number"),
-    "negative-size": (GOOD + "vessel: {length_m: -3}\n", "vessel.length_m: expected greater than 0, got -3"),
+    "wrong-type": (
+        GOOD.replace("duration_s: 10", "duration_s: soon"),
+        "duration_s: expected a valid number",
+    ),
+    "negative-size": (
+        GOOD + "vessel: {length_m: -3}\n",
+        "vessel.length_m: expected greater than 0, got -3",
+    ),
     "unknown-key": (GOOD + "vesel: {}\n", "vesel: expected no such field (unknown key)"),
     "unreadable-yaml": ("name: [unclosed\n", "expected valid YAML"),
 }

@@ -19,8 +19,11 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from seahelm.errors import SeahelmError
 from seahelm.scenario import bundled_scenarios, load_scenario
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="seahelm: autonomous surface vessel navigation.")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="seahelm: autonomous surface vessel navigation.",
+)
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks that print figures.")
 app.add_typer(bench_app, name="bench")
 console = Console(stderr=True)
@@ -40,14 +43,21 @@ def run(
     from seahelm.runner import COLUMNS, run_scenario
 
     if perception not in PERCEPTION_MODES:
-        raise SeahelmError(f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, "
-                           f"got {perception!r}")
+        raise SeahelmError(
+            f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
+        )
     sc = load_scenario(scenario)
     seed = sc.seed if seed is None else seed
     out = out or Path("runs") / f"{sc.name}-seed{seed}"
     out.mkdir(parents=True, exist_ok=True)
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[t]}"),
-                  TimeElapsedColumn(), console=console, disable=quiet) as bar:
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[t]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=quiet,
+    ) as bar:
         task = bar.add_task(f"{sc.name} seed {seed}", total=sc.duration_s, t="")
 
         def progress(t_s: float, total_s: float) -> None:
@@ -57,14 +67,21 @@ def run(
         result = run_scenario(sc, seed, perception, progress)
         bar.update(task, completed=sc.duration_s)
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
-    np.savetxt(out / "timeseries.csv", result.table, delimiter=",", header=",".join(COLUMNS),
-               comments="", fmt="%.6g")
+    np.savetxt(
+        out / "timeseries.csv",
+        result.table,
+        delimiter=",",
+        header=",".join(COLUMNS),
+        comments="",
+        fmt="%.6g",
+    )
     plot_trajectory(result, out / "trajectory.png")
     plot_control(result, out / "control.png", sc.vessel.force_limit)
     s = result.summary
+    clearance = "n/a" if s["min_clearance_m"] is None else f"{s['min_clearance_m']:.2f} m"
     console.print(
         f"goals {s['goals_reached']}/{s['goals_total']}, collision {s['collision']}, "
-        f"min clearance {s['min_clearance_m']:.2f} m, sim {s['sim_time_s']:.0f} s in "
+        f"min clearance {clearance}, sim {s['sim_time_s']:.0f} s in "
         f"{s['wall_time_s']:.1f} s ({s['real_time_factor']}x real time)"
     )
     console.print(f"results in {out}/ (summary.json, timeseries.csv, trajectory.png, control.png)")
@@ -104,19 +121,9 @@ def bench_safety(
 
 
 def main() -> None:
+    """Entry point: usage errors exit 2 (click's own), user mistakes exit 2 with one line."""
     try:
-        app(standalone_mode=False)
+        app()
     except SeahelmError as exc:
         print(f"seahelm: error: {exc}", file=sys.stderr)
         sys.exit(2)
-    except typer.Exit as exc:
-        sys.exit(exc.exit_code)
-    except typer.Abort:
-        sys.exit(130)
-    except Exception as exc:  # click usage errors carry their own exit code
-        import click
-
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        raise

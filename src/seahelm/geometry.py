@@ -52,16 +52,16 @@ def rectangle_corners(
 
     The rectangle's length lies along its yaw direction.
     """
-    half = np.array(
-        [[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]]
-    ) * np.array([length_m / 2.0, width_m / 2.0])
-    return half @ rot2(yaw_rad).T + np.array([x_m, y_m])
+    half = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]]) * np.array(
+        [length_m / 2.0, width_m / 2.0]
+    )
+    return np.asarray(half @ rot2(yaw_rad).T + np.array([x_m, y_m]), dtype=np.float64)
 
 
 def _edge_normals(poly: FloatArray) -> FloatArray:
     edges = np.roll(poly, -1, axis=0) - poly
     normals = np.column_stack([edges[:, 1], -edges[:, 0]])
-    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.asarray(normals / np.linalg.norm(normals, axis=1, keepdims=True), dtype=np.float64)
 
 
 def _segment_point_distance(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
@@ -82,7 +82,9 @@ def polygon_signed_distance(p: FloatArray, q: FloatArray) -> float:
     axes = np.vstack([_edge_normals(p), _edge_normals(q)])
     proj_p = p @ axes.T
     proj_q = q @ axes.T
-    gaps = np.maximum(proj_q.min(axis=0) - proj_p.max(axis=0), proj_p.min(axis=0) - proj_q.max(axis=0))
+    gaps = np.maximum(
+        proj_q.min(axis=0) - proj_p.max(axis=0), proj_p.min(axis=0) - proj_q.max(axis=0)
+    )
     if np.all(gaps <= 0.0):
         return float(gaps.max())
     d1 = _segment_point_distance(p, np.roll(p, -1, axis=0), q).min()

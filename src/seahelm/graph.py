@@ -38,7 +38,7 @@ from seahelm.sim.environment import EnvironmentParams
 from seahelm.sim.sensors import GeodeticOrigin
 from seahelm.sim.vessel import VesselParams, VesselState
 
-__all__ = ["Graph", "PERCEPTION_MODES", "build_graph", "true_obstacles"]
+__all__ = ["PERCEPTION_MODES", "Graph", "build_graph", "true_obstacles"]
 
 PERCEPTION_MODES = ("oracle",)
 
@@ -57,8 +57,16 @@ class Graph:
 
 def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
     return tuple(
-        Obstacle(i, o.east_m, o.north_m, yaw_from_heading_deg(o.heading_deg), o.length_m,
-                 o.width_m, o.velocity.east_mps, o.velocity.north_mps)
+        Obstacle(
+            i,
+            o.east_m,
+            o.north_m,
+            yaw_from_heading_deg(o.heading_deg),
+            o.length_m,
+            o.width_m,
+            o.velocity.east_mps,
+            o.velocity.north_mps,
+        )
         for i, o in enumerate(scenario.obstacles)
     )
 
@@ -66,13 +74,24 @@ def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
 def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
     """Every node of the closed loop for ``scenario``, simulator first."""
     v = scenario.vessel
-    vessel = VesselParams(v.model, v.length_m, v.width_m, v.mass_kg, v.yaw_inertia_kgm2,
-                          v.surge_drag_nspm, v.sway_drag_nspm, v.yaw_drag_nmsprad, v.force_limit)
-    start = VesselState(v.start.east_m, v.start.north_m, yaw_from_heading_deg(v.start.heading_deg),
-                        0.0, 0.0, 0.0)
+    vessel = VesselParams(
+        v.model,
+        v.length_m,
+        v.width_m,
+        v.mass_kg,
+        v.yaw_inertia_kgm2,
+        v.surge_drag_nspm,
+        v.sway_drag_nspm,
+        v.yaw_drag_nmsprad,
+        v.force_limit,
+    )
+    start = VesselState(
+        v.start.east_m, v.start.north_m, yaw_from_heading_deg(v.start.heading_deg), 0.0, 0.0, 0.0
+    )
     env = scenario.environment
-    env_params = EnvironmentParams(env.current.east_mps, env.current.north_mps,
-                                   env.gusts.std_n, env.gusts.time_constant_s)
+    env_params = EnvironmentParams(
+        env.current.east_mps, env.current.north_mps, env.gusts.std_n, env.gusts.time_constant_s
+    )
     o = scenario.origin
     origin = GeodeticOrigin(o.latitude_deg, o.longitude_deg, o.altitude_m)
     s = scenario.sensors
@@ -93,6 +112,7 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
         heading_std_rad=max(math.radians(s.gnss.heading_noise_std_deg), 1e-3),
         velocity_std_mps=max(s.velocity.noise_std_mps, 0.01),
         yaw_rate_std_rps=max(s.velocity.yaw_rate_noise_std_rps, 1e-3),
+        gnss_bias_walk_m_per_sqrt_s=s.gnss.bias_walk_m_per_sqrt_s,
     )
     pf = scenario.control.path_following
     follower = PathFollowingParams(pf.eps_m[0], pf.eps_m[1], pf.kp, pf.k_e)
@@ -106,8 +126,13 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
     )
     inflation = hull_radius_about(np.array(pf.eps_m), v.length_m, v.width_m) + sf.margin_m
     il = scenario.control.inner_loop
-    nominal = NominalModel(il.nominal_mass_kg, il.nominal_surge_drag_nspm,
-                           il.nominal_yaw_inertia_kgm2, il.nominal_yaw_drag_nmsprad, v.force_limit)
+    nominal = NominalModel(
+        il.nominal_mass_kg,
+        il.nominal_surge_drag_nspm,
+        il.nominal_yaw_inertia_kgm2,
+        il.nominal_yaw_drag_nmsprad,
+        v.force_limit,
+    )
     p = scenario.perception
     if perception != "oracle":
         raise ValueError(f"unknown perception {perception!r}: expected one of {PERCEPTION_MODES}")
@@ -118,11 +143,17 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
         VesselSimNode(vessel, env_params, start),
         SensorsNode(sensors),
         FusionNode(origin, fusion, pf.rate_hz),
-        OraclePerceptionNode(OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m),
-                             p.rate_hz),
+        OraclePerceptionNode(
+            OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m), p.rate_hz
+        ),
         MapNode(),
-        OuterLoopNode(waypoints, scenario.mission.cruise_speed_mps,
-                      scenario.mission.goal_radius_m, follower, pf.rate_hz),
+        OuterLoopNode(
+            waypoints,
+            scenario.mission.cruise_speed_mps,
+            scenario.mission.goal_radius_m,
+            follower,
+            pf.rate_hz,
+        ),
         safety,
         InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz),
     )

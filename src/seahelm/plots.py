@@ -26,19 +26,51 @@ def plot_trajectory(result: RunResult, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(9, 7))
     for i, msg in enumerate(result.paths):
         pts = PathEvaluator.from_message(msg).sample()
-        ax.plot(pts[:, 0], pts[:, 1], "--", color="tab:gray", lw=1,
-                label="planned path" if i == 0 else None)
-    ax.plot(_col(result, "x_est_m"), _col(result, "y_est_m"), color="tab:orange", lw=1,
-            label="estimated track")
-    ax.plot(_col(result, "x_true_m"), _col(result, "y_true_m"), color="tab:blue", lw=1.5,
-            label="true track")
+        ax.plot(
+            pts[:, 0],
+            pts[:, 1],
+            "--",
+            color="tab:gray",
+            lw=1,
+            label="planned path" if i == 0 else None,
+        )
+    ax.plot(
+        _col(result, "x_est_m"),
+        _col(result, "y_est_m"),
+        color="tab:orange",
+        lw=1,
+        label="estimated track",
+    )
+    ax.plot(
+        _col(result, "x_true_m"),
+        _col(result, "y_true_m"),
+        color="tab:blue",
+        lw=1.5,
+        label="true track",
+    )
     for i, (ob, el) in enumerate(zip(result.obstacles, result.ellipses, strict=False)):
         corners = rectangle_corners(ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m, ob.width_m)
-        ax.add_patch(Polygon(corners, closed=True, color="tab:red", alpha=0.8,
-                             label="obstacle" if i == 0 else None))
-        ax.add_patch(Ellipse(tuple(el.center_world_m), 2 * el.semi_major_m, 2 * el.semi_minor_m,
-                             angle=float(np.degrees(el.yaw_rad)), fill=False, color="tab:red",
-                             ls=":", label="safety ellipse" if i == 0 else None))
+        ax.add_patch(
+            Polygon(
+                corners,
+                closed=True,
+                color="tab:red",
+                alpha=0.8,
+                label="obstacle" if i == 0 else None,
+            )
+        )
+        ax.add_patch(
+            Ellipse(
+                tuple(el.center_world_m),
+                2 * el.semi_major_m,
+                2 * el.semi_minor_m,
+                angle=float(np.degrees(el.yaw_rad)),
+                fill=False,
+                color="tab:red",
+                ls=":",
+                label="safety ellipse" if i == 0 else None,
+            )
+        )
     wps = np.array(result.waypoints_world_m)
     ax.plot(wps[:, 0], wps[:, 1], "k*", ms=12, label="waypoints")
     ax.plot(_col(result, "x_true_m")[:1], _col(result, "y_true_m")[:1], "go", label="start")
@@ -63,8 +95,10 @@ def plot_control(result: RunResult, path: Path, force_limit: float) -> None:
     axes[1].set_ylabel("v_d - v [m/s]")
     axes[2].plot(t, _col(result, "yaw_rate_cmd_rps") - _col(result, "yaw_rate_true_rps"))
     axes[2].set_ylabel("w_d - w [rad/s]")
-    for ax, name, label in ((axes[3], "surge_force_n", "u_f [N]"),
-                            (axes[4], "yaw_moment_nm", "u_tau [N m]")):
+    for ax, name, label in (
+        (axes[3], "surge_force_n", "u_f [N]"),
+        (axes[4], "yaw_moment_nm", "u_tau [N m]"),
+    ):
         ax.plot(t, _col(result, name))
         ax.axhline(force_limit, color="tab:red", ls=":", lw=1)
         ax.axhline(-force_limit, color="tab:red", ls=":", lw=1)

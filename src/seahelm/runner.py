@@ -47,13 +47,34 @@ from seahelm.scenario import Scenario
 __all__ = ["COLUMNS", "RunResult", "run_scenario"]
 
 COLUMNS = (
-    "t_s", "x_true_m", "y_true_m", "yaw_true_rad", "surge_true_mps", "sway_true_mps",
-    "yaw_rate_true_rps", "x_est_m", "y_est_m", "yaw_est_rad", "surge_est_mps",
-    "yaw_rate_est_rps", "surge_nominal_mps", "yaw_rate_nominal_rps", "surge_cmd_mps",
-    "yaw_rate_cmd_rps", "surge_force_n", "yaw_moment_nm", "safety_active", "barrier_min_est",
-    "barrier_min_true", "clearance_m", "path_error_m", "gamma", "waypoints_reached",
+    "t_s",
+    "x_true_m",
+    "y_true_m",
+    "yaw_true_rad",
+    "surge_true_mps",
+    "sway_true_mps",
+    "yaw_rate_true_rps",
+    "x_est_m",
+    "y_est_m",
+    "yaw_est_rad",
+    "surge_est_mps",
+    "yaw_rate_est_rps",
+    "surge_nominal_mps",
+    "yaw_rate_nominal_rps",
+    "surge_cmd_mps",
+    "yaw_rate_cmd_rps",
+    "surge_force_n",
+    "yaw_moment_nm",
+    "safety_active",
+    "barrier_min_est",
+    "barrier_min_true",
+    "clearance_m",
+    "path_error_m",
+    "gamma",
+    "waypoints_reached",
 )
 SETTLE_S = 10.0
+EXACT_CLEARANCE_M = 50.0  # clearance is exact below this, a lower bound above
 
 
 @dataclass
@@ -81,6 +102,7 @@ class _Recorder:
     def keep(self, topic: str) -> Callable[[float, Any], None]:
         def callback(t_s: float, msg: Any) -> None:
             self.latest[topic] = msg
+
         return callback
 
     def on_truth(self, t_s: float, msg: Odometry) -> None:
@@ -113,14 +135,16 @@ class _Recorder:
         for ob in obstacles:
             centre = math.hypot(ob.x_world_m - truth.x_world_m, ob.y_world_m - truth.y_world_m)
             bound = centre - own_r - 0.5 * math.hypot(ob.length_m, ob.width_m)
-            if bound > min(best, self.min_clearance) and bound > 0.0:
-                best = min(best, bound)  # a lower bound is enough where it cannot be the minimum
+            if bound > EXACT_CLEARANCE_M:
+                best = min(best, bound)  # far away: the circumcircles' gap, a lower bound
                 continue
             if hull is None:
-                hull = rectangle_corners(truth.x_world_m, truth.y_world_m, truth.yaw_rad,
-                                         v.length_m, v.width_m)
-            corners = rectangle_corners(ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m,
-                                        ob.width_m)
+                hull = rectangle_corners(
+                    truth.x_world_m, truth.y_world_m, truth.yaw_rad, v.length_m, v.width_m
+                )
+            corners = rectangle_corners(
+                ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m, ob.width_m
+            )
             best = min(best, polygon_signed_distance(hull, corners))
         return best
 
@@ -133,20 +157,42 @@ class _Recorder:
         obstacles: ObstacleArray | None = self.latest.get(TRUE_OBSTACLES)
         if truth is None or est is None or cmd is None or mission is None or obstacles is None:
             return
-        x_eps = np.array(control_point(truth.x_world_m, truth.y_world_m, truth.yaw_rad,
-                                       self.graph.follower))
+        x_eps = np.array(
+            control_point(truth.x_world_m, truth.y_world_m, truth.yaw_rad, self.graph.follower)
+        )
         h_true = min((barrier(x_eps, e) for e in self.true_ellipses(obstacles)), default=math.inf)
         h_est = min(status.barrier_values, default=math.inf)
         clearance = self.clearance(truth, obstacles.obstacles)
         self.min_clearance = min(self.min_clearance, clearance)
-        self.rows.append((
-            t_s, truth.x_world_m, truth.y_world_m, truth.yaw_rad, truth.surge_mps,
-            truth.sway_mps, truth.yaw_rate_rps, est.x_world_m, est.y_world_m, est.yaw_rad,
-            est.surge_mps, est.yaw_rate_rps, status.nominal_surge_mps,
-            status.nominal_yaw_rate_rps, cmd.twist.linear.x, cmd.twist.angular.z, force.x,
-            force.n, float(status.active), h_est, h_true, clearance, mission.path_error_m,
-            mission.gamma, float(mission.waypoints_reached),
-        ))
+        self.rows.append(
+            (
+                t_s,
+                truth.x_world_m,
+                truth.y_world_m,
+                truth.yaw_rad,
+                truth.surge_mps,
+                truth.sway_mps,
+                truth.yaw_rate_rps,
+                est.x_world_m,
+                est.y_world_m,
+                est.yaw_rad,
+                est.surge_mps,
+                est.yaw_rate_rps,
+                status.nominal_surge_mps,
+                status.nominal_yaw_rate_rps,
+                cmd.twist.linear.x,
+                cmd.twist.angular.z,
+                force.x,
+                force.n,
+                float(status.active),
+                h_est,
+                h_true,
+                clearance,
+                mission.path_error_m,
+                mission.gamma,
+                float(mission.waypoints_reached),
+            )
+        )
 
 
 def _rms(values: np.ndarray) -> float:
@@ -157,8 +203,14 @@ def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def summarize(scenario: Scenario, seed: int, table: np.ndarray, true_reached: int,
-              wall_time_s: float, paths: int) -> dict[str, Any]:
+def summarize(
+    scenario: Scenario,
+    seed: int,
+    table: np.ndarray,
+    true_reached: int,
+    wall_time_s: float,
+    paths: int,
+) -> dict[str, Any]:
     """The figures of ``summary.json`` from a recorded table."""
     col = {name: table[:, i] for i, name in enumerate(COLUMNS)}
     sim_time = float(col["t_s"][-1]) if len(table) else 0.0
@@ -197,7 +249,7 @@ def run_scenario(
     perception: str = "oracle",
     progress: Callable[[float, float], None] | None = None,
 ) -> RunResult:
-    """Run the closed loop; ``progress(sim_time_s, duration_s)`` is called every simulated second."""
+    """Run the closed loop; ``progress(sim_time_s, duration_s)`` is called every sim second."""
     seed = scenario.seed if seed is None else seed
     graph = build_graph(scenario, perception)
     executor = Executor(graph.nodes, seed)

@@ -14,10 +14,11 @@ from __future__ import annotations
 import difflib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import ErrorDetails
 
 from seahelm.errors import ScenarioError, UnknownNameError
 
@@ -219,7 +220,7 @@ def bundled_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(_scenario_dir().glob("*.yaml"))}
 
 
-def _describe(error: dict[str, Any]) -> str:
+def _describe(error: ErrorDetails) -> str:
     loc = ".".join(str(part) for part in error["loc"]) or "(top level)"
     kind = error["type"]
     if kind == "missing":
@@ -261,11 +262,15 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ScenarioError(f"{path}: (file): expected a readable file, got {exc.strerror}") from None
+        raise ScenarioError(
+            f"{path}: (file): expected a readable file, got {exc.strerror}"
+        ) from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ScenarioError(f"{path}: (file): expected valid YAML, got a syntax error{where}") from None
+        raise ScenarioError(
+            f"{path}: (file): expected valid YAML, got a syntax error{where}"
+        ) from None
     return parse_scenario(data, str(path))

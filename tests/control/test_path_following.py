@@ -10,8 +10,15 @@ from seahelm.planning.path import PathEvaluator
 from seahelm.planning.waypoint_path import waypoint_path
 
 
-def _simulate(x: float, y: float, yaw: float, path: PathEvaluator, params: PathFollowingParams,
-              seconds: float, dt: float = 0.01) -> list[float]:
+def _simulate(
+    x: float,
+    y: float,
+    yaw: float,
+    path: PathEvaluator,
+    params: PathFollowingParams,
+    seconds: float,
+    dt: float = 0.01,
+) -> list[float]:
     """Ideal unicycle (eq. 7) under the control law (eq. 12): the error norm over time."""
     gamma, errors = 0.0, []
     for _ in range(int(seconds / dt)):
@@ -34,7 +41,7 @@ def test_error_decays_exponentially_with_rate_kp(eps2: float) -> None:
     # (up to the 0.5% error of Euler integration at dt = 0.01 s)
     t = 10.0
     assert errors[int(t / 0.01)] == pytest.approx(e0 * math.exp(-0.3 * t), rel=0.02)
-    assert max(errors[int(60 / 0.01):]) < 1e-3
+    assert max(errors[int(60 / 0.01) :]) < 1e-3
 
 
 def test_gamma_slows_when_behind_and_target_stops_at_end() -> None:

@@ -17,7 +17,9 @@ def test_path_passes_near_waypoints_at_cruise_speed() -> None:
     assert speed.min() > 0.9 * 1.5 and speed.max() < 1.1 * 1.5
     pts = path.spline(g)
     for w in wps:
-        assert np.linalg.norm(pts - np.array(w), axis=1).min() <= 2.0 * 1.01  # the arc, up to interpolation error
+        assert (
+            np.linalg.norm(pts - np.array(w), axis=1).min() <= 2.0 * 1.01
+        )  # the arc, up to interpolation error
     assert pts[0] == pytest.approx([0.0, 0.0])
     assert pts[-1] == pytest.approx(wps[-1])
 

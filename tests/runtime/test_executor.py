@@ -55,12 +55,14 @@ def test_rates_order_and_delivery() -> None:
 
 
 def test_unconnected_input_is_a_build_error() -> None:
-    with pytest.raises(GraphError, match="sink: input /ping .* has no publisher"):
+    with pytest.raises(GraphError, match=r"sink: input /ping .* has no publisher"):
         Executor([Sink()], seed=0)
 
 
 def test_type_mismatch_names_both_ends() -> None:
-    with pytest.raises(GraphError, match="source publishes /ping as Pong but sink reads it as Ping"):
+    with pytest.raises(
+        GraphError, match="source publishes /ping as Pong but sink reads it as Ping"
+    ):
         Executor([Source(kind=Pong), Sink()], seed=0)
 
 

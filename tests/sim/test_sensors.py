@@ -17,13 +17,16 @@ def test_geodetic_round_trip_and_direction() -> None:
     assert lat > ORIGIN.latitude_deg and lon > ORIGIN.longitude_deg
     e, n = ORIGIN.to_enu(lat, lon)
     assert (e, n) == pytest.approx((100.0, 200.0), abs=1e-6)
+    far = ORIGIN.to_enu(*ORIGIN.to_geodetic(30_000.0, -20_000.0))
+    assert far == pytest.approx((30_000.0, -20_000.0), abs=1e-5)
     # one degree of latitude is about 111 km
     lat1, _ = ORIGIN.to_geodetic(0.0, 1000.0)
     assert (lat1 - ORIGIN.latitude_deg) * 111_000 == pytest.approx(1000.0, rel=0.01)
 
 
-@pytest.mark.parametrize(("heading", "yaw"), [(0.0, math.pi / 2), (90.0, 0.0), (180.0, -math.pi / 2),
-                                              (270.0, -math.pi)])
+@pytest.mark.parametrize(
+    ("heading", "yaw"), [(0.0, math.pi / 2), (90.0, 0.0), (180.0, -math.pi / 2), (270.0, -math.pi)]
+)
 def test_heading_convention(heading: float, yaw: float) -> None:
     assert math.isclose(math.cos(yaw_from_heading_deg(heading)), math.cos(yaw), abs_tol=1e-12)
     assert math.isclose(math.sin(yaw_from_heading_deg(heading)), math.sin(yaw), abs_tol=1e-12)

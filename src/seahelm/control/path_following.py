@@ -46,8 +46,10 @@ def control_point(
 ) -> tuple[float, float]:
     """x_eps = x_B + R_B(psi) eps (report eq. 8)."""
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    return (x_world_m + c * params.eps1_m - s * params.eps2_m,
-            y_world_m + s * params.eps1_m + c * params.eps2_m)
+    return (
+        x_world_m + c * params.eps1_m - s * params.eps2_m,
+        y_world_m + s * params.eps1_m + c * params.eps2_m,
+    )
 
 
 def follow_path(

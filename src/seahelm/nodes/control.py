@@ -66,8 +66,9 @@ class SafetyNode(Node[_SafetyState]):
         return _SafetyState()
 
     def ellipses_for(self, obstacles: ObstacleArray) -> tuple[SafetyEllipse, ...]:
-        return tuple(ellipse_for_obstacle(o, self.axis_ratio, self.inflation_m)
-                     for o in obstacles.obstacles)
+        return tuple(
+            ellipse_for_obstacle(o, self.axis_ratio, self.inflation_m) for o in obstacles.obstacles
+        )
 
     def step(self, t_s: float, state: _SafetyState, inputs: Inputs) -> Step[_SafetyState]:
         est: Odometry | None = inputs.last(STATE)
@@ -80,11 +81,13 @@ class SafetyNode(Node[_SafetyState]):
             state.ellipses = self.ellipses_for(obstacles)
         x_eps = np.array(control_point(est.x_world_m, est.y_world_m, est.yaw_rad, self.follower))
         vn, wn = nominal.twist.linear.x, nominal.twist.angular.z
-        result = filter_command(vn, wn, x_eps, est.yaw_rad, self.eps_body_m, state.ellipses,
-                                self.params)
-        cmd = TwistStamped(Header(t_s, "base_link"),
-                           Twist(Vector3(result.surge_mps, 0.0, 0.0),
-                                 Vector3(0.0, 0.0, result.yaw_rate_rps)))
+        result = filter_command(
+            vn, wn, x_eps, est.yaw_rad, self.eps_body_m, state.ellipses, self.params
+        )
+        cmd = TwistStamped(
+            Header(t_s, "base_link"),
+            Twist(Vector3(result.surge_mps, 0.0, 0.0), Vector3(0.0, 0.0, result.yaw_rate_rps)),
+        )
         status = SafetyStatus(t_s, result.active, result.barrier_values, result.status, vn, wn)
         return Step(state, {CMD_SAFE: cmd, SAFETY: status})
 
@@ -107,6 +110,12 @@ class InnerLoopNode(Node[Any]):
         est: Odometry | None = inputs.last(STATE)
         if cmd is None or est is None:
             return Step(state, {FORCE: GeneralizedForce()})
-        out = self.controller.step(state, cmd.twist.linear.x, cmd.twist.angular.z,
-                                   est.surge_mps, est.yaw_rate_rps, 1.0 / self.rate_hz)
+        out = self.controller.step(
+            state,
+            cmd.twist.linear.x,
+            cmd.twist.angular.z,
+            est.surge_mps,
+            est.yaw_rate_rps,
+            1.0 / self.rate_hz,
+        )
         return Step(out.state, {FORCE: GeneralizedForce(x=out.surge_force_n, n=out.yaw_moment_nm)})

@@ -23,7 +23,9 @@ __all__ = ["FusionNode"]
 
 
 class FusionNode(Node[ekf.FusionState]):
-    def __init__(self, origin: GeodeticOrigin, params: ekf.FusionParams, rate_hz: float = 10.0) -> None:
+    def __init__(
+        self, origin: GeodeticOrigin, params: ekf.FusionParams, rate_hz: float = 10.0
+    ) -> None:
         self.name = "sensor_fusion"
         self.rate_hz = rate_hz
         self.inputs = {POSE: PoseStamped, TWIST: TwistStamped}
@@ -45,8 +47,9 @@ class FusionNode(Node[ekf.FusionState]):
                 if math.isfinite(lat) and math.isfinite(lon):
                     x, y = self.origin.to_enu(lat, lon)
                     state = ekf.update_position(state, x, y, p)
-                state = ekf.update_heading(state, yaw_from_heading_deg(heading)
-                                           if math.isfinite(heading) else math.nan, p)
+                state = ekf.update_heading(
+                    state, yaw_from_heading_deg(heading) if math.isfinite(heading) else math.nan, p
+                )
             else:
                 lin, ang = msg.twist.linear, msg.twist.angular
                 state = ekf.update_body_velocity(state, lin.x, lin.y, ang.z, p)

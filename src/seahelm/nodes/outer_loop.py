@@ -13,7 +13,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from seahelm.control.path_following import FollowerCommand, PathFollowingParams, follow_path
-from seahelm.messages import BSplinePath, Header, MissionStatus, Odometry, Twist, TwistStamped, Vector3
+from seahelm.messages import (
+    BSplinePath,
+    Header,
+    MissionStatus,
+    Odometry,
+    Twist,
+    TwistStamped,
+    Vector3,
+)
 from seahelm.nodes import CMD_NOMINAL, MISSION, PATH, STATE
 from seahelm.planning.path import PathEvaluator
 from seahelm.planning.waypoint_path import waypoint_path
@@ -32,7 +40,9 @@ class _OuterState:
 
 
 def _twist(t_s: float, surge: float, yaw_rate: float) -> TwistStamped:
-    return TwistStamped(Header(t_s, "base_link"), Twist(Vector3(surge, 0.0, 0.0), Vector3(0.0, 0.0, yaw_rate)))
+    return TwistStamped(
+        Header(t_s, "base_link"), Twist(Vector3(surge, 0.0, 0.0), Vector3(0.0, 0.0, yaw_rate))
+    )
 
 
 class OuterLoopNode(Node[_OuterState]):
@@ -69,9 +79,13 @@ class OuterLoopNode(Node[_OuterState]):
             state.finished = state.waypoint_index == len(self.waypoints)
         if state.path is None and not state.finished:
             state.path_id += 1
-            msg = waypoint_path((est.x_world_m, est.y_world_m),
-                                list(self.waypoints[state.waypoint_index:]),
-                                self.cruise_speed_mps, state.path_id, t_s)
+            msg = waypoint_path(
+                (est.x_world_m, est.y_world_m),
+                list(self.waypoints[state.waypoint_index :]),
+                self.cruise_speed_mps,
+                state.path_id,
+                t_s,
+            )
             state.path = PathEvaluator.from_message(msg)
             state.gamma = 0.0  # a new path resets gamma
             out[PATH] = msg
@@ -79,11 +93,11 @@ class OuterLoopNode(Node[_OuterState]):
         if state.finished or state.path is None:
             cmd = FollowerCommand(0.0, 0.0, 0.0, (0.0, 0.0))
         else:
-            cmd = follow_path(est.x_world_m, est.y_world_m, est.yaw_rad, state.gamma,
-                              state.path, self.params)
+            cmd = follow_path(
+                est.x_world_m, est.y_world_m, est.yaw_rad, state.gamma, state.path, self.params
+            )
             state.gamma += cmd.gamma_rate / self.rate_hz
             error = cmd.error_norm_m
         out[CMD_NOMINAL] = _twist(t_s, cmd.surge_mps, cmd.yaw_rate_rps)
-        out[MISSION] = MissionStatus(t_s, state.waypoint_index,
-                                     state.finished, error, state.gamma)
+        out[MISSION] = MissionStatus(t_s, state.waypoint_index, state.finished, error, state.gamma)
         return Step(state, out)

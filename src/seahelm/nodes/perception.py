@@ -28,13 +28,16 @@ class OraclePerceptionNode(Node[np.random.Generator]):
     def initial_state(self, rng: np.random.Generator) -> np.random.Generator:
         return rng
 
-    def step(self, t_s: float, state: np.random.Generator, inputs: Inputs) -> Step[np.random.Generator]:
+    def step(
+        self, t_s: float, state: np.random.Generator, inputs: Inputs
+    ) -> Step[np.random.Generator]:
         own: Odometry | None = inputs.last(GROUND_TRUTH)
         truth: ObstacleArray | None = inputs.last(TRUE_OBSTACLES)
         if own is None or truth is None:
             return Step(state)
-        seen = visible_obstacles(own.x_world_m, own.y_world_m, own.yaw_rad, truth.obstacles,
-                                 self.params, state)
+        seen = visible_obstacles(
+            own.x_world_m, own.y_world_m, own.yaw_rad, truth.obstacles, self.params, state
+        )
         return Step(state, {DETECTIONS: ObstacleArray(t_s, seen)})
 
 
@@ -60,7 +63,11 @@ class MapNode(Node[_MapState]):
     def step(self, t_s: float, state: _MapState, inputs: Inputs) -> Step[_MapState]:
         own: Odometry | None = inputs.last(STATE)
         for msg in inputs.new[DETECTIONS]:
-            state.entries = update_map(state.entries, msg.obstacles, msg.stamp_s, self.forget_after_s)
+            state.entries = update_map(
+                state.entries, msg.obstacles, msg.stamp_s, self.forget_after_s
+            )
         state.entries = update_map(state.entries, (), t_s, self.forget_after_s)
         x, y = (own.x_world_m, own.y_world_m) if own is not None else (0.0, 0.0)
-        return Step(state, {OBSTACLES: ObstacleArray(t_s, predict_obstacles(state.entries, t_s, x, y))})
+        return Step(
+            state, {OBSTACLES: ObstacleArray(t_s, predict_obstacles(state.entries, t_s, x, y))}
+        )

@@ -14,7 +14,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from seahelm.messages import GeneralizedForce, Obstacle, ObstacleArray, Odometry, PoseStamped, TwistStamped
+from seahelm.messages import (
+    GeneralizedForce,
+    Obstacle,
+    ObstacleArray,
+    Odometry,
+    PoseStamped,
+    TwistStamped,
+)
 from seahelm.nodes import FORCE, GROUND_TRUTH, POSE, TRUE_OBSTACLES, TWIST
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.sim.environment import EnvironmentParams, GustState, step_gusts
@@ -25,8 +32,9 @@ __all__ = ["SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]
 
 
 def _odometry(t_s: float, s: VesselState, ax: float = 0.0, ay: float = 0.0) -> Odometry:
-    return Odometry(t_s, s.x_world_m, s.y_world_m, s.yaw_rad, s.surge_mps, s.sway_mps,
-                    s.yaw_rate_rps, ax, ay)
+    return Odometry(
+        t_s, s.x_world_m, s.y_world_m, s.yaw_rad, s.surge_mps, s.sway_mps, s.yaw_rate_rps, ax, ay
+    )
 
 
 @dataclass(slots=True)
@@ -39,8 +47,13 @@ class _VesselSimState:
 class VesselSimNode(Node[_VesselSimState]):
     """Rigid-body physics of the own vessel (see seahelm.sim.vessel)."""
 
-    def __init__(self, params: VesselParams, env: EnvironmentParams, start: VesselState,
-                 rate_hz: float = 20.0) -> None:
+    def __init__(
+        self,
+        params: VesselParams,
+        env: EnvironmentParams,
+        start: VesselState,
+        rate_hz: float = 20.0,
+    ) -> None:
         self.name = "vessel_sim"
         self.rate_hz = rate_hz
         self.inputs = {FORCE: GeneralizedForce}
@@ -64,12 +77,26 @@ class VesselSimNode(Node[_VesselSimState]):
         c, sn = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
         g = state.gust
         gx, gy = c * g.east_n + sn * g.north_n, -sn * g.east_n + c * g.north_n
-        new = step_vessel(s, fx + gx, fy + gy, fn, dt, self.params,
-                          self.env.current_east_mps, self.env.current_north_mps)
-        ax = (math.cos(new.yaw_rad) * new.surge_mps - math.sin(new.yaw_rad) * new.sway_mps
-              - (c * s.surge_mps - sn * s.sway_mps)) / dt
-        ay = (math.sin(new.yaw_rad) * new.surge_mps + math.cos(new.yaw_rad) * new.sway_mps
-              - (sn * s.surge_mps + c * s.sway_mps)) / dt
+        new = step_vessel(
+            s,
+            fx + gx,
+            fy + gy,
+            fn,
+            dt,
+            self.params,
+            self.env.current_east_mps,
+            self.env.current_north_mps,
+        )
+        ax = (
+            math.cos(new.yaw_rad) * new.surge_mps
+            - math.sin(new.yaw_rad) * new.sway_mps
+            - (c * s.surge_mps - sn * s.sway_mps)
+        ) / dt
+        ay = (
+            math.sin(new.yaw_rad) * new.surge_mps
+            + math.cos(new.yaw_rad) * new.sway_mps
+            - (sn * s.surge_mps + c * s.sway_mps)
+        ) / dt
         state.vessel = new
         state.gust = step_gusts(g, dt, self.env, state.rng)
         return Step(state, {GROUND_TRUTH: _odometry(t_s, new, ax, ay)})
@@ -120,21 +147,32 @@ class SensorsNode(Node[_SensorsState]):
         truth_msg: Odometry | None = inputs.last(GROUND_TRUTH)
         if truth_msg is None:
             return Step(state)
-        truth = VesselState(truth_msg.x_world_m, truth_msg.y_world_m, truth_msg.yaw_rad,
-                            truth_msg.surge_mps, truth_msg.sway_mps, truth_msg.yaw_rate_rps)
+        truth = VesselState(
+            truth_msg.x_world_m,
+            truth_msg.y_world_m,
+            truth_msg.yaw_rad,
+            truth_msg.surge_mps,
+            truth_msg.sway_mps,
+            truth_msg.yaw_rate_rps,
+        )
         rng = state.rng
-        state.bias = walk_bias(state.bias, 1.0 / self.rate_hz, p.gnss_bias_walk_m_per_sqrt_s, rng)
         out: dict[str, object] = {}
         eps = 1e-9
         if t_s + eps >= state.next_pose_s:
             state.next_pose_s += 1.0 / p.pose_rate_hz
-            pose = measure_pose(t_s, truth, state.bias, p.origin, p.gnss_noise_std_m,
-                                p.heading_noise_std_deg, rng)
+            state.bias = walk_bias(
+                state.bias, 1.0 / p.pose_rate_hz, p.gnss_bias_walk_m_per_sqrt_s, rng
+            )
+            pose = measure_pose(
+                t_s, truth, state.bias, p.origin, p.gnss_noise_std_m, p.heading_noise_std_deg, rng
+            )
             if not self._dropped(POSE, t_s, rng):
                 out[POSE] = pose
         if t_s + eps >= state.next_twist_s:
             state.next_twist_s += 1.0 / p.twist_rate_hz
-            twist = measure_twist(t_s, truth, p.velocity_noise_std_mps, p.yaw_rate_noise_std_rps, rng)
+            twist = measure_twist(
+                t_s, truth, p.velocity_noise_std_mps, p.yaw_rate_noise_std_rps, rng
+            )
             if not self._dropped(TWIST, t_s, rng):
                 out[TWIST] = twist
         return Step(state, out)
@@ -158,8 +196,11 @@ class TrafficNode(Node[None]):
             # the same tuple every time: subscribers may cache what they derive from it
             return Step(None, {TRUE_OBSTACLES: ObstacleArray(t_s, self.obstacles)})
         moved = tuple(
-            replace(o, x_world_m=o.x_world_m + o.vx_world_mps * t_s,
-                    y_world_m=o.y_world_m + o.vy_world_mps * t_s)
+            replace(
+                o,
+                x_world_m=o.x_world_m + o.vx_world_mps * t_s,
+                y_world_m=o.y_world_m + o.vy_world_mps * t_s,
+            )
             for o in self.obstacles
         )
         return Step(None, {TRUE_OBSTACLES: ObstacleArray(t_s, moved)})

@@ -24,7 +24,9 @@ class MapEntry:
 
 
 def update_map(
-    entries: Mapping[int, MapEntry], detections: Sequence[Obstacle], t_s: float,
+    entries: Mapping[int, MapEntry],
+    detections: Sequence[Obstacle],
+    t_s: float,
     forget_after_s: float,
 ) -> dict[int, MapEntry]:
     """Insert the new detections and drop the obstacles not seen for ``forget_after_s``."""
@@ -39,10 +41,16 @@ def predict_obstacles(
 ) -> tuple[Obstacle, ...]:
     """Every obstacle moved to ``t_s`` with its velocity, closest to (x, y) first."""
     moved = [
-        replace(e.obstacle,
-                x_world_m=e.obstacle.x_world_m + e.obstacle.vx_world_mps * (t_s - e.seen_s),
-                y_world_m=e.obstacle.y_world_m + e.obstacle.vy_world_mps * (t_s - e.seen_s))
+        replace(
+            e.obstacle,
+            x_world_m=e.obstacle.x_world_m + e.obstacle.vx_world_mps * (t_s - e.seen_s),
+            y_world_m=e.obstacle.y_world_m + e.obstacle.vy_world_mps * (t_s - e.seen_s),
+        )
         for e in entries.values()
     ]
-    return tuple(sorted(moved, key=lambda o: (math.hypot(o.x_world_m - x_world_m,
-                                                          o.y_world_m - y_world_m), o.id)))
+    return tuple(
+        sorted(
+            moved,
+            key=lambda o: (math.hypot(o.x_world_m - x_world_m, o.y_world_m - y_world_m), o.id),
+        )
+    )

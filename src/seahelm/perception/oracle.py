@@ -45,7 +45,8 @@ def visible_obstacles(
         if np.any((dist <= params.range_m) & (bearing <= params.fov_rad / 2.0)):
             if params.noise_std_m > 0.0:
                 dx, dy = rng.normal(0.0, params.noise_std_m, 2)
-                ob = replace(ob, x_world_m=ob.x_world_m + float(dx),
-                             y_world_m=ob.y_world_m + float(dy))
+                ob = replace(
+                    ob, x_world_m=ob.x_world_m + float(dx), y_world_m=ob.y_world_m + float(dy)
+                )
             seen.append(ob)
     return tuple(seen)

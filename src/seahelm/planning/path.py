@@ -26,8 +26,9 @@ class PathEvaluator:
         knots = np.asarray(path.knots, dtype=float)
         coefficients = np.asarray(path.control_points_world_m, dtype=float)
         spline = BSpline(knots, coefficients, path.degree, extrapolate=False)
-        return cls(spline, spline.derivative(), float(knots[path.degree]),
-                   float(knots[-path.degree - 1]))
+        return cls(
+            spline, spline.derivative(), float(knots[path.degree]), float(knots[-path.degree - 1])
+        )
 
     def position(self, gamma: float) -> np.ndarray:
         g = min(max(gamma, self.gamma_start), self.gamma_end)

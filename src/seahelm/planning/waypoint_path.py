@@ -36,8 +36,10 @@ def _rounded_polyline(
         half = (math.pi - turn) / 2.0  # half the interior angle
         # offset of the arc's midpoint from b is r (1/sin(half) - 1)
         r = min(corner_radius_m, max_corner_offset_m / (1.0 / math.sin(half) - 1.0))
-        tangent_len = min(r / math.tan(half), 0.45 * min(
-            float(np.linalg.norm(b - a)), float(np.linalg.norm(c - b))))
+        tangent_len = min(
+            r / math.tan(half),
+            0.45 * min(float(np.linalg.norm(b - a)), float(np.linalg.norm(c - b))),
+        )
         r = tangent_len * math.tan(half)
         p1, p2 = b - u1 * tangent_len, b + u2 * tangent_len
         out.extend(_segment(start, p1, spacing_m)[1:])

@@ -43,7 +43,7 @@ class Executor:
         self.tick_s = tick_s if tick_s is not None else common_tick([n.rate_hz for n in nodes])
         publisher: dict[str, Node[Any]] = {}
         for node in self.nodes:
-            for topic, kind in node.outputs.items():
+            for topic in node.outputs:
                 if topic in publisher:
                     raise GraphError(
                         f"topic {topic}: published by both {publisher[topic].name} and {node.name}"
@@ -55,7 +55,9 @@ class Executor:
                 if src is None:
                     if topic in node.optional_inputs:
                         continue
-                    raise GraphError(f"{node.name}: input {topic} ({kind.__name__}) has no publisher")
+                    raise GraphError(
+                        f"{node.name}: input {topic} ({kind.__name__}) has no publisher"
+                    )
                 if src.outputs[topic] is not kind:
                     raise GraphError(
                         f"{src.name} publishes {topic} as {src.outputs[topic].__name__} but "
@@ -66,9 +68,16 @@ class Executor:
             ticks = 1.0 / (node.rate_hz * self.tick_s)
             if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
                 raise GraphError(
-                    f"{node.name}: rate {node.rate_hz} Hz is not a whole number of {self.tick_s} s ticks"
+                    f"{node.name}: rate {node.rate_hz} Hz is not a whole number of "
+                    f"{self.tick_s} s ticks"
                 )
             self.periods.append(round(ticks))
+        hyper = math.lcm(*self.periods)
+        # the nodes due at each tick of the hyperperiod, in order: idle ticks cost nothing
+        self._schedule = [
+            tuple(i for i, period in enumerate(self.periods) if k % period == 0)
+            for k in range(hyper)
+        ]
         self.subscribers: dict[str, list[int]] = {}
         for i, node in enumerate(self.nodes):
             for topic in node.inputs:
@@ -102,9 +111,8 @@ class Executor:
     def spin_once(self) -> None:
         """Run one tick: step every node that is due, deliver what it publishes."""
         t = self.tick * self.tick_s
-        for i, node in enumerate(self.nodes):
-            if self.tick % self.periods[i]:
-                continue
+        for i in self._schedule[self.tick % len(self._schedule)]:
+            node = self.nodes[i]
             pending = self._pending[i]
             new = {topic: tuple(msgs) for topic, msgs in pending.items()}
             for msgs in pending.values():

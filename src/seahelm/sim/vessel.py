@@ -89,8 +89,14 @@ def _derivative(
     if p.model == "surge-yaw":
         du = (-p.surge_drag_nspm * (u - uc) + surge_force) / m
         # no sway through the water: the body moves sideways only with the current
-        return VesselState(c * u - sn * vc, sn * u + c * vc, r, du, 0.0,
-                           (-p.yaw_drag_nmsprad * r + yaw_moment) / p.yaw_inertia_kgm2)
+        return VesselState(
+            c * u - sn * vc,
+            sn * u + c * vc,
+            r,
+            du,
+            0.0,
+            (-p.yaw_drag_nmsprad * r + yaw_moment) / p.yaw_inertia_kgm2,
+        )
     du = v * r + (-p.surge_drag_nspm * (u - uc) + surge_force) / m
     dv = -u * r + (-p.sway_drag_nspm * (v - vc) + sway_force) / m
     dr = (-p.yaw_drag_nmsprad * r + yaw_moment) / p.yaw_inertia_kgm2
