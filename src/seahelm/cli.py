@@ -85,6 +85,9 @@ def run(
         f"{s['wall_time_s']:.1f} s ({s['real_time_factor']}x real time)"
     )
     console.print(f"results in {out}/ (summary.json, timeseries.csv, trajectory.png, control.png)")
+    if s["fault"] is not None:
+        console.print(f"seahelm: run ended by a fault: {s['fault']}")
+        raise typer.Exit(1)
 
 
 @app.command()

@@ -3,7 +3,9 @@
 :func:`run_scenario` builds the graph (seahelm.graph), hosts it on the deterministic executor
 and records one row per control step (10 Hz by default) of true state, estimate, commands,
 forces, barrier values, clearance and path error. The run ends at ``duration_s`` or 10 s after
-the last waypoint is reached. Every figure of the summary is a function of the scenario and the
+the last waypoint is reached. An exception inside a node (a bug: every expected fault has its
+own fallback) ends the run early with ``fault`` set in the summary; what was recorded until
+then is kept and written. Every figure of the summary is a function of the scenario and the
 seed, except ``wall_time_s`` and ``real_time_factor``.
 """
 
@@ -96,6 +98,7 @@ class _Recorder:
     true_reached: int = 0
     min_clearance: float = math.inf
     finished_at: float | None = None
+    statuses: dict[str, int] = field(default_factory=dict)
     _ellipse_key: object = None
     _ellipses: tuple[SafetyEllipse, ...] = ()
 
@@ -161,6 +164,7 @@ class _Recorder:
             control_point(truth.x_world_m, truth.y_world_m, truth.yaw_rad, self.graph.follower)
         )
         h_true = min((barrier(x_eps, e) for e in self.true_ellipses(obstacles)), default=math.inf)
+        self.statuses[status.solver_status] = self.statuses.get(status.solver_status, 0) + 1
         h_est = min(status.barrier_values, default=math.inf)
         clearance = self.clearance(truth, obstacles.obstacles)
         self.min_clearance = min(self.min_clearance, clearance)
@@ -269,10 +273,16 @@ def run_scenario(
         return rec.finished_at is not None and executor.time_s >= rec.finished_at + SETTLE_S
 
     start = time.perf_counter()
-    executor.run(duration, stop)
+    fault = None
+    try:
+        executor.run(duration, stop)
+    except Exception as exc:  # a bug in a node: keep everything recorded up to here
+        fault = f"{type(exc).__name__} at t={executor.time_s:.2f} s: {exc}"
     wall = time.perf_counter() - start
     table = np.array(rec.rows, dtype=float).reshape(-1, len(COLUMNS))
     summary = summarize(scenario, seed, table, rec.true_reached, wall, len(rec.paths))
+    summary["safety_filter_status"] = dict(sorted(rec.statuses.items()))
+    summary["fault"] = fault
     obstacles_msg: ObstacleArray | None = rec.latest.get(TRUE_OBSTACLES)
     obstacles = obstacles_msg.obstacles if obstacles_msg is not None else ()
     ellipses = rec.true_ellipses(obstacles_msg) if obstacles_msg is not None else ()

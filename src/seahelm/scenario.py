@@ -166,12 +166,19 @@ class PathFollowing(_Model):
 
 
 class Safety(_Model):
-    """Report eq. 13-15: ellipse axis ratio, class-K gain, margins and input bounds."""
+    """Report eq. 13-15: ellipse axis ratio, class-K gain, margins and input bounds.
+
+    ``margin_m`` is added to the own hull's radius about the control point when the ellipses
+    are inflated. ``disturbance_bound_mps`` makes each constraint robust to an unmodelled drift
+    of x_eps of that speed (current, sway, estimation error, inner-loop lag): with the default
+    0.2 m/s the barrier stays positive on the true state in the bundled scenarios, where 0 lets
+    it dip to about -0.1.
+    """
 
     axis_ratio: Annotated[float, Field(gt=0.0, le=1.0)] = 0.6
     alpha_per_s: PositiveFloat = 0.3
     margin_m: NonNegativeFloat = 1.0
-    disturbance_bound_mps: NonNegativeFloat = 0.0
+    disturbance_bound_mps: NonNegativeFloat = 0.2
     surge_min_mps: float = -0.3
     surge_max_mps: PositiveFloat = 2.0
     yaw_rate_max_rps: PositiveFloat = 0.6

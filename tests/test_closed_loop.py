@@ -1,0 +1,144 @@
+"""The closed loop on the bundled scenarios: the acceptance figures of the control half."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from seahelm.runner import COLUMNS, RunResult, run_scenario
+from seahelm.scenario import Scenario, bundled_scenarios, load_scenario, parse_scenario
+
+SEEDS = range(10)
+
+
+@cache
+def _run(name: str, seed: int) -> RunResult:
+    return run_scenario(load_scenario(name), seed)
+
+
+def _variant(name: str, **sections: dict[str, Any]) -> Scenario:
+    data = yaml.safe_load(bundled_scenarios()[name].read_text())
+    for key, value in sections.items():
+        node = data
+        *parents, leaf = key.split("__")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return parse_scenario(data, name)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_open_water_reaches_every_goal(seed: int) -> None:
+    s = _run("open-water", seed).summary
+    assert s["all_goals_reached"], s
+    assert s["fault"] is None
+    assert s["path_error_rms_m"] < 1.0
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name", ["paper-single-obstacle", "paper-multi-obstacle"])
+def test_safety_filter_alone_keeps_hull_clear(name: str, seed: int) -> None:
+    """The path runs through the boats; only the CBF-QP keeps the vessel off them."""
+    result = _run(name, seed)
+    s = result.summary
+    assert s["fault"] is None
+    assert not s["collision"]
+    assert s["min_clearance_m"] > 0.0
+    assert s["safety_filter_active_fraction"] > 0.0  # it really had to act
+    h_est = result.table[:, COLUMNS.index("barrier_min_est")]
+    h_true = result.table[:, COLUMNS.index("barrier_min_true")]
+    assert h_est.min() >= 0.0, f"barrier on the estimate went to {h_est.min():.4f}"
+    assert h_true.min() >= 0.0, f"barrier on the true state went to {h_true.min():.4f}"
+    assert s["all_goals_reached"]
+
+
+def test_single_obstacle_timeline_resembles_the_report() -> None:
+    table = _run("paper-single-obstacle", 0).table
+    t = table[:, COLUMNS.index("t_s")]
+    active = table[:, COLUMNS.index("safety_active")] > 0
+    reached = table[:, COLUMNS.index("waypoints_reached")]
+    assert 400.0 < t[active][0] < 650.0  # the obstacle is met after roughly 500 s
+    assert 1300.0 < t[reached >= 1][0] < 1700.0  # waypoint 1 at roughly 1500 s
+
+
+def test_same_seed_same_summary_and_other_seed_differs() -> None:
+    sc = load_scenario("paper-multi-obstacle")
+    a = run_scenario(sc, 4).summary
+    b = run_scenario(sc, 4).summary
+    c = _run("paper-multi-obstacle", 5).summary
+    for s in (a, b):
+        s.pop("wall_time_s")
+        s.pop("real_time_factor")
+    assert a == b
+    assert a["fusion_position_rms_m"] != c["fusion_position_rms_m"]
+
+
+def test_fusion_beats_raw_gnss_and_survives_dropout() -> None:
+    sc = _variant(
+        "open-water",
+        sensors__dropouts=[{"topic": "/nav/pose", "start_s": 100.0, "end_s": 140.0}],
+        sensors__drop_probability=0.05,
+    )
+    result = run_scenario(sc, 0)
+    s = result.summary
+    assert s["all_goals_reached"] and s["fault"] is None
+    assert s["fusion_position_rms_m"] < sc.sensors.gnss.noise_std_m
+    t = result.table[:, COLUMNS.index("t_s")]
+    err = (
+        result.table[:, [COLUMNS.index("x_est_m"), COLUMNS.index("y_est_m")]]
+        - result.table[:, [COLUMNS.index("x_true_m"), COLUMNS.index("y_true_m")]]
+    )
+    in_dropout = (t > 100.0) & (t < 140.0)
+    assert float(abs(err[in_dropout]).max()) < 3.0  # dead reckoning on /nav/twist
+
+
+@pytest.mark.parametrize("kind", ["pi", "mrac"])
+@pytest.mark.parametrize("model", ["surge-yaw", "rigid-body-3dof"])
+def test_inner_loop_and_model_are_selectable(kind: str, model: str) -> None:
+    sc = _variant("open-water", control__inner_loop__kind=kind, vessel__model=model)
+    s = run_scenario(sc, 1).summary
+    assert s["all_goals_reached"], (kind, model, s)
+    assert s["surge_error_rms_mps"] < 0.2
+
+
+def test_goal_reached_means_stop() -> None:
+    table = _run("open-water", 0).table
+    t = table[:, COLUMNS.index("t_s")]
+    done = table[:, COLUMNS.index("waypoints_reached")] == 4
+    assert done.any()
+    tail = t >= t[done][0] + 8.0
+    assert (table[tail, COLUMNS.index("surge_cmd_mps")] == 0.0).all()
+    assert abs(table[tail, COLUMNS.index("surge_true_mps")]).max() < 0.3
+
+
+def test_cli_run_writes_results(tmp_path: Path) -> None:
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(
+        "name: short\nduration_s: 60\nmission:\n  waypoints:\n    - {east_m: 0, north_m: 40}\n"
+        "obstacles:\n  - {east_m: 5, north_m: 30, length_m: 6, width_m: 2}\n"
+    )
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "seahelm", "run", str(scenario), "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "short" and summary["seed"] == 0
+    for key in ("real_time_factor", "min_clearance_m", "fusion_position_rms_m", "goals_total"):
+        assert key in summary
+    header = (out / "timeseries.csv").read_text().splitlines()[0]
+    assert header.split(",") == list(COLUMNS)
+    for name in ("trajectory.png", "control.png"):
+        assert (out / name).stat().st_size > 10_000
+    assert math.isfinite(summary["min_clearance_m"])
