@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.patches import Ellipse, Polygon
 
 from seahelm.geometry import rectangle_corners
@@ -22,31 +23,30 @@ def _col(result: RunResult, name: str) -> np.ndarray:
     return result.table[:, COLUMNS.index(name)]
 
 
-def plot_trajectory(result: RunResult, path: Path) -> None:
-    fig, ax = plt.subplots(figsize=(9, 7))
+def _draw_scene(ax: Axes, result: RunResult, labels: bool) -> None:
     for i, msg in enumerate(result.paths):
-        pts = PathEvaluator.from_message(msg).sample()
+        pts = PathEvaluator.from_message(msg).sample(2000)
         ax.plot(
             pts[:, 0],
             pts[:, 1],
             "--",
             color="tab:gray",
             lw=1,
-            label="planned path" if i == 0 else None,
+            label="planned path" if labels and i == 0 else None,
         )
     ax.plot(
         _col(result, "x_est_m"),
         _col(result, "y_est_m"),
         color="tab:orange",
         lw=1,
-        label="estimated track",
+        label="estimated track" if labels else None,
     )
     ax.plot(
         _col(result, "x_true_m"),
         _col(result, "y_true_m"),
         color="tab:blue",
         lw=1.5,
-        label="true track",
+        label="true track" if labels else None,
     )
     for i, (ob, el) in enumerate(zip(result.obstacles, result.ellipses, strict=False)):
         corners = rectangle_corners(ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m, ob.width_m)
@@ -56,7 +56,7 @@ def plot_trajectory(result: RunResult, path: Path) -> None:
                 closed=True,
                 color="tab:red",
                 alpha=0.8,
-                label="obstacle" if i == 0 else None,
+                label="obstacle" if labels and i == 0 else None,
             )
         )
         ax.add_patch(
@@ -68,18 +68,36 @@ def plot_trajectory(result: RunResult, path: Path) -> None:
                 fill=False,
                 color="tab:red",
                 ls=":",
-                label="safety ellipse" if i == 0 else None,
+                label="safety ellipse" if labels and i == 0 else None,
             )
         )
     wps = np.array(result.waypoints_world_m)
-    ax.plot(wps[:, 0], wps[:, 1], "k*", ms=12, label="waypoints")
+    ax.plot(wps[:, 0], wps[:, 1], "k*", ms=12, label="waypoints" if labels else None)
+
+
+def plot_trajectory(result: RunResult, path: Path) -> None:
+    """The whole run, with an inset around the closest approach to an obstacle."""
+    fig, ax = plt.subplots(figsize=(9, 7))
+    _draw_scene(ax, result, labels=True)
     ax.plot(_col(result, "x_true_m")[:1], _col(result, "y_true_m")[:1], "go", label="start")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper left", fontsize=8)
     ax.set_title(f"{result.summary['scenario']} (seed {result.summary['seed']})")
+    clearance = _col(result, "clearance_m")
+    if result.obstacles and len(clearance) and np.isfinite(clearance).any():
+        k = int(np.nanargmin(clearance))
+        cx, cy = _col(result, "x_true_m")[k], _col(result, "y_true_m")[k]
+        inset = ax.inset_axes((0.58, 0.05, 0.4, 0.4))
+        _draw_scene(inset, result, labels=False)
+        half = 30.0
+        inset.set_xlim(cx - half, cx + half)
+        inset.set_ylim(cy - half, cy + half)
+        inset.set_aspect("equal")
+        inset.set_title(f"closest approach: {clearance[k]:.1f} m", fontsize=8)
+        inset.tick_params(labelsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
