@@ -16,7 +16,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from seahelm.errors import SeahelmError
+from seahelm.errors import SeahelmError, UnknownNameError
 from seahelm.scenario import bundled_scenarios, load_scenario
 
 app = typer.Typer(
@@ -43,7 +43,7 @@ def run(
     from seahelm.runner import COLUMNS, run_scenario
 
     if perception not in PERCEPTION_MODES:
-        raise SeahelmError(
+        raise UnknownNameError(
             f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
         )
     sc = load_scenario(scenario)

@@ -23,6 +23,7 @@ import numpy as np
 from seahelm.control.inner_loop import NominalModel, make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safety_filter import SafetyFilterParams, hull_radius_about
+from seahelm.errors import UnknownNameError
 from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import yaw_from_heading_deg
 from seahelm.messages import Obstacle
@@ -135,7 +136,9 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
     )
     p = scenario.perception
     if perception != "oracle":
-        raise ValueError(f"unknown perception {perception!r}: expected one of {PERCEPTION_MODES}")
+        raise UnknownNameError(
+            f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
+        )
     waypoints = tuple((w.east_m, w.north_m) for w in scenario.mission.waypoints)
     safety = SafetyNode(safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz)
     nodes: tuple[Node[Any], ...] = (

@@ -20,6 +20,7 @@ __all__ = [
     "BSplinePath",
     "GeneralizedForce",
     "Header",
+    "MissionGoal",
     "MissionStatus",
     "Obstacle",
     "ObstacleArray",
@@ -188,6 +189,14 @@ class SafetyStatus:
     solver_status: str
     nominal_surge_mps: float
     nominal_yaw_rate_rps: float
+
+
+@dataclass(frozen=True, slots=True)
+class MissionGoal:
+    """A new mission: waypoints in the world frame, visited in order (replaces the current one)."""
+
+    stamp_s: float
+    waypoints_world_m: tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True, slots=True)

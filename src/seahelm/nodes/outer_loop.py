@@ -1,7 +1,8 @@
 """Outer loop node (report IV-A/IV-B): the path through the mission and the nominal command.
 
-A path is (re)planned when the first state estimate arrives and whenever the goal changes; a new
-path resets gamma to 0. Waypoint i counts as reached when the estimated position comes within
+A path is planned when the first state estimate arrives and again whenever a new mission arrives
+on ``/seahelm/goal`` (optional: the scenario's waypoints are the first mission); a new path resets
+gamma to 0. Waypoint i counts as reached when the estimated position comes within
 ``goal_radius_m`` of it; after the last one the command is zero (goal reached means stop).
 """
 
@@ -16,13 +17,14 @@ from seahelm.control.path_following import FollowerCommand, PathFollowingParams,
 from seahelm.messages import (
     BSplinePath,
     Header,
+    MissionGoal,
     MissionStatus,
     Odometry,
     Twist,
     TwistStamped,
     Vector3,
 )
-from seahelm.nodes import CMD_NOMINAL, MISSION, PATH, STATE
+from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, PATH, STATE
 from seahelm.planning.path import PathEvaluator
 from seahelm.planning.waypoint_path import waypoint_path
 from seahelm.runtime.node import Inputs, Node, Step
@@ -32,6 +34,7 @@ __all__ = ["OuterLoopNode"]
 
 @dataclass(slots=True)
 class _OuterState:
+    waypoints: tuple[tuple[float, float], ...]
     path: PathEvaluator | None = None
     path_id: int = -1
     gamma: float = 0.0
@@ -56,7 +59,8 @@ class OuterLoopNode(Node[_OuterState]):
     ) -> None:
         self.name = "outer_loop"
         self.rate_hz = rate_hz
-        self.inputs = {STATE: Odometry}
+        self.inputs = {STATE: Odometry, GOAL: MissionGoal}
+        self.optional_inputs = frozenset({GOAL})
         self.outputs = {PATH: BSplinePath, CMD_NOMINAL: TwistStamped, MISSION: MissionStatus}
         self.waypoints = waypoints_world_m
         self.cruise_speed_mps = cruise_speed_mps
@@ -64,24 +68,28 @@ class OuterLoopNode(Node[_OuterState]):
         self.params = params
 
     def initial_state(self, rng: np.random.Generator) -> _OuterState:
-        return _OuterState()
+        return _OuterState(self.waypoints)
 
     def step(self, t_s: float, state: _OuterState, inputs: Inputs) -> Step[_OuterState]:
         est: Odometry | None = inputs.last(STATE)
         if est is None:
             return Step(state)
         out: dict[str, object] = {}
+        for goal in inputs.new.get(GOAL, ()):
+            state.waypoints, state.waypoint_index = goal.waypoints_world_m, 0
+            state.finished = not goal.waypoints_world_m
+            state.path = None
         while not state.finished:
-            wx, wy = self.waypoints[state.waypoint_index]
+            wx, wy = state.waypoints[state.waypoint_index]
             if math.hypot(est.x_world_m - wx, est.y_world_m - wy) > self.goal_radius_m:
                 break
             state.waypoint_index += 1
-            state.finished = state.waypoint_index == len(self.waypoints)
+            state.finished = state.waypoint_index == len(state.waypoints)
         if state.path is None and not state.finished:
             state.path_id += 1
             msg = waypoint_path(
                 (est.x_world_m, est.y_world_m),
-                list(self.waypoints[state.waypoint_index :]),
+                list(state.waypoints[state.waypoint_index :]),
                 self.cruise_speed_mps,
                 state.path_id,
                 t_s,

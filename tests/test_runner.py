@@ -1,0 +1,50 @@
+"""Faults during a run: fallbacks, never a crash, and the logs up to the fault are kept."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pytest
+
+from seahelm.messages import PoseStamped
+from seahelm.nodes import POSE
+from seahelm.nodes.fusion import FusionNode
+from seahelm.nodes.simulator import SensorsNode
+from seahelm.runner import COLUMNS, run_scenario
+from seahelm.runtime.node import Inputs, Step
+from seahelm.scenario import load_scenario
+
+
+def test_nan_measurements_are_survived(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A GNSS receiver that emits NaN fixes for a minute: the filter skips them."""
+    original = SensorsNode.step
+
+    def broken(self: SensorsNode, t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
+        step = original(self, t_s, state, inputs)
+        if 60.0 <= t_s < 120.0 and POSE in step.outputs:
+            pose: PoseStamped = step.outputs[POSE]
+            nan = type(pose.position)(math.nan, math.nan, math.nan)
+            return Step(step.state, {**step.outputs, POSE: PoseStamped(pose.header, nan)})
+        return step
+
+    monkeypatch.setattr(SensorsNode, "step", broken)
+    s = run_scenario(load_scenario("open-water"), 0).summary
+    assert s["fault"] is None
+    assert s["all_goals_reached"]
+    assert s["fusion_position_rms_m"] < 1.0
+
+
+def test_a_bug_in_a_node_ends_the_run_but_keeps_the_log(monkeypatch: pytest.MonkeyPatch) -> None:
+    original = FusionNode.step
+
+    def crashing(self: FusionNode, t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
+        if t_s >= 30.0:
+            raise RuntimeError("simulated bug")
+        return original(self, t_s, state, inputs)
+
+    monkeypatch.setattr(FusionNode, "step", crashing)
+    result = run_scenario(load_scenario("open-water"), 0)
+    assert result.summary["fault"] == "RuntimeError at t=30.00 s: simulated bug"
+    t = result.table[:, COLUMNS.index("t_s")]
+    assert len(t) > 250 and t[-1] < 30.0
