@@ -24,7 +24,13 @@ def _run(name: str, seed: int) -> RunResult:
     return run_scenario(load_scenario(name), seed)
 
 
-def _variant(name: str, **sections: dict[str, Any]) -> Scenario:
+@cache
+def _run_filter_only(name: str, seed: int) -> RunResult:
+    """The plain waypoint spline through the boats: only the safety filter avoids them."""
+    return run_scenario(_variant(name, control__planner__kind="waypoints"), seed)
+
+
+def _variant(name: str, **sections: Any) -> Scenario:
     data = yaml.safe_load(bundled_scenarios()[name].read_text())
     for key, value in sections.items():
         node = data
@@ -47,7 +53,7 @@ def test_open_water_reaches_every_goal(seed: int) -> None:
 @pytest.mark.parametrize("name", ["paper-single-obstacle", "paper-multi-obstacle"])
 def test_safety_filter_alone_keeps_hull_clear(name: str, seed: int) -> None:
     """The path runs through the boats; only the CBF-QP keeps the vessel off them."""
-    result = _run(name, seed)
+    result = _run_filter_only(name, seed)
     s = result.summary
     assert s["fault"] is None
     assert not s["collision"]
@@ -61,7 +67,7 @@ def test_safety_filter_alone_keeps_hull_clear(name: str, seed: int) -> None:
 
 
 def test_single_obstacle_timeline_resembles_the_report() -> None:
-    table = _run("paper-single-obstacle", 0).table
+    table = _run_filter_only("paper-single-obstacle", 0).table
     t = table[:, COLUMNS.index("t_s")]
     active = table[:, COLUMNS.index("safety_active")] > 0
     reached = table[:, COLUMNS.index("waypoints_reached")]
@@ -73,7 +79,7 @@ def test_same_seed_same_summary_and_other_seed_differs() -> None:
     sc = load_scenario("paper-multi-obstacle")
     a = run_scenario(sc, 4).summary
     b = run_scenario(sc, 4).summary
-    c = _run("paper-multi-obstacle", 5).summary
+    c = run_scenario(sc, 5).summary
     for s in (a, b):
         s.pop("wall_time_s")
         s.pop("real_time_factor")
@@ -142,3 +148,28 @@ def test_cli_run_writes_results(tmp_path: Path) -> None:
     for name in ("trajectory.png", "control.png"):
         assert (out / name).stat().st_size > 10_000
     assert math.isfinite(summary["min_clearance_m"])
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize(
+    "name", ["paper-single-obstacle", "paper-multi-obstacle", "dock", "crossing"]
+)
+def test_planner_does_the_avoiding(name: str, seed: int) -> None:
+    """Report IV-A in the loop: the planned path goes round; the filter is the last line."""
+    sc = load_scenario(name)
+    s = _run(name, seed).summary
+    assert s["fault"] is None
+    assert s["all_goals_reached"], s
+    assert not s["collision"]
+    assert s["min_clearance_m"] >= 0.5 * sc.control.planner.safety_distance_m
+    assert s["safety_filter_active_fraction"] < 0.05
+    assert s["replans"] >= 1
+    assert s["planner_fallbacks"]["hold"] == 0 or s["all_goals_reached"]
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_dock_ends_at_the_berth(seed: int) -> None:
+    s = _run("dock", seed).summary
+    assert s["final_position_error_m"] <= 1.0
+    assert s["final_heading_error_deg"] <= 5.0
+    assert s["final_speed_mps"] <= 0.1

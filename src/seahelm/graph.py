@@ -29,10 +29,11 @@ from seahelm.geometry import yaw_from_heading_deg
 from seahelm.messages import Obstacle
 from seahelm.nodes.control import InnerLoopNode, SafetyNode
 from seahelm.nodes.fusion import FusionNode
-from seahelm.nodes.outer_loop import OuterLoopNode
+from seahelm.nodes.outer_loop import MissionPlan, OuterLoopNode, PlanningOptions
 from seahelm.nodes.perception import MapNode, OraclePerceptionNode
 from seahelm.nodes.simulator import SensorParams, SensorsNode, TrafficNode, VesselSimNode
 from seahelm.perception.oracle import OracleParams
+from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
 from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
 from seahelm.sim.environment import EnvironmentParams
@@ -52,8 +53,7 @@ class Graph:
     vessel: VesselParams
     follower: PathFollowingParams
     safety: SafetyNode
-    waypoints_world_m: tuple[tuple[float, float], ...]
-    goal_radius_m: float
+    mission: MissionPlan
 
 
 def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
@@ -139,8 +139,24 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
         raise UnknownNameError(
             f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
         )
-    waypoints = tuple((w.east_m, w.north_m) for w in scenario.mission.waypoints)
+    mission = mission_plan(scenario)
     safety = SafetyNode(safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz)
+    pl = scenario.control.planner
+    planner = SplinePlanner(
+        PlannerParams(
+            degree=pl.degree,
+            intervals=pl.intervals,
+            max_speed_mps=pl.max_speed_mps,
+            max_accel_mps2=pl.max_accel_mps2,
+            max_solve_s=pl.max_solve_s,
+        )
+    )
+    options = PlanningOptions(
+        planner=pl.kind,
+        horizon_m=pl.horizon_m,
+        safety_distance_m=pl.safety_distance_m,
+        max_obstacles=pl.max_obstacles,
+    )
     nodes: tuple[Node[Any], ...] = (
         TrafficNode(true_obstacles(scenario)),
         VesselSimNode(vessel, env_params, start),
@@ -150,14 +166,34 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
             OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m), p.rate_hz
         ),
         MapNode(),
-        OuterLoopNode(
-            waypoints,
-            scenario.mission.cruise_speed_mps,
-            scenario.mission.goal_radius_m,
-            follower,
-            pf.rate_hz,
-        ),
+        OuterLoopNode(mission, follower, planner, options, safety.ellipses_for, pf.rate_hz),
         safety,
         InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz),
     )
-    return Graph(nodes, vessel, follower, safety, waypoints, scenario.mission.goal_radius_m)
+    return Graph(nodes, vessel, follower, safety, mission)
+
+
+def mission_plan(scenario: Scenario) -> MissionPlan:
+    """The scenario's waypoints, and for a berth two approach points on its axis, then the berth.
+
+    Approach points at ``approach_m`` and half that out along the berth's axis make the last
+    two legs straight along it, so the vessel comes in along the berth and ends on its heading.
+    """
+    m = scenario.mission
+    points = [(w.east_m, w.north_m) for w in m.waypoints]
+    radii = [m.goal_radius_m] * len(points)
+    speeds = [m.cruise_speed_mps] * len(points)
+    berth_yaw = None
+    if m.berth is not None:
+        b = m.berth
+        berth_yaw = yaw_from_heading_deg(b.heading_deg)
+        ux, uy = math.cos(berth_yaw), math.sin(berth_yaw)
+        for out in (b.approach_m, b.approach_m / 2.0):
+            points.append((b.east_m - ux * out, b.north_m - uy * out))
+            radii.append(min(m.goal_radius_m, b.approach_m / 5.0))
+        speeds += [m.cruise_speed_mps, b.speed_mps]
+        points.append((b.east_m, b.north_m))
+        radii.append(b.goal_radius_m)
+        speeds.append(b.speed_mps)
+    stop_at = [False] * (len(points) - 1) + [True]
+    return MissionPlan(tuple(points), tuple(stop_at), tuple(speeds), tuple(radii), berth_yaw)

@@ -25,6 +25,7 @@ __all__ = [
     "Obstacle",
     "ObstacleArray",
     "Odometry",
+    "PlannerStatus",
     "Point",
     "PoseStamped",
     "Quaternion",
@@ -208,3 +209,21 @@ class MissionStatus:
     finished: bool
     path_error_m: float
     gamma: float
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerStatus:
+    """One planning attempt of the outer loop.
+
+    ``usable``: the solver converged and the path passed the dense-sampling check (it was
+    published on ``/seahelm/path`` with id ``path_id``). ``fallback``: "none", "kept" (the
+    previous path is still verified safe and stays) or "hold" (no safe path: zero command).
+    """
+
+    stamp_s: float
+    path_id: int
+    solve_ms: float
+    solver_status: str
+    usable: bool
+    fallback: str
+    warm: bool

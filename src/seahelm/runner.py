@@ -21,7 +21,7 @@ import numpy as np
 
 from seahelm.control.path_following import control_point
 from seahelm.control.safety_filter import SafetyEllipse, barrier
-from seahelm.geometry import polygon_signed_distance, rectangle_corners
+from seahelm.geometry import polygon_signed_distance, rectangle_corners, wrap_angle
 from seahelm.graph import Graph, build_graph
 from seahelm.messages import (
     BSplinePath,
@@ -30,6 +30,7 @@ from seahelm.messages import (
     Obstacle,
     ObstacleArray,
     Odometry,
+    PlannerStatus,
     SafetyStatus,
     TwistStamped,
 )
@@ -39,10 +40,12 @@ from seahelm.nodes import (
     GROUND_TRUTH,
     MISSION,
     PATH,
+    PLANNER,
     SAFETY,
     STATE,
     TRUE_OBSTACLES,
 )
+from seahelm.nodes.outer_loop import MissionPlan
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario
 
@@ -99,6 +102,7 @@ class _Recorder:
     min_clearance: float = math.inf
     finished_at: float | None = None
     statuses: dict[str, int] = field(default_factory=dict)
+    planner: list[PlannerStatus] = field(default_factory=list)
     _ellipse_key: object = None
     _ellipses: tuple[SafetyEllipse, ...] = ()
 
@@ -110,11 +114,15 @@ class _Recorder:
 
     def on_truth(self, t_s: float, msg: Odometry) -> None:
         self.latest[GROUND_TRUTH] = msg
-        wps = self.graph.waypoints_world_m
-        if self.true_reached < len(wps):
-            wx, wy = wps[self.true_reached]
-            if math.hypot(msg.x_world_m - wx, msg.y_world_m - wy) <= self.graph.goal_radius_m:
+        mission = self.graph.mission
+        if self.true_reached < len(mission.waypoints_world_m):
+            wx, wy = mission.waypoints_world_m[self.true_reached]
+            radius = mission.radii_m[self.true_reached]
+            if math.hypot(msg.x_world_m - wx, msg.y_world_m - wy) <= radius:
                 self.true_reached += 1
+
+    def on_planner(self, t_s: float, msg: PlannerStatus) -> None:
+        self.planner.append(msg)
 
     def on_path(self, t_s: float, msg: BSplinePath) -> None:
         self.paths.append(msg)
@@ -209,6 +217,7 @@ def _finite(value: float) -> float | None:
 
 def summarize(
     scenario: Scenario,
+    mission: MissionPlan,
     seed: int,
     table: np.ndarray,
     true_reached: int,
@@ -218,8 +227,8 @@ def summarize(
     """The figures of ``summary.json`` from a recorded table."""
     col = {name: table[:, i] for i, name in enumerate(COLUMNS)}
     sim_time = float(col["t_s"][-1]) if len(table) else 0.0
-    moving = col["waypoints_reached"] < len(scenario.mission.waypoints)
-    total = len(scenario.mission.waypoints)
+    total = len(mission.waypoints_world_m)
+    moving = col["waypoints_reached"] < total
     min_clearance = float(col["clearance_m"].min()) if len(table) else math.inf
     dx = col["x_est_m"] - col["x_true_m"]
     dy = col["y_est_m"] - col["y_true_m"]
@@ -263,6 +272,7 @@ def run_scenario(
     executor.tap(GROUND_TRUTH, rec.on_truth)
     executor.tap(MISSION, rec.on_mission)
     executor.tap(PATH, rec.on_path)
+    executor.tap(PLANNER, rec.on_planner)
     executor.tap(SAFETY, rec.on_safety)
     duration = scenario.duration_s
     ticks_per_second = round(1.0 / executor.tick_s)
@@ -280,10 +290,42 @@ def run_scenario(
         fault = f"{type(exc).__name__} at t={executor.time_s:.2f} s: {exc}"
     wall = time.perf_counter() - start
     table = np.array(rec.rows, dtype=float).reshape(-1, len(COLUMNS))
-    summary = summarize(scenario, seed, table, rec.true_reached, wall, len(rec.paths))
+    summary = summarize(
+        scenario, graph.mission, seed, table, rec.true_reached, wall, len(rec.paths)
+    )
+    solve_ms = [s.solve_ms for s in rec.planner]
+    summary["replans"] = sum(s.usable for s in rec.planner)
+    summary["planner_solve_ms_median"] = float(np.median(solve_ms)) if solve_ms else None
+    summary["planner_solve_ms_max"] = float(np.max(solve_ms)) if solve_ms else None
+    summary["planner_failures"] = sum(not s.usable for s in rec.planner)
+    summary["planner_fallbacks"] = {
+        kind: sum(s.fallback == kind for s in rec.planner) for kind in ("kept", "hold")
+    }
+    if graph.mission.berth_yaw_rad is not None and len(table):
+        summary.update(berth_errors(table, graph.mission))
     summary["safety_filter_status"] = dict(sorted(rec.statuses.items()))
     summary["fault"] = fault
     obstacles_msg: ObstacleArray | None = rec.latest.get(TRUE_OBSTACLES)
     obstacles = obstacles_msg.obstacles if obstacles_msg is not None else ()
     ellipses = rec.true_ellipses(obstacles_msg) if obstacles_msg is not None else ()
-    return RunResult(summary, table, rec.paths, obstacles, ellipses, graph.waypoints_world_m)
+    return RunResult(
+        summary, table, rec.paths, obstacles, ellipses, graph.mission.waypoints_world_m
+    )
+
+
+def berth_errors(table: np.ndarray, mission: MissionPlan) -> dict[str, float]:
+    """Final position, heading and speed errors against the berth, at the end of the run."""
+    last = table[-1]
+    bx, by = mission.waypoints_world_m[-1]
+    yaw = float(last[COLUMNS.index("yaw_true_rad")])
+    assert mission.berth_yaw_rad is not None
+    heading_error = math.degrees(abs(wrap_angle(yaw - mission.berth_yaw_rad)))
+    return {
+        "final_position_error_m": math.hypot(
+            last[COLUMNS.index("x_true_m")] - bx, last[COLUMNS.index("y_true_m")] - by
+        ),
+        "final_heading_error_deg": heading_error,
+        "final_speed_mps": math.hypot(
+            last[COLUMNS.index("surge_true_mps")], last[COLUMNS.index("sway_true_mps")]
+        ),
+    }

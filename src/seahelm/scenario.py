@@ -134,10 +134,29 @@ class Waypoint(_Model):
     north_m: float
 
 
+class Berth(_Model):
+    """A berth: the hull centre ends here at rest, heading ``heading_deg``, having come in along
+    the berth's axis from ``approach_m`` out at ``speed_mps``."""
+
+    east_m: float
+    north_m: float
+    heading_deg: float
+    approach_m: PositiveFloat = 25.0
+    speed_mps: PositiveFloat = 0.3
+    goal_radius_m: PositiveFloat = 0.5
+
+
 class Mission(_Model):
-    waypoints: Annotated[tuple[Waypoint, ...], Field(min_length=1)]
+    waypoints: tuple[Waypoint, ...] = ()
     cruise_speed_mps: PositiveFloat = 1.0
     goal_radius_m: PositiveFloat = 5.0
+    berth: Berth | None = None
+
+    @model_validator(mode="after")
+    def _has_goal(self) -> Mission:
+        if not self.waypoints and self.berth is None:
+            raise ValueError("expected at least one waypoint or a berth, got neither")
+        return self
 
 
 class Perception(_Model):
@@ -195,7 +214,23 @@ class InnerLoop(_Model):
     nominal_yaw_drag_nmsprad: PositiveFloat = 80.0
 
 
+class Planner(_Model):
+    """Report IV-A: ``spline`` (B-splines and separating hyperplanes, IPOPT) or ``waypoints``
+    (a plain spline through the waypoints: only the safety filter avoids obstacles)."""
+
+    kind: Literal["spline", "waypoints"] = "spline"
+    degree: Annotated[int, Field(ge=2, le=5)] = 3
+    intervals: Annotated[int, Field(ge=4, le=30)] = 10
+    horizon_m: PositiveFloat = 120.0
+    safety_distance_m: PositiveFloat = 2.0
+    max_speed_mps: PositiveFloat = 1.6
+    max_accel_mps2: PositiveFloat = 0.15
+    max_obstacles: Annotated[int, Field(ge=0, le=20)] = 5
+    max_solve_s: PositiveFloat = 0.5
+
+
 class Control(_Model):
+    planner: Planner = Planner()
     path_following: PathFollowing = PathFollowing()
     safety: Safety = Safety()
     inner_loop: InnerLoop = InnerLoop()

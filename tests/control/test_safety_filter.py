@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -27,8 +28,10 @@ def _delta(eps: np.ndarray) -> np.ndarray:
     return np.array([[1.0, -eps[1]], [0.0, eps[0]]])
 
 
-def _random_obstacle(rng: np.random.Generator, spread: float = 20.0) -> Obstacle:
-    return Obstacle(
+def _random_obstacle(
+    rng: np.random.Generator, spread: float = 20.0, speed_max: float = 0.0
+) -> Obstacle:
+    ob = Obstacle(
         id=0,
         x_world_m=float(rng.uniform(-spread, spread)),
         y_world_m=float(rng.uniform(-spread, spread)),
@@ -36,6 +39,10 @@ def _random_obstacle(rng: np.random.Generator, spread: float = 20.0) -> Obstacle
         length_m=float(rng.uniform(0.5, 12.0)),
         width_m=float(rng.uniform(0.5, 12.0)),
     )
+    if speed_max > 0.0:  # drawn only then, so that static callers see the same stream
+        vx, vy = rng.uniform(-speed_max, speed_max, 2)
+        ob = dataclasses.replace(ob, vx_world_mps=float(vx), vy_world_mps=float(vy))
+    return ob
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -134,6 +141,65 @@ def test_barrier_and_gradient_values() -> None:
         SafetyEllipse(np.zeros(2), np.diag([1.0, -1.0]))
 
 
+def test_ellipse_velocity_field() -> None:
+    el = SafetyEllipse(np.array([1.0, 2.0]), np.diag([0.25, 1.0]))
+    assert el.velocity_world_mps == pytest.approx([0.0, 0.0])  # static by default
+    v_in = np.array([1, -2])  # an int array is converted, and copied
+    moving = SafetyEllipse(np.array([1.0, 2.0]), np.diag([0.25, 1.0]), velocity_world_mps=v_in)
+    v_in[0] = 7
+    assert moving.velocity_world_mps.dtype == np.float64
+    assert moving.velocity_world_mps == pytest.approx([1.0, -2.0])
+    with pytest.raises(ValueError):  # read-only, like the centre and H
+        moving.velocity_world_mps[0] = 5.0
+    with pytest.raises(ValueError):
+        SafetyEllipse(np.zeros(2), np.eye(2), velocity_world_mps=np.array([math.nan, 0.0]))
+    ob = Obstacle(0, 3.0, 4.0, 0.3, 6.0, 2.0, vx_world_mps=1.5, vy_world_mps=-0.5)
+    from_ob = ellipse_for_obstacle(ob, 0.5, 1.0)
+    assert from_ob.velocity_world_mps == pytest.approx([1.5, -0.5])
+    assert from_ob.center_world_m == pytest.approx([3.0, 4.0])
+    still = ellipse_for_obstacle(
+        dataclasses.replace(ob, vx_world_mps=0.0, vy_world_mps=0.0), 0.5, 1.0
+    )
+    np.testing.assert_allclose(from_ob.H, still.H)  # the shape does not depend on the velocity
+
+
+def test_bypass_check_uses_obstacle_velocity() -> None:
+    x, psi = np.zeros(2), 0.0
+
+    def at(vx: float, vy: float) -> SafetyEllipse:  # 15 m dead ahead, moving at (vx, vy)
+        return ellipse_for_obstacle(Obstacle(0, 15.0, 0.0, 0.0, 5.0, 2.0, vx, vy), 0.5, 2.0)
+
+    p = SafetyFilterParams()
+    static = filter_command(1.0, 0.0, x, psi, EPS, [at(0.0, 0.0)], p)
+    assert static.status == "bypass" and (static.surge_mps, static.yaw_rate_rps) == (1.0, 0.0)
+    # moving away or across (grad h^T v <= 0): still the nominal, untouched
+    for v in ((2.0, 0.0), (0.0, 1.5)):
+        res = filter_command(1.0, 0.0, x, psi, EPS, [at(*v)], p)
+        assert res.status == "bypass" and (res.surge_mps, res.yaw_rate_rps) == (1.0, 0.0)
+    # the same obstacle coming at us at 2 m/s: the static-safe nominal is now unsafe
+    el = at(-2.0, 0.0)
+    res = filter_command(1.0, 0.0, x, psi, EPS, [el], p)
+    assert res.status == "optimal" and res.active and not res.clipped
+    assert res.barrier_values == static.barrier_values  # h itself does not see the velocity
+    grad, h = barrier_gradient(x, el), barrier(x, el)
+    assert float(grad @ (np.array([1.0, 0.0]) - el.velocity_world_mps)) + p.alpha_per_s * h < 0.0
+    x_dot = rot2(psi) @ _delta(EPS) @ np.array([res.surge_mps, res.yaw_rate_rps])
+    assert float(grad @ (x_dot - el.velocity_world_mps)) + p.alpha_per_s * h >= -1e-9
+    assert res.surge_mps < 1.0  # it backs off
+
+
+def test_moving_obstacle_can_make_stopping_infeasible() -> None:
+    # h > 0, but the boat closes at 3 m/s and the box allows only 0.3 m/s astern: even u = 0
+    # violates the row, so QP 15 is infeasible and the least-violation fallback answers.
+    p = SafetyFilterParams()
+    el = ellipse_for_obstacle(Obstacle(0, 12.0, 0.0, 0.0, 5.0, 2.0, -3.0, 0.0), 0.5, 2.0)
+    res = filter_command(0.0, 0.0, np.zeros(2), 0.0, EPS, [el], p)
+    assert res.barrier_values[0] > 0.0
+    assert res.status == "relaxed" and res.active
+    assert res.surge_mps == pytest.approx(p.surge_min_mps)  # backs away as fast as it may
+    assert abs(res.yaw_rate_rps) <= p.yaw_rate_max_rps
+
+
 def test_bypass_returns_nominal_exactly_when_safe() -> None:
     el = ellipse_for_obstacle(Obstacle(0, 30.0, 30.0, 0.0, 5.0, 2.0), 0.5, 2.0)
     res = filter_command(1.2345, -0.123, np.array([0.0, 0.0]), 0.0, EPS, [el])
@@ -164,7 +230,8 @@ def _rows(
         grad = barrier_gradient(x, el)
         G.append(list(M.T @ grad))
         margin = p.disturbance_bound_mps * float(np.linalg.norm(grad))
-        g.append(margin - p.alpha_per_s * barrier(x, el))
+        closing = float(grad @ el.velocity_world_mps)  # the obstacle's motion adds -closing to h'
+        g.append(margin - p.alpha_per_s * barrier(x, el) + closing)
     return np.array(G), np.array(g)
 
 
@@ -188,16 +255,19 @@ def _brute_force(un: np.ndarray, G: np.ndarray, g: np.ndarray) -> np.ndarray | N
     return best
 
 
-def test_qp_matches_brute_force_active_sets() -> None:
-    n_solver = n_relaxed = 0
+def _brute_force_sweep(seed0: int, speed_max: float) -> dict[str, int]:
+    """filter_command against the brute force on random scenes; obstacle speeds up to speed_max."""
+    n_solver = n_relaxed = n_moved = 0
     for seed in range(400):
-        rng = np.random.default_rng(1000 + seed)
+        rng = np.random.default_rng(seed0 + seed)
         n = int(rng.integers(1, 6))
         p = SafetyFilterParams(
             alpha_per_s=float(rng.uniform(0.1, 2.0)),
             disturbance_bound_mps=float(rng.choice([0.0, 0.0, rng.uniform(0.0, 1.0)])),
         )
-        ellipses = [ellipse_for_obstacle(_random_obstacle(rng, 8.0), 0.5, 1.0) for _ in range(n)]
+        ellipses = [
+            ellipse_for_obstacle(_random_obstacle(rng, 8.0, speed_max), 0.5, 1.0) for _ in range(n)
+        ]
         for _ in range(200):  # near the boundary of one ellipse, outside all of them
             el0 = ellipses[int(rng.integers(n))]
             th = rng.uniform(0, 2 * math.pi)
@@ -213,6 +283,14 @@ def test_qp_matches_brute_force_active_sets() -> None:
         res = filter_command(un[0], un[1], x, psi, eps, ellipses, p)
         G, g = _rows(x, psi, eps, ellipses, p)
         best = _brute_force(un, G, g)
+        if speed_max > 0.0:  # the answer for the same obstacles held still
+            still = [dataclasses.replace(el, velocity_world_mps=np.zeros(2)) for el in ellipses]
+            best_still = _brute_force(un, *_rows(x, psi, eps, still, p))
+            n_moved += (best is None) != (best_still is None) or (
+                best is not None
+                and best_still is not None
+                and float(np.max(np.abs(best - best_still))) > 1e-3
+            )
         if best is None:
             assert res.status == "relaxed", seed
             n_relaxed += 1
@@ -224,9 +302,20 @@ def test_qp_matches_brute_force_active_sets() -> None:
             assert res.active == (
                 np.max(np.abs(best - np.clip(un, [-0.3, -0.6], [2.0, 0.6]))) > p.active_tolerance
             )
-        if p.disturbance_bound_mps == 0.0:  # u = 0 is feasible: never relaxed
+        if p.disturbance_bound_mps == 0.0 and speed_max == 0.0:  # u = 0 feasible: never relaxed
             assert res.status != "relaxed"
-    assert n_solver > 80 and n_relaxed > 0  # the comparison really exercises the solver
+    return {"solver": n_solver, "relaxed": n_relaxed, "moved": n_moved}
+
+
+def test_qp_matches_brute_force_active_sets() -> None:
+    counts = _brute_force_sweep(1000, speed_max=0.0)
+    assert counts["solver"] > 80 and counts["relaxed"] > 0  # really exercises the solver
+
+
+def test_qp_matches_brute_force_with_moving_obstacles() -> None:
+    counts = _brute_force_sweep(5000, speed_max=3.0)
+    assert counts["solver"] > 80 and counts["relaxed"] > 0
+    assert counts["moved"] > 50  # the velocities really change the answer
 
 
 def test_infeasible_gives_relaxed_bounded_command() -> None:
@@ -305,3 +394,47 @@ def test_closed_loop_robust_margin_rejects_bounded_drift() -> None:
     # without the margin the same drift pushes x_eps inside
     hs0, _, _ = _closed_loop(SafetyFilterParams(alpha_per_s=1.0), drift_mps=0.2)
     assert hs0.min() < 0.0
+
+
+def _crossing(
+    p: SafetyFilterParams,
+    t_cross_s: float,
+    use_velocity: bool,
+    speed_mps: float = 1.0,
+    dt: float = 0.02,
+    duration_s: float = 45.0,
+) -> tuple[np.ndarray, set[str]]:
+    """x_eps runs along +x at 1.5 m/s (nominal) and reaches x = 30 m at t = 20 s; a boat heads
+    +y at ``speed_mps`` through (30, 0) at ``t_cross_s`` (20 s: a collision course). The filter
+    sees the boat's true position each step and, unless ``use_velocity`` is False (a tracker that
+    reports no velocity), its velocity; h is that of the true, moving ellipse."""
+    x_eps, psi = np.array([0.0, 0.0]), 0.0
+    hs: list[float] = []
+    statuses: set[str] = set()
+    for k in range(round(duration_s / dt) + 1):
+        y_boat = speed_mps * (k * dt - t_cross_s)
+        boat = Obstacle(0, 30.0, y_boat, 0.5 * math.pi, 6.0, 2.5, 0.0, speed_mps)
+        hs.append(barrier(x_eps, ellipse_for_obstacle(boat, 0.5, 1.5)))
+        seen = boat if use_velocity else dataclasses.replace(boat, vy_world_mps=0.0)
+        res = filter_command(1.5, 0.0, x_eps, psi, EPS, [ellipse_for_obstacle(seen, 0.5, 1.5)], p)
+        statuses.add(res.status)
+        u = np.array([res.surge_mps, res.yaw_rate_rps])
+        x_eps = x_eps + dt * (rot2(psi) @ _delta(EPS) @ u)
+        psi += dt * u[1]
+    return np.array(hs), statuses
+
+
+@pytest.mark.parametrize("alpha", [0.5, 1.0])
+def test_closed_loop_crossing_boat_needs_velocity_term(alpha: float) -> None:
+    p = SafetyFilterParams(alpha_per_s=alpha)
+    timings = (16.0, 18.0, 20.0, 22.0, 24.0, 26.0)
+    worst_ignored = math.inf
+    for t_cross in timings:
+        hs, statuses = _crossing(p, t_cross, use_velocity=True)
+        assert hs.min() >= 0.0, t_cross
+        assert statuses <= {"bypass", "optimal"}, t_cross  # QP 15 stayed feasible
+        if t_cross == 20.0:
+            assert hs.min() < 0.2  # a real encounter: the filter held x_eps near the boundary
+        hs0, _ = _crossing(p, t_cross, use_velocity=False)
+        worst_ignored = min(worst_ignored, float(hs0.min()))
+    assert worst_ignored < 0.0  # treating the boat as static lets it into the ellipse

@@ -1,47 +1,112 @@
 from __future__ import annotations
 
+from dataclasses import replace
+from functools import cache
+
 import numpy as np
+import pytest
 
 from seahelm.control.path_following import PathFollowingParams
-from seahelm.messages import MissionGoal, Odometry
-from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, PATH, STATE
-from seahelm.nodes.outer_loop import OuterLoopNode
+from seahelm.control.safety_filter import SafetyEllipse, ellipse_for_obstacle
+from seahelm.messages import MissionGoal, Obstacle, ObstacleArray, Odometry
+from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, OBSTACLES, PATH, PLANNER, STATE
+from seahelm.nodes.outer_loop import MissionPlan, OuterLoopNode, PlanningOptions
+from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 from seahelm.runtime.node import Inputs
 
 
-def _inputs(est: Odometry, goals: tuple[MissionGoal, ...] = ()) -> Inputs:
-    return Inputs({STATE: (est,), GOAL: goals}, {STATE: est, GOAL: goals[-1] if goals else None})
+def _ellipses(obstacles: ObstacleArray) -> tuple[SafetyEllipse, ...]:
+    return tuple(ellipse_for_obstacle(o, 0.6, 3.6) for o in obstacles.obstacles)
 
 
-def _at(x: float, y: float, t: float = 0.0) -> Odometry:
-    return Odometry(t, x, y, 0.0, 0.0, 0.0, 0.0)
+@cache
+def _planner() -> SplinePlanner:
+    return SplinePlanner()
 
 
-def test_new_goal_replans_and_resets_gamma() -> None:
-    node = OuterLoopNode(((100.0, 0.0),), 1.0, 5.0, PathFollowingParams())
-    state = node.initial_state(np.random.default_rng(0))
-    step = node.step(0.0, state, _inputs(_at(0.0, 0.0)))
+def _node(waypoints: tuple[tuple[float, float], ...], planner: str = "spline") -> OuterLoopNode:
+    n = len(waypoints)
+    mission = MissionPlan(waypoints, (False,) * (n - 1) + (True,), (1.0,) * n, (2.0,) * n)
+    return OuterLoopNode(
+        mission, PathFollowingParams(), _planner(), PlanningOptions(planner=planner), _ellipses
+    )
+
+
+def _inputs(
+    est: Odometry, goals: tuple[MissionGoal, ...] = (), obstacles: ObstacleArray | None = None
+) -> Inputs:
+    return Inputs(
+        {STATE: (est,), GOAL: goals, OBSTACLES: (obstacles,) if obstacles else ()},
+        {STATE: est, GOAL: goals[-1] if goals else None, OBSTACLES: obstacles},
+    )
+
+
+def _at(x: float, y: float, t: float = 0.0, surge: float = 0.0) -> Odometry:
+    return Odometry(t, x, y, 0.0, surge, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("planner", ["spline", "waypoints"])
+def test_new_goal_replans_and_resets_gamma(planner: str) -> None:
+    node = _node(((100.0, 0.0),), planner)
+    step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
     assert step.outputs[PATH].id == 0
     for k in range(1, 50):
-        step = node.step(k / 10, step.state, _inputs(_at(0.1 * k, 0.0, k / 10)))
+        step = node.step(k / 10, step.state, _inputs(_at(0.1 * k, 0.0, k / 10, 1.0)))
         assert PATH not in step.outputs
     assert step.state.gamma > 4.0
     goal = MissionGoal(5.0, ((0.0, 80.0), (50.0, 80.0)))
     step = node.step(5.0, step.state, _inputs(_at(5.0, 0.0, 5.0), (goal,)))
     assert step.outputs[PATH].id == 1
-    assert step.outputs[PATH].control_points_world_m[0] == (5.0, 0.0)  # from where it is
     assert 0.0 < step.state.gamma <= 0.1 + 1e-9  # reset to 0, then one step
     assert step.outputs[MISSION].waypoints_reached == 0
 
 
 def test_goal_reached_means_stop() -> None:
-    node = OuterLoopNode(((10.0, 0.0), (20.0, 0.0)), 1.0, 2.0, PathFollowingParams())
-    state = node.initial_state(np.random.default_rng(0))
-    step = node.step(0.0, state, _inputs(_at(0.0, 0.0)))
+    node = _node(((10.0, 0.0), (20.0, 0.0)))
+    step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
+    step = node.step(0.1, step.state, _inputs(_at(0.0, 0.0)))
     assert step.outputs[CMD_NOMINAL].twist.linear.x > 0.0
     step = node.step(1.0, step.state, _inputs(_at(9.0, 0.5)))
     assert step.outputs[MISSION].waypoints_reached == 1 and not step.outputs[MISSION].finished
     step = node.step(2.0, step.state, _inputs(_at(19.5, 0.0)))
     assert step.outputs[MISSION].finished
+    cmd = step.outputs[CMD_NOMINAL].twist
+    assert (cmd.linear.x, cmd.angular.z) == (0.0, 0.0)
+
+
+def test_new_obstacle_triggers_a_replan_around_it() -> None:
+    node = _node(((100.0, 0.0),))
+    step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
+    boat = ObstacleArray(1.0, (Obstacle(7, 50.0, 0.0, 0.3, 10.0, 4.0),))
+    step = node.step(1.0, step.state, _inputs(_at(1.0, 0.0, 1.0, 1.0), obstacles=boat))
+    assert step.outputs[PATH].id == 1 and step.outputs[PLANNER].usable
+    status = step.outputs[PLANNER]
+    assert status.fallback == "none"
+    # the same obstacle again: no new plan
+    step = node.step(1.1, step.state, _inputs(_at(1.1, 0.0, 1.1, 1.0), obstacles=boat))
+    assert PATH not in step.outputs
+
+
+def test_an_unverified_path_is_never_used(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The solver 'succeeds' but its path fails the check: the old path stays, or we hold."""
+    node = _node(((100.0, 0.0),))
+    step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
+    first_path = step.state.path
+    original = SplinePlanner.solve
+
+    def unsafe(self: SplinePlanner, *args: object, **kwargs: object) -> PlanResult:
+        result = original(self, *args, **kwargs)  # type: ignore[arg-type]
+        bad = replace(result.verification, ok=False, reason="planted")
+        return replace(result, verification=bad)
+
+    monkeypatch.setattr(SplinePlanner, "solve", unsafe)
+    boat = ObstacleArray(1.0, (Obstacle(7, 50.0, 30.0, 0.3, 10.0, 4.0),))  # off the path
+    step = node.step(1.0, step.state, _inputs(_at(1.0, 0.0, 1.0, 1.0), obstacles=boat))
+    assert PATH not in step.outputs
+    assert step.outputs[PLANNER].fallback == "kept" and step.state.path is first_path
+    across = ObstacleArray(2.0, (Obstacle(8, 50.0, 0.0, 0.3, 10.0, 4.0),))  # on the path
+    step = node.step(2.0, step.state, _inputs(_at(2.0, 0.0, 2.0, 1.0), obstacles=across))
+    assert PATH not in step.outputs
+    assert step.outputs[PLANNER].fallback == "hold"
     cmd = step.outputs[CMD_NOMINAL].twist
     assert (cmd.linear.x, cmd.angular.z) == (0.0, 0.0)

@@ -2,7 +2,11 @@
 
 Each sample puts the control point just outside one obstacle's ellipse (0 <= h <= 0.5) and
 aims the nominal command at it, so that most calls reach the solver; ``solver_fraction`` is
-the share that did. Only :func:`filter_command` is timed (``time.perf_counter_ns``).
+the share that did. The obstacles move at up to ``obstacle_speed_max_mps`` in random directions
+(the moving-obstacle term of QP 15; some calls then take the relaxed fallback, two solves); their
+velocities come from a separate random stream, so the geometry of the samples does not depend on
+it and ``obstacle_speed_max_mps=0`` gives static obstacles in the same places. Only
+:func:`filter_command` is timed (``time.perf_counter_ns``).
 """
 
 from __future__ import annotations
@@ -29,10 +33,18 @@ _EPS_BODY_M = np.array([1.5, 0.0])
 _Case = tuple[float, float, np.ndarray, float, list[SafetyEllipse]]
 
 
-def _cases(rng: np.random.Generator, n_obstacles: int, samples: int) -> list[_Case]:
+def _cases(
+    rng: np.random.Generator,
+    vel_rng: np.random.Generator,
+    speed_max_mps: float,
+    n_obstacles: int,
+    samples: int,
+) -> list[_Case]:
     inflation = hull_radius_about(_EPS_BODY_M, 4.0, 1.6) + 1.0
     cases: list[_Case] = []
     while len(cases) < samples:
+        speed = vel_rng.uniform(0.0, speed_max_mps, n_obstacles)
+        heading = vel_rng.uniform(-math.pi, math.pi, n_obstacles)
         ellipses = [
             ellipse_for_obstacle(
                 Obstacle(
@@ -42,6 +54,8 @@ def _cases(rng: np.random.Generator, n_obstacles: int, samples: int) -> list[_Ca
                     float(rng.uniform(-math.pi, math.pi)),
                     float(rng.uniform(3.0, 15.0)),
                     float(rng.uniform(1.5, 5.0)),
+                    float(speed[i] * math.cos(heading[i])),
+                    float(speed[i] * math.sin(heading[i])),
                 ),
                 0.5,
                 inflation,
@@ -79,11 +93,17 @@ def _time_block(cases: list[_Case], params: SafetyFilterParams) -> dict[str, flo
     }
 
 
-def run(seed: int = 0, samples: int = 2000) -> dict[str, object]:
+def run(
+    seed: int = 0, samples: int = 2000, obstacle_speed_max_mps: float = 2.0
+) -> dict[str, object]:
     """Median and 99th-percentile time per :func:`filter_command` call, in microseconds."""
+    if not obstacle_speed_max_mps >= 0.0:
+        raise ValueError("obstacle_speed_max_mps must be >= 0")
     rng = np.random.default_rng(seed)
+    vel_rng = np.random.default_rng([seed, 1])
     params = SafetyFilterParams()
     out: dict[str, object] = {"solver": "daqp", "samples": samples}
     for n in (1, 5, 20):
-        out[f"obstacles_{n}"] = _time_block(_cases(rng, n, samples), params)
+        cases = _cases(rng, vel_rng, obstacle_speed_max_mps, n, samples)
+        out[f"obstacles_{n}"] = _time_block(cases, params)
     return out

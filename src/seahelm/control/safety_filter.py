@@ -1,14 +1,21 @@
 """CBF safety filter on the velocity command (report IV-C, eq. 13-15).
 
-Each obstacle i is an ellipse; its safe set is C_i = {x_eps : h_i(x_eps) >= 0} (eq. 13) with
-h_i(x) = (x - x_i)^T H_i (x - x_i) - 1 (eq. 14). The control point x_eps = p + R_B(psi) eps of a
-unicycle moves as x_eps' = R_B(psi) Delta u with u = [v, omega], Delta = [[1, -eps2], [0, eps1]]
-(eq. 8), so h_i is a relative-degree-one barrier and the filter is the QP (eq. 15)
+Each obstacle i is an ellipse whose centre x_i(t) moves at a constant world velocity v_i (zero
+for a static obstacle); its safe set is C_i(t) = {x_eps : h_i(x_eps, t) >= 0} (eq. 13) with
+h_i = (x_eps - x_i(t))^T H_i (x_eps - x_i(t)) - 1 (eq. 14). The control point
+x_eps = p + R_B(psi) eps of a unicycle moves as x_eps' = R_B(psi) Delta u with u = [v, omega],
+Delta = [[1, -eps2], [0, eps1]] (eq. 8), so dh_i/dt = grad h_i^T (R_B Delta u - v_i): h_i is a
+relative-degree-one barrier and the filter is the QP (eq. 15)
 
-    min_u ||u - u_n||^2  s.t.  grad h_i^T R_B Delta u + alpha h_i >= margin_i,  u in the box,
+    min_u ||u - u_n||^2  s.t.  grad h_i^T (R_B Delta u - v_i) + alpha h_i >= margin_i,  u in box,
 
-margin_i = ||grad h_i|| * disturbance_bound (0 by default). Use eps1 > 0 (a point ahead of the
-centre): with eps1 = 0, Delta is singular and the lateral motion of x_eps is uncontrollable.
+i.e. the obstacle's motion raises the lower bound of row i by grad h_i^T v_i (positive while the
+obstacle closes on x_eps). margin_i = ||grad h_i|| * disturbance_bound (0 by default). With zero
+margins, u = 0 satisfies the row of a static obstacle wherever h_i >= 0, so the QP is feasible;
+with a moving obstacle u = 0 is no longer guaranteed feasible even when every h_i >= 0 (stopping
+does not keep a crossing boat off you), and the least-violation fallback of
+:func:`filter_command` then applies. Use eps1 > 0 (a point ahead of the centre): with eps1 = 0,
+Delta is singular and the lateral motion of x_eps is uncontrollable.
 """
 
 from __future__ import annotations
@@ -44,8 +51,10 @@ _EYE2 = np.eye(2)
 class SafetyEllipse:
     """The ellipse {x : (x - x_i)^T H (x - x_i) <= 1} of one obstacle (eq. 14).
 
-    The semi-axes and yaw of the major axis are kept for plotting; the filter uses only
-    ``center_world_m`` and ``H``, cached as plain floats for the hot path.
+    ``center_world_m`` is the centre now; it moves at the constant ``velocity_world_mps``
+    (zero: a static obstacle). The semi-axes and yaw of the major axis are kept for plotting;
+    the filter uses only the centre, ``H`` and the velocity, cached as plain floats for the hot
+    path.
     """
 
     center_world_m: FloatArray
@@ -53,21 +62,32 @@ class SafetyEllipse:
     semi_major_m: float = math.nan
     semi_minor_m: float = math.nan
     yaw_rad: float = math.nan
-    _k: tuple[float, float, float, float, float] = field(init=False, repr=False)
+    velocity_world_mps: FloatArray = field(default_factory=lambda: np.zeros(2))
+    _k: tuple[float, float, float, float, float, float, float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         c = np.array(self.center_world_m, dtype=np.float64).reshape(2)
         H = np.array(self.H, dtype=np.float64).reshape(2, 2)
-        if not (np.all(np.isfinite(c)) and np.all(np.isfinite(H))):
-            raise ValueError("SafetyEllipse: centre and H must be finite")
+        v = np.array(self.velocity_world_mps, dtype=np.float64).reshape(2)
+        if not (np.all(np.isfinite(c)) and np.all(np.isfinite(H)) and np.all(np.isfinite(v))):
+            raise ValueError("SafetyEllipse: centre, H and velocity must be finite")
         H = 0.5 * (H + H.T)
         if H[0, 0] <= 0.0 or H[0, 0] * H[1, 1] - H[0, 1] ** 2 <= 0.0:
             raise ValueError("SafetyEllipse: H must be positive definite")
-        c.setflags(write=False)
-        H.setflags(write=False)
+        for arr in (c, H, v):
+            arr.setflags(write=False)
         object.__setattr__(self, "center_world_m", c)
         object.__setattr__(self, "H", H)
-        k = (float(c[0]), float(c[1]), float(H[0, 0]), float(H[0, 1]), float(H[1, 1]))
+        object.__setattr__(self, "velocity_world_mps", v)
+        k = (
+            float(c[0]),
+            float(c[1]),
+            float(H[0, 0]),
+            float(H[0, 1]),
+            float(H[1, 1]),
+            float(v[0]),
+            float(v[1]),
+        )
         object.__setattr__(self, "_k", k)
 
 
@@ -80,6 +100,7 @@ def ellipse_for_obstacle(
     d = ``inflation_m`` (e.g. :func:`hull_radius_about` plus a margin): B = B0 + d and
     A = sqrt((A0 + d)^2 + d (A0 - B0)^2 / B0) >= A0 + d, the smallest major axis for which the
     ellipse contains every point within d of the un-inflated one. H = R diag(1/A^2, 1/B^2) R^T.
+    The centre is the obstacle's position and the ellipse moves with the obstacle's velocity.
     """
     if not 0.0 < axis_ratio <= 1.0:
         raise ValueError("axis_ratio must lie in (0, 1]")
@@ -100,7 +121,9 @@ def ellipse_for_obstacle(
     R = rot2(yaw)
     H = R @ np.diag([1.0 / A**2, 1.0 / B**2]) @ R.T
     center = np.array([obstacle.x_world_m, obstacle.y_world_m])
-    return SafetyEllipse(center, H, A, B, math.atan2(math.sin(yaw), math.cos(yaw)))
+    velocity = np.array([obstacle.vx_world_mps, obstacle.vy_world_mps])
+    yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+    return SafetyEllipse(center, H, A, B, yaw, velocity)
 
 
 def hull_radius_about(eps_body_m: FloatArray, length_m: float, width_m: float) -> float:
@@ -132,7 +155,8 @@ class SafetyFilterParams:
 
     ``alpha_per_s`` is the linear class-K gain: h may decay no faster than exp(-alpha t).
     ``disturbance_bound_mps`` adds the robust margin ||grad h|| * bound to each row, so that an
-    unmodelled drift of that speed (current, obstacle motion) cannot push x_eps into C_i^c.
+    unmodelled drift of that speed (current, error in an obstacle's velocity) cannot push x_eps
+    into C_i^c. The obstacles' own (constant) velocities are modelled, not part of this bound.
     The box must contain u = 0 (the stop fallback).
     """
 
@@ -190,10 +214,15 @@ def filter_command(
 ) -> SafetyResult:
     """Solve the safety QP (eq. 15) with daqp; never raises for numeric input.
 
-    Row i: a_i^T u >= b_i with a_i = Delta^T R_B^T grad h_i, b_i = margin_i - alpha h_i. When
-    every h_i >= 0 and the margins are 0, u = 0 is feasible, so the QP is feasible and the
-    intersection of the C_i is forward invariant (eq. 13). Otherwise (some h_i < 0 with no
-    escape inside the box, or the robust margin too large) the fallback minimises
+    Row i: a_i^T u >= b_i with a_i = Delta^T R_B^T grad h_i and
+    b_i = margin_i - alpha h_i + grad h_i^T v_i (v_i the obstacle's velocity). The box-clipped
+    nominal is returned without a solver call ("bypass") when it satisfies every row, the
+    moving-obstacle term included. When every h_i >= 0, the margins are 0 and every obstacle
+    is static (more generally: grad h_i^T v_i <= alpha h_i - margin_i for all i), u = 0 is
+    feasible, so the QP is feasible and the intersection of the C_i is forward invariant
+    (eq. 13). With a moving obstacle u = 0 is NOT guaranteed feasible even when every h_i >= 0
+    (a boat closing faster than the box lets x_eps get away); then, as when some h_i < 0 with no
+    escape inside the box or the robust margin is too large, the fallback minimises
     ||u - u_n||^2 + w sum s_i^2 with a_i^T u + s_i >= b_i, s_i >= 0: always feasible ("relaxed").
     """
     p = params
@@ -218,13 +247,15 @@ def filter_command(
     hs: list[float] = []
     safe = True
     for el in ellipses:
-        cx, cy, h11, h12, h22 = el._k
+        cx, cy, h11, h12, h22, ovx, ovy = el._k
         dx, dy = px - cx, py - cy
         gx, gy = h11 * dx + h12 * dy, h12 * dx + h22 * dy  # H d
         h = dx * gx + dy * gy - 1.0
         gx, gy = 2.0 * gx, 2.0 * gy
         a1, a2 = c * gx + s * gy, m12 * gx + m22 * gy
-        b = dist * math.hypot(gx, gy) - alpha * h if dist > 0.0 else -alpha * h
+        b = gx * ovx + gy * ovy - alpha * h  # the obstacle's motion: + grad h^T v_i
+        if dist > 0.0:
+            b += dist * math.hypot(gx, gy)
         if not math.isfinite(a1 + a2 + b):
             return _stop(n, clipped)
         rows.append((a1, a2))

@@ -1,45 +1,107 @@
-"""Outer loop node (report IV-A/IV-B): the path through the mission and the nominal command.
+"""Outer loop node (report IV-A/IV-B): plans the path, follows it, says how the mission goes.
 
-A path is planned when the first state estimate arrives and again whenever a new mission arrives
-on ``/seahelm/goal`` (optional: the scenario's waypoints are the first mission); a new path resets
-gamma to 0. Waypoint i counts as reached when the estimated position comes within
-``goal_radius_m`` of it; after the last one the command is zero (goal reached means stop).
+Planning (``planner="spline"``, the default): the spline planner of seahelm.planning plans
+from the control point's current state to a receding-horizon goal along the mission
+(seahelm.planning.local_goal). A new path is planned
+
+* when there is none, and when a waypoint is reached or a new mission arrives on
+  ``/seahelm/goal`` (a new goal, as in the report);
+* when the obstacle set changes: an obstacle appears or disappears, or one is more than
+  ``moved_m`` away from where the current path assumed it (a new obstacle message, as in the
+  report);
+* when the current path is no longer verified safe against the obstacles now known;
+* when the local path is nearly used up (``renew_fraction`` of its duration).
+
+Every returned path is verified by dense sampling. When the solver fails or its path fails the
+check, the current path is kept if it is still verified safe from where the vessel is on it;
+otherwise the fallback is to hold: a zero velocity command (the inner loop brakes, the safety
+filter still acts) and a new attempt every ``retry_s``. A new path resets gamma to 0.
+
+``planner="waypoints"`` keeps the plain spline through the waypoints (no obstacle avoidance by
+the planner: the safety filter alone keeps the hull clear).
+
+Waypoint i counts as reached when the estimated hull centre comes within ``goal_radius_m``; a
+berth also needs the speed below ``berth_speed_mps``. After the last one the command is zero.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from seahelm.control.path_following import FollowerCommand, PathFollowingParams, follow_path
+from seahelm.control.safety_filter import SafetyEllipse
 from seahelm.messages import (
     BSplinePath,
     Header,
     MissionGoal,
     MissionStatus,
+    ObstacleArray,
     Odometry,
+    PlannerStatus,
     Twist,
     TwistStamped,
     Vector3,
 )
-from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, PATH, STATE
+from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, OBSTACLES, PATH, PLANNER, STATE
+from seahelm.planning.local_goal import Leg, circumscribed_octagon, local_goal
 from seahelm.planning.path import PathEvaluator
+from seahelm.planning.spline_planner import (
+    PlanningProblem,
+    PlanResult,
+    SplinePlanner,
+    nominal_duration,
+)
+from seahelm.planning.verification import MovingPolygon
 from seahelm.planning.waypoint_path import waypoint_path
 from seahelm.runtime.node import Inputs, Node, Step
 
-__all__ = ["OuterLoopNode"]
+__all__ = ["MissionPlan", "OuterLoopNode", "PlanningOptions"]
+
+
+@dataclass(frozen=True, slots=True)
+class MissionPlan:
+    """Waypoints (for the hull centre) with, per waypoint, whether to stop there, the speed of
+    the leg that ends there and the radius that counts as reached. ``berth_yaw_rad`` is set when
+    the last waypoint is a berth."""
+
+    waypoints_world_m: tuple[tuple[float, float], ...]
+    stop_at: tuple[bool, ...]
+    speeds_mps: tuple[float, ...]
+    radii_m: tuple[float, ...]
+    berth_yaw_rad: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class PlanningOptions:
+    planner: str = "spline"
+    horizon_m: float = 120.0
+    safety_distance_m: float = 2.0
+    max_obstacles: int = 5
+    moved_m: float = 1.0
+    renew_fraction: float = 0.5
+    retry_s: float = 1.0
+    berth_speed_mps: float = 0.05
 
 
 @dataclass(slots=True)
 class _OuterState:
-    waypoints: tuple[tuple[float, float], ...]
+    mission: MissionPlan
+    waypoint_index: int = 0
+    finished: bool = False
     path: PathEvaluator | None = None
     path_id: int = -1
     gamma: float = 0.0
-    waypoint_index: int = 0
-    finished: bool = False
+    plan: PlanResult | None = None
+    problem: PlanningProblem | None = None
+    leg: Leg | None = None
+    planned_at_s: float = 0.0
+    planned_obstacles: dict[int, tuple[float, float]] = field(default_factory=dict)
+    holding: bool = False
+    next_attempt_s: float = 0.0
 
 
 def _twist(t_s: float, surge: float, yaw_rate: float) -> TwistStamped:
@@ -51,61 +113,258 @@ def _twist(t_s: float, surge: float, yaw_rate: float) -> TwistStamped:
 class OuterLoopNode(Node[_OuterState]):
     def __init__(
         self,
-        waypoints_world_m: tuple[tuple[float, float], ...],
-        cruise_speed_mps: float,
-        goal_radius_m: float,
-        params: PathFollowingParams,
+        mission: MissionPlan,
+        follower: PathFollowingParams,
+        planner: SplinePlanner,
+        options: PlanningOptions,
+        ellipses_for: object,
         rate_hz: float = 10.0,
     ) -> None:
         self.name = "outer_loop"
         self.rate_hz = rate_hz
-        self.inputs = {STATE: Odometry, GOAL: MissionGoal}
-        self.optional_inputs = frozenset({GOAL})
-        self.outputs = {PATH: BSplinePath, CMD_NOMINAL: TwistStamped, MISSION: MissionStatus}
-        self.waypoints = waypoints_world_m
-        self.cruise_speed_mps = cruise_speed_mps
-        self.goal_radius_m = goal_radius_m
-        self.params = params
+        self.inputs = {STATE: Odometry, OBSTACLES: ObstacleArray, GOAL: MissionGoal}
+        self.optional_inputs = frozenset({GOAL, OBSTACLES})
+        self.outputs = {
+            PATH: BSplinePath,
+            CMD_NOMINAL: TwistStamped,
+            MISSION: MissionStatus,
+            PLANNER: PlannerStatus,
+        }
+        self.mission = mission
+        self.follower = follower
+        self.planner = planner
+        self.options = options
+        self.ellipses_for = ellipses_for
 
     def initial_state(self, rng: np.random.Generator) -> _OuterState:
-        return _OuterState(self.waypoints)
+        return _OuterState(self.mission)
 
+    # ------------------------------------------------------------------------------ helpers
+    def _control_point_state(self, est: Odometry) -> tuple[np.ndarray, np.ndarray]:
+        """x_eps and its velocity R_B Delta v (eq. 8) from the estimate."""
+        e1, e2 = self.follower.eps1_m, self.follower.eps2_m
+        c, s = math.cos(est.yaw_rad), math.sin(est.yaw_rad)
+        x = np.array([est.x_world_m + c * e1 - s * e2, est.y_world_m + s * e1 + c * e2])
+        vb = np.array([est.surge_mps - e2 * est.yaw_rate_rps, est.sway_mps + e1 * est.yaw_rate_rps])
+        return x, np.array([c * vb[0] - s * vb[1], s * vb[0] + c * vb[1]])
+
+    def _target(self, mission: MissionPlan, index: int) -> tuple[float, float]:
+        """Where the control point must go for the hull centre to reach waypoint ``index``."""
+        x, y = mission.waypoints_world_m[index]
+        if mission.berth_yaw_rad is not None and index == len(mission.waypoints_world_m) - 1:
+            yaw = mission.berth_yaw_rad
+            e1, e2 = self.follower.eps1_m, self.follower.eps2_m
+            return (
+                x + math.cos(yaw) * e1 - math.sin(yaw) * e2,
+                y + math.sin(yaw) * e1 + math.cos(yaw) * e2,
+            )
+        return x, y
+
+    def _polygons(
+        self, obstacles: ObstacleArray | None, x: np.ndarray
+    ) -> tuple[tuple[MovingPolygon, ...], dict[int, tuple[float, float]]]:
+        if obstacles is None:
+            return (), {}
+        reach = self.options.horizon_m * 1.5
+        near = [
+            o
+            for o in obstacles.obstacles
+            if math.hypot(o.x_world_m - x[0], o.y_world_m - x[1]) < reach
+        ]
+        near = near[: self.options.max_obstacles]  # the map sorts them closest first
+        ellipses: Sequence[SafetyEllipse] = self.ellipses_for(
+            ObstacleArray(obstacles.stamp_s, tuple(near))
+        )  # type: ignore[operator]
+        polygons = tuple(circumscribed_octagon(e) for e in ellipses)
+        return polygons, {o.id: (o.x_world_m, o.y_world_m) for o in near}
+
+    def _obstacles_changed(
+        self,
+        state: _OuterState,
+        seen: dict[int, tuple[float, float]],
+        obstacles: ObstacleArray | None,
+        t_s: float,
+    ) -> bool:
+        if set(seen) != set(state.planned_obstacles):
+            return True
+        if obstacles is None:
+            return False
+        by_id = {o.id: o for o in obstacles.obstacles}
+        dt = t_s - state.planned_at_s
+        for oid, (x0, y0) in state.planned_obstacles.items():
+            o = by_id[oid]
+            if (
+                math.hypot(
+                    x0 + o.vx_world_mps * dt - o.x_world_m, y0 + o.vy_world_mps * dt - o.y_world_m
+                )
+                > self.options.moved_m
+            ):
+                return True
+        return False
+
+    def _plan(
+        self,
+        t_s: float,
+        state: _OuterState,
+        est: Odometry,
+        obstacles: ObstacleArray | None,
+        out: dict[str, object],
+    ) -> None:
+        """One planning attempt, with the fallbacks of the module docstring."""
+        x, v = self._control_point_state(est)
+        polygons, seen = self._polygons(obstacles, x)
+        mission = state.mission
+        targets = [self._target(mission, i) for i in range(len(mission.waypoints_world_m))]
+        leg = local_goal(
+            x,
+            targets,
+            state.waypoint_index,
+            mission.stop_at,
+            mission.speeds_mps,
+            self.options.horizon_m,
+            polygons,
+            self.options.safety_distance_m,
+        )
+        # T from the length of the collision-free route at the leg's speed
+        from seahelm.planning.visibility import visibility_path
+
+        route = visibility_path(
+            x,
+            leg.goal_world_m,
+            [p.vertices_world_m for p in polygons],
+            self.options.safety_distance_m * 1.5,
+        )
+        length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        duration = nominal_duration(
+            length,
+            leg.speed_mps,
+            float(np.hypot(*v)),
+            float(np.hypot(*leg.goal_velocity_world_mps)),
+            self.planner.params.max_accel_mps2,
+        )
+        problem = PlanningProblem(
+            x,
+            v,
+            leg.goal_world_m,
+            leg.goal_velocity_world_mps,
+            polygons,
+            self.options.safety_distance_m,
+            duration,
+        )
+        warm = state.plan if state.plan is not None and not state.holding else None
+        result = self.planner.solve(problem, warm_from=warm)
+        if not result.usable and warm is not None:
+            result = self.planner.solve(problem)  # a cold start from the visibility guess
+        fallback = "none"
+        if result.usable:
+            state.path_id += 1
+            msg = result.to_message(state.path_id, t_s, self.planner.params.degree)
+            state.path, state.plan, state.problem, state.leg = (
+                PathEvaluator.from_message(msg),
+                result,
+                problem,
+                leg,
+            )
+            state.gamma = 0.0  # a new path resets gamma
+            state.planned_at_s, state.planned_obstacles = t_s, seen
+            state.holding = False
+            out[PATH] = msg
+        elif (
+            state.plan is not None
+            and state.problem is not None
+            and self.planner.verify(
+                state.plan.control_points_world_m,
+                replace(state.problem, obstacles=polygons),
+                time_offset_s=state.gamma,
+            ).ok
+        ):
+            fallback = "kept"
+        else:
+            fallback = "hold"
+            state.holding = True
+            state.path = None
+        # after a failure the next attempt waits retry_s; after a success it may come at once
+        state.next_attempt_s = t_s if result.usable else t_s + self.options.retry_s
+        out[PLANNER] = PlannerStatus(
+            t_s,
+            state.path_id,
+            result.solve_ms,
+            result.solver_status,
+            result.usable,
+            fallback,
+            result.warm,
+        )
+
+    # --------------------------------------------------------------------------------- step
     def step(self, t_s: float, state: _OuterState, inputs: Inputs) -> Step[_OuterState]:
         est: Odometry | None = inputs.last(STATE)
         if est is None:
             return Step(state)
         out: dict[str, object] = {}
+        obstacles: ObstacleArray | None = inputs.last(OBSTACLES)
+        replan = state.path is None and not state.holding
         for goal in inputs.new.get(GOAL, ()):
-            state.waypoints, state.waypoint_index = goal.waypoints_world_m, 0
-            state.finished = not goal.waypoints_world_m
-            state.path = None
+            n = len(goal.waypoints_world_m)
+            speed = state.mission.speeds_mps[-1] if state.mission.speeds_mps else 1.0
+            radius = state.mission.radii_m[0] if state.mission.radii_m else 5.0
+            state.mission = MissionPlan(
+                goal.waypoints_world_m, (False,) * (n - 1) + (True,), (speed,) * n, (radius,) * n
+            )
+            state.waypoint_index, state.finished, replan = 0, n == 0, True
+        mission = state.mission
         while not state.finished:
-            wx, wy = state.waypoints[state.waypoint_index]
-            if math.hypot(est.x_world_m - wx, est.y_world_m - wy) > self.goal_radius_m:
+            wx, wy = mission.waypoints_world_m[state.waypoint_index]
+            radius = mission.radii_m[state.waypoint_index]
+            close = math.hypot(est.x_world_m - wx, est.y_world_m - wy) <= radius
+            is_berth = (
+                mission.berth_yaw_rad is not None
+                and state.waypoint_index == len(mission.waypoints_world_m) - 1
+            )
+            if not close or (is_berth and abs(est.surge_mps) > self.options.berth_speed_mps):
                 break
             state.waypoint_index += 1
-            state.finished = state.waypoint_index == len(state.waypoints)
-        if state.path is None and not state.finished:
-            state.path_id += 1
-            msg = waypoint_path(
-                (est.x_world_m, est.y_world_m),
-                list(state.waypoints[state.waypoint_index :]),
-                self.cruise_speed_mps,
-                state.path_id,
-                t_s,
-            )
-            state.path = PathEvaluator.from_message(msg)
-            state.gamma = 0.0  # a new path resets gamma
-            out[PATH] = msg
+            state.finished = state.waypoint_index == len(mission.waypoints_world_m)
+            replan = True
+        if not state.finished:
+            if self.options.planner == "waypoints":
+                if state.path is None or replan:
+                    self._waypoint_path(t_s, state, est, out)
+            else:
+                x, _ = self._control_point_state(est)
+                _, seen = self._polygons(obstacles, x)
+                if state.path is not None and state.problem is not None and state.leg is not None:
+                    replan = replan or self._obstacles_changed(state, seen, obstacles, t_s)
+                    used = state.gamma / max(state.problem.duration_s, 1e-9)
+                    replan = replan or (not state.leg.final and used > self.options.renew_fraction)
+                if state.holding and t_s >= state.next_attempt_s:
+                    replan = True
+                if replan and t_s >= state.next_attempt_s:
+                    self._plan(t_s, state, est, obstacles, out)
         error = 0.0
         if state.finished or state.path is None:
             cmd = FollowerCommand(0.0, 0.0, 0.0, (0.0, 0.0))
         else:
             cmd = follow_path(
-                est.x_world_m, est.y_world_m, est.yaw_rad, state.gamma, state.path, self.params
+                est.x_world_m, est.y_world_m, est.yaw_rad, state.gamma, state.path, self.follower
             )
             state.gamma += cmd.gamma_rate / self.rate_hz
             error = cmd.error_norm_m
         out[CMD_NOMINAL] = _twist(t_s, cmd.surge_mps, cmd.yaw_rate_rps)
         out[MISSION] = MissionStatus(t_s, state.waypoint_index, state.finished, error, state.gamma)
         return Step(state, out)
+
+    def _waypoint_path(
+        self, t_s: float, state: _OuterState, est: Odometry, out: dict[str, object]
+    ) -> None:
+        state.path_id += 1
+        mission = state.mission
+        msg = waypoint_path(
+            (est.x_world_m, est.y_world_m),
+            list(mission.waypoints_world_m[state.waypoint_index :]),
+            mission.speeds_mps[state.waypoint_index],
+            state.path_id,
+            t_s,
+        )
+        state.path = PathEvaluator.from_message(msg)
+        state.gamma = 0.0
+        out[PATH] = msg

@@ -1,0 +1,109 @@
+"""Receding-horizon goals along a mission, and the planner's view of the obstacles.
+
+The spline planner plans at most ``horizon_m`` ahead: to the next waypoint when it is that close
+(arriving with a pass-through velocity along the bisector of the two legs, or at rest at the
+last waypoint or the berth), otherwise to the point ``horizon_m`` along the line to it, passed
+at cruise speed. A goal that falls within ``GOAL_CLEARANCE_M`` plus the clearance of an
+obstacle slides along that line until it is clear, so that the path has room to come round.
+
+Each obstacle reaches the planner as the octagon circumscribing its safety-filter ellipse (which
+already contains the own hull's radius about the control point and the filter's margin), so a
+path that keeps the planner's clearance from every octagon never wakes the safety filter: the
+planner does the avoiding, the filter is the last line.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from seahelm.control.safety_filter import SafetyEllipse
+from seahelm.planning.verification import MovingPolygon, point_polygon_distance
+
+__all__ = ["Leg", "circumscribed_octagon", "local_goal"]
+
+FloatArray = NDArray[np.float64]
+_OCTAGON = np.array(
+    [[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4 + math.pi / 8]
+) / math.cos(math.pi / 8)
+
+
+def circumscribed_octagon(ellipse: SafetyEllipse) -> MovingPolygon:
+    """The octagon (counter-clockwise) that circumscribes ``ellipse``, moving with it."""
+    c, s = math.cos(ellipse.yaw_rad), math.sin(ellipse.yaw_rad)
+    scale = _OCTAGON * np.array([ellipse.semi_major_m, ellipse.semi_minor_m])
+    vertices = scale @ np.array([[c, s], [-s, c]]) + ellipse.center_world_m
+    return MovingPolygon(vertices, np.asarray(ellipse.velocity_world_mps, dtype=float))
+
+
+@dataclass(frozen=True, slots=True)
+class Leg:
+    """Where to plan to next: position and velocity at the end of the local path."""
+
+    goal_world_m: FloatArray
+    goal_velocity_world_mps: FloatArray
+    final: bool  # the goal is the mission waypoint itself (not a horizon point)
+    speed_mps: float
+
+
+def local_goal(
+    position_world_m: FloatArray,
+    waypoints_world_m: Sequence[tuple[float, float]],
+    index: int,
+    stop_at: Sequence[bool],
+    speeds_mps: Sequence[float],
+    horizon_m: float,
+    obstacles: Sequence[MovingPolygon],
+    clearance_m: float,
+) -> Leg:
+    """The local goal towards waypoint ``index`` (see the module docstring).
+
+    ``stop_at[i]`` says whether the vessel must arrive at rest at waypoint i, ``speeds_mps[i]``
+    the speed of the leg that ends there.
+    """
+    target = np.asarray(waypoints_world_m[index], dtype=float)
+    speed = speeds_mps[index]
+    to_target = target - position_world_m
+    distance = float(np.hypot(*to_target))
+    direction = to_target / distance if distance > 1e-9 else np.array([1.0, 0.0])
+    if distance <= horizon_m:
+        if stop_at[index] or index + 1 >= len(waypoints_world_m):
+            return Leg(target, np.zeros(2), True, speed)
+        after = np.asarray(waypoints_world_m[index + 1], dtype=float) - target
+        out = after / max(float(np.hypot(*after)), 1e-9)
+        bisector = direction + out
+        norm = float(np.hypot(*bisector))
+        through = bisector / norm if norm > 1e-6 else out
+        return Leg(target, through * min(speed, speeds_mps[index + 1]), True, speed)
+    reach = horizon_m
+    goal = position_world_m + direction * reach
+    while reach < distance and _blocked(goal, obstacles, clearance_m):
+        reach += 5.0
+        goal = position_world_m + direction * reach
+    if reach >= distance:
+        return local_goal(
+            position_world_m,
+            waypoints_world_m,
+            index,
+            stop_at,
+            speeds_mps,
+            math.inf,
+            obstacles,
+            clearance_m,
+        )
+    return Leg(goal, direction * speed, False, speed)
+
+
+GOAL_CLEARANCE_M = 15.0  # room behind an obstacle for the spline to come round it
+
+
+def _blocked(point: FloatArray, obstacles: Sequence[MovingPolygon], clearance_m: float) -> bool:
+    pts = point.reshape(1, 2)
+    return any(
+        float(point_polygon_distance(pts, o.vertices_world_m)[0]) < GOAL_CLEARANCE_M + clearance_m
+        for o in obstacles
+    )

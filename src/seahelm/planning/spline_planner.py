@@ -1,0 +1,422 @@
+"""B-spline motion planner with separating hyperplanes (report IV-A, eq. 3-6).
+
+The optimal control problem (3) becomes a finite NLP over the control points c_i of
+x_d(s) = sum_i c_i B_i(s) (eq. 4), s = t / T in [0, 1], with clamped uniform knots (N knot
+intervals, degree k, n = N + k control points; basis by Cox-de Boor, eq. 5-6):
+
+* boundary conditions: x_d(0) = p0, x_d'(0) = v0, x_d''(0) = 0; x_d(T) = pT, x_d'(T) = vT,
+  x_d''(T) = 0, all linear in c through the constant derivative matrices M, dM;
+* kinodynamic limits by the convex-hull property: every coefficient of the velocity spline
+  M c / T has norm <= v_max and every coefficient of the acceleration spline dM M c / T^2 has norm
+  <= a_max, so the limits hold for every t, not only at samples. The minimum speed of (3) is not
+  imposed: the vessel must be able to stop (at the last waypoint, at a dock, or in front of an
+  obstacle), and the fixed duration T (below) already keeps it moving at the cruise speed;
+* obstacles by the separating hyperplane theorem: on every knot interval j and for every obstacle
+  o, a hyperplane (a_oj, b_oj) (degree-0 splines a(t), b(t)) with a^T O_v(t) - b >= 0 for every
+  vertex O_v of the obstacle, a^T c_i - b <= -delta for the k + 1 control points that span the
+  interval, and a^T a <= 1. By the convex-hull property x_d(t) lies in the hull of those control
+  points, so dist(x_d(t), obstacle) >= delta for every t of the interval. A moving obstacle
+  translates with its velocity: O_v(t) = O_v + w t, linear in t, so imposing the vertex rows at
+  both ends of the interval makes them hold over all of it.
+
+Cost: J = integral over [0, T] of ||x_d''(t)||^2 dt = T^-3 sum_dim c_dim^T Q c_dim (Q the Gram
+matrix of the second derivatives), the smoothest path for a fixed duration T. T is chosen by the
+caller from the length of the initial guess and the cruise speed (see `nominal_duration`); it is
+a parameter, not a variable, so one problem shape serves every start, goal and obstacle set.
+
+The NLP is built once per (number of obstacles, vertices per obstacle) with CasADi and solved by
+IPOPT (start, goal, T, delta and the obstacles are parameters), warm-started from the previous
+solution when there is one. An initial guess comes from the shortest path in the visibility graph
+of the grown obstacles, so the solver starts on a sensible side of each obstacle. Every solution
+is verified by dense sampling (`seahelm.planning.verification`) before it is returned as usable.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from seahelm.messages import BSplinePath
+from seahelm.planning import bspline
+from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
+from seahelm.planning.visibility import resample_polyline, visibility_path
+
+__all__ = [
+    "PlanResult",
+    "PlannerParams",
+    "PlanningProblem",
+    "SplinePlanner",
+    "nominal_duration",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerParams:
+    """Shape of the NLP and the limits. ``max_solve_s`` bounds one IPOPT solve (wall time)."""
+
+    degree: int = 3
+    intervals: int = 10
+    max_speed_mps: float = 1.5
+    max_accel_mps2: float = 0.15
+    samples_per_interval: int = 100
+    max_iterations: int = 200
+    tolerance: float = 1e-5
+    max_solve_s: float = 0.5
+
+
+@dataclass(frozen=True, slots=True)
+class PlanningProblem:
+    """One planning query in the world frame; ``duration_s`` is T of the path."""
+
+    start_world_m: FloatArray
+    start_velocity_world_mps: FloatArray
+    goal_world_m: FloatArray
+    goal_velocity_world_mps: FloatArray
+    obstacles: tuple[MovingPolygon, ...]
+    clearance_m: float
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A solve: ``usable`` means IPOPT converged and the dense-sampling check passed."""
+
+    control_points_world_m: FloatArray
+    duration_s: float
+    solver_status: str
+    converged: bool
+    verification: Verification
+    solve_ms: float
+    iterations: int
+    warm: bool
+    _primal: FloatArray = field(repr=False)
+    _dual_x: FloatArray = field(repr=False)
+    _dual_g: FloatArray = field(repr=False)
+    shape: tuple[int, int, int] = (0, 0, 0)  # (static obstacles, moving obstacles, vertices)
+
+    @property
+    def usable(self) -> bool:
+        return self.converged and self.verification.ok
+
+    def to_message(self, path_id: int, stamp_s: float, degree: int) -> BSplinePath:
+        """The path as a message, gamma (time) in [0, T]."""
+        n = len(self.control_points_world_m)
+        knots = bspline.clamped_uniform_knots(degree, n - degree, self.duration_s)
+        return BSplinePath(
+            stamp_s=stamp_s,
+            id=path_id,
+            degree=degree,
+            knots=tuple(float(t) for t in knots),
+            control_points_world_m=tuple(
+                (float(x), float(y)) for x, y in self.control_points_world_m
+            ),
+        )
+
+
+def nominal_duration(
+    length_m: float,
+    cruise_mps: float,
+    start_speed_mps: float,
+    end_speed_mps: float,
+    accel_mps2: float,
+) -> float:
+    """T for a path of ``length_m`` flown at the cruise speed, plus the time lost speeding up
+    from ``start_speed_mps`` and slowing down to ``end_speed_mps`` at half the acceleration limit.
+    """
+    a = 0.5 * accel_mps2
+    extra = (max(0.0, cruise_mps - start_speed_mps) + max(0.0, cruise_mps - end_speed_mps)) / (
+        2 * a
+    )
+    return max(length_m / cruise_mps + extra, 1.0)
+
+
+def _moving(obstacle: MovingPolygon) -> bool:
+    return bool(np.any(np.asarray(obstacle.velocity_world_mps) != 0.0))
+
+
+@dataclass
+class _Built:
+    solver_cold: Any
+    solver_warm: Any
+    lbg: FloatArray
+    ubg: FloatArray
+    n_x: int
+    build_ms: float
+
+
+class SplinePlanner:
+    """Builds and caches the NLP per obstacle shape; solves, warm-starts and verifies."""
+
+    def __init__(self, params: PlannerParams = PlannerParams()) -> None:
+        self.params = params
+        k, N = params.degree, params.intervals
+        self.knots = bspline.clamped_uniform_knots(k, N)
+        self.n = N + k
+        self.M1 = bspline.derivative_matrix(self.knots, k)  # (n-1, n)
+        self.M2 = bspline.derivative_matrix(self.knots[1:-1], k - 1) @ self.M1  # (n-2, n)
+        self.Q = bspline.gram_matrix(self.knots, k, derivative=2)
+        self.spans = bspline.interval_control_points(k, N)
+        # dense sampling grid for verification, basis matrices precomputed once
+        s = np.linspace(0.0, 1.0, N * params.samples_per_interval + 1)
+        self.sample_s = s
+        self.B0 = bspline.basis_matrix(self.knots, k, s)
+        self.B1 = bspline.basis_matrix(self.knots[1:-1], k - 1, s) @ self.M1
+        self.B2 = bspline.basis_matrix(self.knots[2:-2], k - 2, s) @ self.M2
+        self._built: dict[tuple[int, int, int], _Built] = {}
+
+    # ----------------------------------------------------------------------------------- build
+    def build(self, static: int, vertices: int, moving: int = 0) -> float:
+        """Build (once) the NLP for ``static`` + ``moving`` obstacles of ``vertices`` vertices.
+
+        Returns the milliseconds the construction took (0 when it was already built). Static
+        obstacles get one set of vertex rows per interval; a moving one gets a set at each end
+        of the interval (for a static one the two sets would be identical, which makes the
+        constraints linearly dependent and IPOPT slow).
+        """
+        key = (static, moving, vertices)
+        if key not in self._built:
+            self._built[key] = self._build(static, moving, vertices)
+            return self._built[key].build_ms
+        return 0.0
+
+    def _build(self, n_static: int, n_moving: int, n_vert: int) -> _Built:
+        t0 = time.perf_counter()
+        p, n, N = self.params, self.n, self.params.intervals
+        n_obs = n_static + n_moving
+        c = ca.SX.sym("c", n, 2)
+        a = ca.SX.sym("a", n_obs * N, 2)
+        b = ca.SX.sym("b", n_obs * N)
+        x = ca.veccat(c, a, b)
+        # parameters: p0, v0, pT, vT (8), T, delta, then per obstacle vertices (2 n_vert) + velocity
+        par = ca.SX.sym("p", 10 + n_obs * (2 * n_vert + 2))
+        p0, v0, pT, vT = par[0:2].T, par[2:4].T, par[4:6].T, par[6:8].T
+        T, delta = par[8], par[9]
+        g: list[Any] = []
+        lb: list[float] = []
+        ub: list[float] = []
+
+        def add(expr: Any, lo: float, hi: float) -> None:
+            m = expr.numel()
+            g.append(ca.vec(expr))
+            lb.extend([lo] * m)
+            ub.extend([hi] * m)
+
+        M1, M2 = ca.DM(self.M1), ca.DM(self.M2)
+        d1 = ca.mtimes(M1, c)  # velocity coefficients * T
+        d2 = ca.mtimes(M2, c)  # acceleration coefficients * T^2
+        # boundary conditions (eq. 3)
+        add(c[0, :] - p0, 0.0, 0.0)
+        add(d1[0, :] - v0 * T, 0.0, 0.0)
+        add(d2[0, :], 0.0, 0.0)
+        add(c[n - 1, :] - pT, 0.0, 0.0)
+        add(d1[-1, :] - vT * T, 0.0, 0.0)
+        add(d2[-1, :], 0.0, 0.0)
+        # kinodynamic limits on the coefficients (convex-hull property)
+        add(ca.sum2(d1**2) - (p.max_speed_mps * T) ** 2, -ca.inf, 0.0)
+        add(ca.sum2(d2**2) - (p.max_accel_mps2 * T**2) ** 2, -ca.inf, 0.0)
+        # separating hyperplanes, one per obstacle and knot interval
+        for o in range(n_obs):
+            base = 10 + o * (2 * n_vert + 2)
+            verts = ca.reshape(par[base : base + 2 * n_vert], 2, n_vert).T  # (n_vert, 2)
+            w = par[base + 2 * n_vert : base + 2 * n_vert + 2].T
+            for j in range(N):
+                row = o * N + j
+                aj, bj = a[row, :], b[row]
+                for s_edge in (j / N, (j + 1) / N) if o >= n_static else (0.0,):
+                    moved = verts + ca.repmat(w * (s_edge * T), n_vert, 1)
+                    add(ca.mtimes(moved, aj.T) - bj, 0.0, ca.inf)
+                span = list(self.spans[j])
+                add(ca.mtimes(c[span, :], aj.T) - bj + delta, -ca.inf, 0.0)
+                add(ca.dot(aj, aj), -ca.inf, 1.0)
+        Q = ca.DM(self.Q)
+        cost = (
+            ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
+        ) / T**3
+        nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
+        common: dict[str, Any] = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": p.max_iterations,
+            "ipopt.tol": p.tolerance,
+            "ipopt.acceptable_tol": 10 * p.tolerance,
+            "ipopt.max_wall_time": p.max_solve_s,
+            "ipopt.mu_strategy": "adaptive",
+            "error_on_fail": False,
+        }
+        warm: dict[str, Any] = {
+            **common,
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.warm_start_bound_push": 1e-6,
+            "ipopt.warm_start_slack_bound_push": 1e-6,
+            "ipopt.warm_start_mult_bound_push": 1e-6,
+            "ipopt.mu_init": 1e-4,
+        }
+        solver_cold = ca.nlpsol("planner_cold", "ipopt", nlp, common)
+        solver_warm = ca.nlpsol("planner_warm", "ipopt", nlp, warm)
+        return _Built(
+            solver_cold,
+            solver_warm,
+            np.array(lb),
+            np.array(ub),
+            int(x.numel()),
+            (time.perf_counter() - t0) * 1e3,
+        )
+
+    # ----------------------------------------------------------------------------------- solve
+    @staticmethod
+    def _static_first(prob: PlanningProblem) -> PlanningProblem:
+        """The static obstacles first, as the built NLP expects (a stable sort)."""
+        ordered = tuple(sorted(prob.obstacles, key=_moving))
+        return prob if ordered == prob.obstacles else replace(prob, obstacles=ordered)
+
+    @staticmethod
+    def _parameters(prob: PlanningProblem) -> FloatArray:
+        """p0, v0, pT, vT, T, delta, then per obstacle x0 y0 x1 y1 ... and its velocity."""
+        head = np.concatenate(
+            [
+                prob.start_world_m,
+                prob.start_velocity_world_mps,
+                prob.goal_world_m,
+                prob.goal_velocity_world_mps,
+                [prob.duration_s, prob.clearance_m],
+            ]
+        )
+        body = [
+            np.concatenate(
+                [
+                    np.asarray(o.vertices_world_m, float).reshape(-1),
+                    np.asarray(o.velocity_world_mps, float),
+                ]
+            )
+            for o in prob.obstacles
+        ]
+        return np.concatenate([head, *body])
+
+    def _boundary_projection(self, c: FloatArray, prob: PlanningProblem) -> FloatArray:
+        """The control points nearest to ``c`` that meet the six boundary conditions."""
+        T, n = prob.duration_s, self.n
+        first, last = np.eye(n)[0], np.eye(n)[-1]
+        E = np.vstack([first, self.M1[0], self.M2[0], last, self.M1[-1], self.M2[-1]])
+        f = np.vstack(
+            [
+                prob.start_world_m,
+                prob.start_velocity_world_mps * T,
+                np.zeros(2),
+                prob.goal_world_m,
+                prob.goal_velocity_world_mps * T,
+                np.zeros(2),
+            ]
+        )
+        correction = E.T @ np.linalg.solve(E @ E.T, E @ c - f)
+        return np.asarray(c - correction, dtype=np.float64)
+
+    def initial_guess(self, prob: PlanningProblem) -> FloatArray:
+        """Control points along the visibility-graph path, hyperplanes facing each obstacle."""
+        N, n = self.params.intervals, self.n
+        polygons = [o.vertices_world_m for o in prob.obstacles]
+        route = visibility_path(
+            prob.start_world_m, prob.goal_world_m, polygons, prob.clearance_m * 1.5
+        )
+        c = self._boundary_projection(resample_polyline(route, n), prob)
+        T = prob.duration_s
+        a_rows, b_rows = [], []
+        for o in prob.obstacles:
+            verts = np.asarray(o.vertices_world_m, float)
+            for j in range(N):
+                span = c[list(self.spans[j])]
+                t_mid = (j + 0.5) / N * T
+                moved = verts + np.asarray(o.velocity_world_mps) * t_mid
+                d = moved.mean(axis=0) - span.mean(axis=0)
+                norm = float(np.hypot(*d))
+                aj = d / norm if norm > 1e-9 else np.array([1.0, 0.0])
+                # b halfway between the path's side (+ delta) and the obstacle's side
+                a_rows.append(aj)
+                b_rows.append(
+                    0.5 * (float((moved @ aj).min()) + float((span @ aj).max()) + prob.clearance_m)
+                )
+        a = np.array(a_rows).reshape(-1, 2)
+        b = np.array(b_rows)
+        return np.concatenate([c.reshape(-1, order="F"), a.reshape(-1, order="F"), b])
+
+    def solve(self, prob: PlanningProblem, warm_from: PlanResult | None = None) -> PlanResult:
+        """Solve one problem; warm-started from ``warm_from`` when it has the same shape."""
+        prob = self._static_first(prob)
+        n_obs = len(prob.obstacles)
+        n_vert = len(prob.obstacles[0].vertices_world_m) if n_obs else 0
+        n_moving = sum(_moving(o) for o in prob.obstacles)
+        key = (n_obs - n_moving, n_moving, n_vert)
+        self.build(*key[:1], n_vert, n_moving)
+        built = self._built[key]
+        par = self._parameters(prob)
+        warm = bool(
+            warm_from is not None
+            and warm_from.shape == key
+            and np.all(np.isfinite(warm_from._primal))
+        )
+        t0 = time.perf_counter()
+        if warm:
+            assert warm_from is not None
+            sol = built.solver_warm(
+                x0=warm_from._primal,
+                p=par,
+                lbg=built.lbg,
+                ubg=built.ubg,
+                lam_x0=warm_from._dual_x,
+                lam_g0=warm_from._dual_g,
+            )
+            stats = built.solver_warm.stats()
+        else:
+            sol = built.solver_cold(
+                x0=self.initial_guess(prob), p=par, lbg=built.lbg, ubg=built.ubg
+            )
+            stats = built.solver_cold.stats()
+        solve_ms = (time.perf_counter() - t0) * 1e3
+        primal = np.asarray(sol["x"], dtype=float).reshape(-1)
+        c = primal[: 2 * self.n].reshape(self.n, 2, order="F")
+        status = str(stats.get("return_status", "unknown"))
+        converged = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
+        return PlanResult(
+            control_points_world_m=c,
+            duration_s=prob.duration_s,
+            solver_status=status,
+            converged=converged,
+            verification=self.verify(c, prob),
+            solve_ms=solve_ms,
+            iterations=int(stats.get("iter_count", -1)),
+            warm=warm,
+            _primal=primal,
+            _dual_x=np.asarray(sol["lam_x"], dtype=float).reshape(-1),
+            _dual_g=np.asarray(sol["lam_g"], dtype=float).reshape(-1),
+            shape=key,
+        )
+
+    def verify(
+        self, control_points_world_m: FloatArray, prob: PlanningProblem, time_offset_s: float = 0.0
+    ) -> Verification:
+        """Dense-sampling check of a path against ``prob``'s obstacles and limits.
+
+        ``time_offset_s`` shifts the path's clock: to re-check a path planned earlier against
+        obstacles given at a later time, pass how long ago the path started.
+        """
+        T = prob.duration_s
+        c = control_points_world_m
+        t = self.sample_s * T
+        keep = t >= time_offset_s
+        return verify_samples(
+            t[keep] - time_offset_s,
+            (self.B0 @ c)[keep],
+            (self.B1 @ c)[keep] / T,
+            (self.B2 @ c)[keep] / T**2,
+            prob.obstacles,
+            prob.clearance_m,
+            self.params.max_speed_mps,
+            self.params.max_accel_mps2,
+        )
