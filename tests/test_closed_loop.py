@@ -80,9 +80,14 @@ def test_same_seed_same_summary_and_other_seed_differs() -> None:
     a = run_scenario(sc, 4).summary
     b = run_scenario(sc, 4).summary
     c = run_scenario(sc, 5).summary
-    for s in (a, b):
-        s.pop("wall_time_s")
-        s.pop("real_time_factor")
+    for s in (a, b):  # the wall-clock timings, and only those, may differ
+        for key in (
+            "wall_time_s",
+            "real_time_factor",
+            "planner_solve_ms_median",
+            "planner_solve_ms_max",
+        ):
+            s.pop(key)
     assert a == b
     assert a["fusion_position_rms_m"] != c["fusion_position_rms_m"]
 

@@ -123,6 +123,19 @@ def bench_safety(
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 
+@bench_app.command("planner")
+def bench_planner(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    problems: int = 100,
+    seed: int = 0,
+) -> None:
+    """Spline planner: cold and warm solves on a seeded suite, and SLSQP on the same NLP."""
+    from seahelm.bench.planner import run as run_bench
+
+    figures = run_bench(seed=seed, problems=problems)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
 def main() -> None:
     """Entry point: usage errors exit 2 (click's own), user mistakes exit 2 with one line."""
     try:

@@ -226,7 +226,7 @@ class Planner(_Model):
     max_speed_mps: PositiveFloat = 1.6
     max_accel_mps2: PositiveFloat = 0.15
     max_obstacles: Annotated[int, Field(ge=0, le=20)] = 5
-    max_solve_s: PositiveFloat = 0.5
+    max_solve_s: PositiveFloat = 2.0
 
 
 class Control(_Model):

@@ -45,9 +45,8 @@ def random_problem(
     heading = rng.uniform(-np.pi, np.pi)
     distance = rng.uniform(60.0, 120.0)
     goal = distance * np.array([np.cos(heading), np.sin(heading)])
-    v0 = rng.uniform(0.0, 1.5) * np.array(
-        [np.cos(heading + rng.uniform(-0.5, 0.5)), np.sin(heading + rng.uniform(-0.5, 0.5))]
-    )
+    course = heading + rng.uniform(-0.5, 0.5)
+    v0 = rng.uniform(0.0, 1.5) * np.array([np.cos(course), np.sin(course)])
     direction = goal / distance
     normal = np.array([-direction[1], direction[0]])
     start_hull = rectangle_corners(0.0, 0.0, heading, 3.0, 1.5)

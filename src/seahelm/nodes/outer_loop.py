@@ -27,7 +27,7 @@ berth also needs the speed below ``berth_speed_mps``. After the last one the com
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -117,7 +117,7 @@ class OuterLoopNode(Node[_OuterState]):
         follower: PathFollowingParams,
         planner: SplinePlanner,
         options: PlanningOptions,
-        ellipses_for: object,
+        ellipses_for: Callable[[ObstacleArray], tuple[SafetyEllipse, ...]],
         rate_hz: float = 10.0,
     ) -> None:
         self.name = "outer_loop"
@@ -160,36 +160,31 @@ class OuterLoopNode(Node[_OuterState]):
             )
         return x, y
 
-    def _polygons(
-        self, obstacles: ObstacleArray | None, x: np.ndarray
-    ) -> tuple[tuple[MovingPolygon, ...], dict[int, tuple[float, float]]]:
+    def _near(self, obstacles: ObstacleArray | None, x: np.ndarray) -> ObstacleArray:
+        """The obstacles the planner considers: the closest ``max_obstacles`` within reach."""
         if obstacles is None:
-            return (), {}
+            return ObstacleArray(0.0)
         reach = self.options.horizon_m * 1.5
         near = [
             o
             for o in obstacles.obstacles
             if math.hypot(o.x_world_m - x[0], o.y_world_m - x[1]) < reach
         ]
-        near = near[: self.options.max_obstacles]  # the map sorts them closest first
-        ellipses: Sequence[SafetyEllipse] = self.ellipses_for(
-            ObstacleArray(obstacles.stamp_s, tuple(near))
-        )  # type: ignore[operator]
-        polygons = tuple(circumscribed_octagon(e) for e in ellipses)
-        return polygons, {o.id: (o.x_world_m, o.y_world_m) for o in near}
+        # the map sorts them closest first
+        return ObstacleArray(obstacles.stamp_s, tuple(near[: self.options.max_obstacles]))
+
+    def _polygons(self, near: ObstacleArray) -> tuple[MovingPolygon, ...]:
+        return tuple(circumscribed_octagon(e) for e in self.ellipses_for(near))
 
     def _obstacles_changed(
         self,
         state: _OuterState,
-        seen: dict[int, tuple[float, float]],
-        obstacles: ObstacleArray | None,
+        near: ObstacleArray,
         t_s: float,
     ) -> bool:
-        if set(seen) != set(state.planned_obstacles):
+        by_id = {o.id: o for o in near.obstacles}
+        if set(by_id) != set(state.planned_obstacles):
             return True
-        if obstacles is None:
-            return False
-        by_id = {o.id: o for o in obstacles.obstacles}
         dt = t_s - state.planned_at_s
         for oid, (x0, y0) in state.planned_obstacles.items():
             o = by_id[oid]
@@ -212,7 +207,8 @@ class OuterLoopNode(Node[_OuterState]):
     ) -> None:
         """One planning attempt, with the fallbacks of the module docstring."""
         x, v = self._control_point_state(est)
-        polygons, seen = self._polygons(obstacles, x)
+        near = self._near(obstacles, x)
+        polygons = self._polygons(near)
         mission = state.mission
         targets = [self._target(mission, i) for i in range(len(mission.waypoints_world_m))]
         leg = local_goal(
@@ -266,7 +262,8 @@ class OuterLoopNode(Node[_OuterState]):
                 leg,
             )
             state.gamma = 0.0  # a new path resets gamma
-            state.planned_at_s, state.planned_obstacles = t_s, seen
+            state.planned_at_s = t_s
+            state.planned_obstacles = {o.id: (o.x_world_m, o.y_world_m) for o in near.obstacles}
             state.holding = False
             out[PATH] = msg
         elif (
@@ -331,9 +328,9 @@ class OuterLoopNode(Node[_OuterState]):
                     self._waypoint_path(t_s, state, est, out)
             else:
                 x, _ = self._control_point_state(est)
-                _, seen = self._polygons(obstacles, x)
+                near = self._near(obstacles, x)
                 if state.path is not None and state.problem is not None and state.leg is not None:
-                    replan = replan or self._obstacles_changed(state, seen, obstacles, t_s)
+                    replan = replan or self._obstacles_changed(state, near, t_s)
                     used = state.gamma / max(state.problem.duration_s, 1e-9)
                     replan = replan or (not state.leg.final and used > self.options.renew_fraction)
                 if state.holding and t_s >= state.next_attempt_s:

@@ -59,7 +59,12 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class PlannerParams:
-    """Shape of the NLP and the limits. ``max_solve_s`` bounds one IPOPT solve (wall time)."""
+    """Shape of the NLP and the limits.
+
+    One IPOPT solve is bounded by ``max_iterations`` (deterministic: the same problem gives the
+    same answer on any machine) and, as a safety net on an overloaded machine, by
+    ``max_solve_s`` of wall time (a run in which that fires is no longer reproducible).
+    """
 
     degree: int = 3
     intervals: int = 10
@@ -68,7 +73,7 @@ class PlannerParams:
     samples_per_interval: int = 100
     max_iterations: int = 200
     tolerance: float = 1e-5
-    max_solve_s: float = 0.5
+    max_solve_s: float = 2.0
 
 
 @dataclass(frozen=True, slots=True)
