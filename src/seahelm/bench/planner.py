@@ -7,7 +7,8 @@ initial guess; the one-time construction of the solver is timed separately as ``
 then warm in receding horizon: re-solved from the point 1 s along the previous solution with the
 obstacles moved by up to 0.2 m, warm-started from the previous primal and dual solution.
 ``baseline_slsqp`` solves the same NLP (the same CasADi expressions, with exact gradients)
-cold for 3 obstacles with ``scipy.optimize.minimize(method="SLSQP")``.
+cold, from the same initial guess, for the first ``slsqp_problems`` problems with 3 obstacles
+with ``scipy.optimize.minimize(method="SLSQP")`` (up to 1000 iterations; it needs about 450).
 """
 
 from __future__ import annotations
@@ -145,9 +146,16 @@ def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str,
             fv, gv = f_fun(z, par)
             return float(fv), np.asarray(gv, dtype=float).reshape(-1)
 
-        def cons(z: np.ndarray, par: np.ndarray = par) -> tuple[np.ndarray, np.ndarray]:
-            gv, jv = g_fun(z, par)
-            return np.asarray(gv, dtype=float).reshape(-1), np.asarray(jv, dtype=float)
+        memo: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+        def cons(z: np.ndarray, par: np.ndarray = par, memo: dict[bytes, Any] = memo) -> Any:
+            """g and its Jacobian, evaluated once per iterate for the three constraint groups."""
+            key = z.tobytes()
+            if key not in memo:
+                memo.clear()
+                gv, jv = g_fun(z, par)
+                memo[key] = (np.asarray(gv, dtype=float).reshape(-1), np.asarray(jv, dtype=float))
+            return memo[key]
 
         constraints = [
             {
@@ -173,7 +181,7 @@ def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str,
             jac=True,
             method="SLSQP",
             constraints=constraints,
-            options={"maxiter": 200, "ftol": 1e-8},
+            options={"maxiter": 1000, "ftol": 1e-8},
         )
         times.append((time.perf_counter() - t0) * 1e3)
         if res.success:
@@ -191,7 +199,7 @@ def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str,
     }
 
 
-def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 30) -> dict[str, Any]:
+def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 10) -> dict[str, Any]:
     """The benchmark's JSON object (see the module docstring)."""
     params = PlannerParams()
     planner = SplinePlanner(params)

@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 from seahelm.messages import BSplinePath
 from seahelm.planning import bspline
 from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
-from seahelm.planning.visibility import resample_polyline, visibility_path
+from seahelm.planning.visibility import points_at_arc_length, visibility_path
 
 __all__ = [
     "PlanResult",
@@ -146,6 +146,11 @@ def _moving(obstacle: MovingPolygon) -> bool:
     return bool(np.any(np.asarray(obstacle.velocity_world_mps) != 0.0))
 
 
+# A small weight on ||a||^2 makes each hyperplane unique (the maximum-margin one, as in a hard-
+# margin SVM) instead of a continuum of equally good ones, on which IPOPT stalls.
+HYPERPLANE_WEIGHT = 1e-3
+
+
 @dataclass
 class _Built:
     solver_cold: Any
@@ -241,9 +246,12 @@ class SplinePlanner:
                 add(ca.mtimes(c[span, :], aj.T) - bj + delta, -ca.inf, 0.0)
                 add(ca.dot(aj, aj), -ca.inf, 1.0)
         Q = ca.DM(self.Q)
+        # J = T^-3 sum c^T Q c; T is fixed, so the solver minimises the same J scaled to O(1)
+        # by the squared straight-line distance (IPOPT stalls on a 1e-6 objective)
+        span = ca.sumsqr(pT - p0) + 1.0
         cost = (
             ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
-        ) / T**3
+        ) / span + HYPERPLANE_WEIGHT * ca.sumsqr(a)
         nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
         common: dict[str, Any] = {
             "ipopt.print_level": 0,
@@ -253,7 +261,6 @@ class SplinePlanner:
             "ipopt.tol": p.tolerance,
             "ipopt.acceptable_tol": 10 * p.tolerance,
             "ipopt.max_wall_time": p.max_solve_s,
-            "ipopt.mu_strategy": "adaptive",
             "error_on_fail": False,
         }
         warm: dict[str, Any] = {
@@ -323,15 +330,36 @@ class SplinePlanner:
         correction = E.T @ np.linalg.solve(E @ E.T, E @ c - f)
         return np.asarray(c - correction, dtype=np.float64)
 
+    def _guess_distances(self, route: FloatArray, prob: PlanningProblem) -> FloatArray:
+        """Distance along the route at each control point's Greville abscissa, for a speed
+        profile that ramps at half the acceleration limit from the start speed to the cruise
+        speed and down to the goal speed (then scaled to the route's length): control points
+        placed so are close to a feasible spline, which saves IPOPT most of its iterations."""
+        k, T = self.params.degree, prob.duration_s
+        greville = np.array([self.knots[i + 1 : i + k + 1].mean() for i in range(self.n)]) * T
+        length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        a = 0.5 * self.params.max_accel_mps2
+        v0 = float(np.hypot(*prob.start_velocity_world_mps))
+        v1 = float(np.hypot(*prob.goal_velocity_world_mps))
+        t = np.linspace(0.0, T, 400)
+        cruise = max(length / T, 1e-3)
+        speed = np.minimum.reduce([np.full_like(t, cruise * 1.2), v0 + a * t, v1 + a * (T - t)])
+        speed = np.maximum(speed, 0.0)
+        dist = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))])
+        dist *= length / max(float(dist[-1]), 1e-9)
+        return np.asarray(np.interp(greville, t, dist), dtype=np.float64)
+
     def initial_guess(self, prob: PlanningProblem) -> FloatArray:
         """Control points along the visibility-graph path, hyperplanes facing each obstacle."""
-        N, n = self.params.intervals, self.n
+        N = self.params.intervals
         polygons = [o.vertices_world_m for o in prob.obstacles]
         route = visibility_path(
             prob.start_world_m, prob.goal_world_m, polygons, prob.clearance_m * 1.5
         )
-        c = self._boundary_projection(resample_polyline(route, n), prob)
         T = prob.duration_s
+        c = self._boundary_projection(
+            points_at_arc_length(route, self._guess_distances(route, prob)), prob
+        )
         a_rows, b_rows = [], []
         for o in prob.obstacles:
             verts = np.asarray(o.vertices_world_m, float)

@@ -34,7 +34,13 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["GROWTH_MARGIN", "grow_polygon", "resample_polyline", "visibility_path"]
+__all__ = [
+    "GROWTH_MARGIN",
+    "grow_polygon",
+    "points_at_arc_length",
+    "resample_polyline",
+    "visibility_path",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -308,11 +314,18 @@ def resample_polyline(polyline: np.ndarray, count: int) -> np.ndarray:
     total = float(arc[-1])
     if not total > 0.0:
         return np.repeat(pts[:1], count, axis=0)
-    keep = np.concatenate([[True], seg > 0.0])
-    targets = np.linspace(0.0, total, count)
-    out = np.column_stack(
-        [np.interp(targets, arc[keep], pts[keep, 0]), np.interp(targets, arc[keep], pts[keep, 1])]
-    )
+    out = points_at_arc_length(pts, np.linspace(0.0, total, count))
     out[0] = pts[0]
     out[-1] = pts[-1]
     return out
+
+
+def points_at_arc_length(polyline: np.ndarray, arc_m: np.ndarray) -> np.ndarray:
+    """The points (m, 2) at the arc lengths ``arc_m`` along the polyline (clamped to its ends)."""
+    pts = np.asarray(polyline, dtype=np.float64)
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    keep = np.concatenate([[True], seg > 0.0])
+    return np.column_stack(
+        [np.interp(arc_m, arc[keep], pts[keep, 0]), np.interp(arc_m, arc[keep], pts[keep, 1])]
+    )
