@@ -248,10 +248,10 @@ class SplinePlanner:
         Q = ca.DM(self.Q)
         # J = T^-3 sum c^T Q c; T is fixed, so the solver minimises the same J scaled to O(1)
         # by the squared straight-line distance (IPOPT stalls on a 1e-6 objective)
-        span = ca.sumsqr(pT - p0) + 1.0
+        reach = ca.sumsqr(pT - p0) + 1.0
         cost = (
             ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
-        ) / span + HYPERPLANE_WEIGHT * ca.sumsqr(a)
+        ) / reach + HYPERPLANE_WEIGHT * ca.sumsqr(a)
         nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
         common: dict[str, Any] = {
             "ipopt.print_level": 0,
