@@ -56,6 +56,7 @@ from seahelm.planning.spline_planner import (
     nominal_duration,
 )
 from seahelm.planning.verification import MovingPolygon
+from seahelm.planning.visibility import visibility_path
 from seahelm.planning.waypoint_path import waypoint_path
 from seahelm.runtime.node import Inputs, Node, Step
 
@@ -222,8 +223,6 @@ class OuterLoopNode(Node[_OuterState]):
             self.options.safety_distance_m,
         )
         # T from the length of the collision-free route at the leg's speed
-        from seahelm.planning.visibility import visibility_path
-
         route = visibility_path(
             x,
             leg.goal_world_m,
@@ -231,25 +230,30 @@ class OuterLoopNode(Node[_OuterState]):
             self.options.safety_distance_m * 1.5,
         )
         length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        goal_velocity = leg.goal_velocity_world_mps
+        if not leg.final and len(route) > 2:
+            # a horizon goal behind an obstacle is passed in the direction the route arrives in
+            last = route[-1] - route[-2]
+            goal_velocity = last / max(float(np.hypot(*last)), 1e-9) * leg.speed_mps
         duration = nominal_duration(
             length,
             leg.speed_mps,
             float(np.hypot(*v)),
-            float(np.hypot(*leg.goal_velocity_world_mps)),
+            float(np.hypot(*goal_velocity)),
             self.planner.params.max_accel_mps2,
         )
         problem = PlanningProblem(
             x,
             v,
             leg.goal_world_m,
-            leg.goal_velocity_world_mps,
+            goal_velocity,
             polygons,
             self.options.safety_distance_m,
             duration,
         )
         warm = state.plan if state.plan is not None and not state.holding else None
         result = self.planner.solve(problem, warm_from=warm)
-        if not result.usable and warm is not None:
+        if not result.usable and result.warm:
             result = self.planner.solve(problem)  # a cold start from the visibility guess
         fallback = "none"
         if result.usable:

@@ -23,11 +23,15 @@ Cost: J = integral over [0, T] of ||x_d''(t)||^2 dt = T^-3 sum_dim c_dim^T Q c_d
 matrix of the second derivatives), the smoothest path for a fixed duration T. T is chosen by the
 caller from the length of the initial guess and the cruise speed (see `nominal_duration`); it is
 a parameter, not a variable, so one problem shape serves every start, goal and obstacle set.
+The solver sees J scaled to order one (by T^3 over the squared start-goal distance, which does
+not move the minimum) plus ``HYPERPLANE_WEIGHT`` sum ||a||^2, which picks the maximum-margin
+hyperplane among the equally feasible ones and keeps IPOPT from stalling on that continuum.
 
 The NLP is built once per (number of obstacles, vertices per obstacle) with CasADi and solved by
 IPOPT (start, goal, T, delta and the obstacles are parameters), warm-started from the previous
 solution when there is one. An initial guess comes from the shortest path in the visibility graph
-of the grown obstacles, so the solver starts on a sensible side of each obstacle. Every solution
+of the grown obstacles, so the solver starts on a sensible side of each obstacle, with control
+points placed along it by a feasible speed profile. Every solution
 is verified by dense sampling (`seahelm.planning.verification`) before it is returned as usable.
 """
 
