@@ -90,6 +90,39 @@ def run(
         raise typer.Exit(1)
 
 
+def _seeds(text: str) -> list[int]:
+    """``0-9`` or ``0,3,7`` or ``4``."""
+    try:
+        if "-" in text:
+            lo, hi = (int(v) for v in text.split("-", 1))
+            seeds = list(range(lo, hi + 1))
+        else:
+            seeds = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise SeahelmError(
+            f"--seeds: expected a range like 0-9 or a list like 0,3,7, got {text!r}"
+        ) from None
+    if not seeds or min(seeds) < 0:
+        raise SeahelmError(f"--seeds: expected non-negative seeds, got {text!r}")
+    return seeds
+
+
+@app.command()
+def campaign(
+    scenario: Annotated[str, typer.Argument(help="bundled scenario name or path to a YAML file")],
+    seeds: Annotated[str, typer.Option(help="seeds: a range 0-9 or a list 0,3,7")] = "0-9",
+    jobs: Annotated[int, typer.Option(help="parallel worker processes")] = 2,
+    out: Annotated[Path | None, typer.Option(help="folder for every run's summary")] = None,
+) -> None:
+    """Monte Carlo: run a scenario for many seeds and print one aggregate JSON object."""
+    from seahelm.campaign import aggregate, run_campaign, write_summaries
+
+    summaries = run_campaign(scenario, _seeds(seeds), jobs)
+    if out is not None:
+        write_summaries(summaries, out)
+    print(json.dumps(aggregate(summaries), indent=2))
+
+
 @app.command()
 def scenarios() -> None:
     """List the bundled scenarios."""

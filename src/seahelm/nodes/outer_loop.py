@@ -20,8 +20,11 @@ filter still acts) and a new attempt every ``retry_s``. A new path resets gamma 
 ``planner="waypoints"`` keeps the plain spline through the waypoints (no obstacle avoidance by
 the planner: the safety filter alone keeps the hull clear).
 
-Waypoint i counts as reached when the estimated hull centre comes within ``goal_radius_m``; a
-berth also needs the speed below ``berth_speed_mps``. After the last one the command is zero.
+Waypoint i counts as reached when the estimated hull centre comes within its radius; a berth
+also needs the speed below ``berth_speed_mps``, and the vessel then turns on the spot onto the
+berth's heading (within ``berth_heading_tolerance_rad``): at rest, the control-point law of
+eq. 12 sets the heading by the last few centimetres of lateral error, which is not good enough
+alongside. After the last waypoint the command is zero.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ import numpy as np
 
 from seahelm.control.path_following import FollowerCommand, PathFollowingParams, follow_path
 from seahelm.control.safety_filter import SafetyEllipse
+from seahelm.geometry import wrap_angle
 from seahelm.messages import (
     BSplinePath,
     Header,
@@ -86,6 +90,7 @@ class PlanningOptions:
     renew_fraction: float = 0.5
     retry_s: float = 1.0
     berth_speed_mps: float = 0.05
+    berth_heading_tolerance_rad: float = math.radians(1.0)
 
 
 @dataclass(slots=True)
@@ -323,6 +328,14 @@ class OuterLoopNode(Node[_OuterState]):
             )
             if not close or (is_berth and abs(est.surge_mps) > self.options.berth_speed_mps):
                 break
+            if is_berth and mission.berth_yaw_rad is not None:
+                heading_error = wrap_angle(mission.berth_yaw_rad - est.yaw_rad)
+                if abs(heading_error) > self.options.berth_heading_tolerance_rad:
+                    # at rest on the berth: turn on the spot onto its heading, then finish
+                    turn = max(-0.2, min(0.2, 0.5 * heading_error))
+                    out[CMD_NOMINAL] = _twist(t_s, 0.0, turn)
+                    out[MISSION] = MissionStatus(t_s, state.waypoint_index, False, 0.0, state.gamma)
+                    return Step(state, out)
             state.waypoint_index += 1
             state.finished = state.waypoint_index == len(mission.waypoints_world_m)
             replan = True

@@ -1,0 +1,31 @@
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from seahelm.campaign import aggregate, run_campaign
+from seahelm.runner import run_scenario
+from seahelm.scenario import load_scenario
+
+
+def test_campaign_is_the_same_runs_in_parallel() -> None:
+    summaries = run_campaign("open-water", [2, 3], jobs=2)
+    direct = run_scenario(load_scenario("open-water"), 3).summary
+    assert [s["seed"] for s in summaries] == [2, 3]
+    for key in ("min_clearance_m", "fusion_position_rms_m", "path_error_rms_m", "sim_time_s"):
+        assert summaries[1][key] == direct[key]
+    agg = aggregate(summaries)
+    assert agg["runs"] == 2 and agg["all_goals_reached_rate"] == 1.0 and agg["collisions"] == 0
+
+
+def test_bad_seed_range_is_a_one_line_error() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "seahelm", "campaign", "open-water", "--seeds", "zero-nine"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "seahelm: error: --seeds: expected a range like 0-9 or a list like 0,3,7, got 'zero-nine'"
+    ]
