@@ -16,10 +16,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+from numpy.typing import NDArray
+
 __all__ = [
     "BSplinePath",
+    "CameraTruth",
     "GeneralizedForce",
     "Header",
+    "Image",
     "MissionGoal",
     "MissionStatus",
     "Obstacle",
@@ -227,3 +232,32 @@ class PlannerStatus:
     usable: bool
     fallback: str
     warm: bool
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Image:
+    """sensor_msgs/Image: ``data`` is the (height, width, 3) uint8 array (encoding "bgr8").
+
+    Njord publishes its cameras on ``/optical/{Front,Starboard,Back,Port}/image_raw``.
+    """
+
+    header: Header
+    height: int
+    width: int
+    encoding: str
+    data: NDArray[np.uint8]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class CameraTruth:
+    """Simulator only: the exact ground truth of one camera frame (for scoring and tests).
+
+    ``boxes_px`` (n, 4) [xmin, ymin, xmax, ymax]; ``footprints_world_m`` (n, 4, 2) the boats'
+    water-plane rectangles; ``ids`` the obstacles' ids; ``distance_m`` from the camera.
+    """
+
+    stamp_s: float
+    ids: tuple[int, ...]
+    boxes_px: NDArray[np.float64]
+    footprints_world_m: NDArray[np.float64]
+    distance_m: NDArray[np.float64]

@@ -15,20 +15,31 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from seahelm.messages import (
+    CameraTruth,
     GeneralizedForce,
+    Header,
+    Image,
     Obstacle,
     ObstacleArray,
     Odometry,
     PoseStamped,
     TwistStamped,
 )
-from seahelm.nodes import FORCE, GROUND_TRUTH, POSE, TRUE_OBSTACLES, TWIST
+from seahelm.nodes import CAMERA, CAMERA_TRUTH, FORCE, GROUND_TRUTH, POSE, TRUE_OBSTACLES, TWIST
 from seahelm.runtime.node import Inputs, Node, Step
+from seahelm.sim.camera import (
+    BoatAppearance,
+    CameraParams,
+    SceneParams,
+    random_appearance,
+    random_scene,
+    render,
+)
 from seahelm.sim.environment import EnvironmentParams, GustState, step_gusts
 from seahelm.sim.sensors import GeodeticOrigin, GnssBias, measure_pose, measure_twist, walk_bias
 from seahelm.sim.vessel import VesselParams, VesselState, clamp_force, step_vessel
 
-__all__ = ["SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]
+__all__ = ["CameraNode", "SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]
 
 
 def _odometry(t_s: float, s: VesselState, ax: float = 0.0, ay: float = 0.0) -> Odometry:
@@ -204,3 +215,57 @@ class TrafficNode(Node[None]):
             for o in self.obstacles
         )
         return Step(None, {TRUE_OBSTACLES: ObstacleArray(t_s, moved)})
+
+
+@dataclass(slots=True)
+class _CameraState:
+    scene: SceneParams
+    rng: np.random.Generator
+    appearances: dict[int, BoatAppearance]
+    frame_index: int = 0
+
+
+class CameraNode(Node[_CameraState]):
+    """Njord's front camera: renders the true scene from the true pose (seahelm.sim.camera)."""
+
+    def __init__(self, params: CameraParams) -> None:
+        self.name = "camera"
+        self.rate_hz = params.rate_hz
+        self.inputs = {GROUND_TRUTH: Odometry, TRUE_OBSTACLES: ObstacleArray}
+        self.outputs = {CAMERA: Image, CAMERA_TRUTH: CameraTruth}
+        self.params = params
+
+    def initial_state(self, rng: np.random.Generator) -> _CameraState:
+        return _CameraState(random_scene(rng), rng, {})
+
+    def step(self, t_s: float, state: _CameraState, inputs: Inputs) -> Step[_CameraState]:
+        own: Odometry | None = inputs.last(GROUND_TRUTH)
+        truth: ObstacleArray | None = inputs.last(TRUE_OBSTACLES)
+        if own is None or truth is None:
+            return Step(state)
+        for o in truth.obstacles:  # each boat keeps the look it was first given
+            if o.id not in state.appearances:
+                state.appearances[o.id] = random_appearance(state.rng)
+        frame = render(
+            own,
+            [(o, state.appearances[o.id]) for o in truth.obstacles],
+            self.params,
+            state.scene,
+            state.frame_index,
+        )
+        state.frame_index += 1
+        image = Image(
+            Header(t_s, "camera_front"),
+            frame.image.shape[0],
+            frame.image.shape[1],
+            "bgr8",
+            frame.image,
+        )
+        gt = CameraTruth(
+            t_s,
+            tuple(int(i) for i in frame.ids),
+            frame.boxes,
+            frame.footprints_world_m,
+            frame.distance_m,
+        )
+        return Step(state, {CAMERA: image, CAMERA_TRUTH: gt})
