@@ -27,6 +27,8 @@ from numpy.typing import NDArray
 
 from seahelm.geometry import rectangle_corners
 from seahelm.messages import Obstacle
+from seahelm.perception.triangulation import R_BC_FORWARD
+from seahelm.perception.triangulation import camera_pose as eq1_camera_pose
 
 __all__ = [
     "BOAT_KINDS",
@@ -137,11 +139,11 @@ def intrinsics(params: CameraParams) -> FloatArray:
 
 
 def R_BC(params: CameraParams) -> FloatArray:  # noqa: N802 (the report's name)
-    """R^B_C of eq. 1: camera axes (z = body x, x = body -y, y = body -z) pitched down."""
+    """R^B_C of eq. 1: the forward camera's axes (z = body x, x = body -y, y = body -z),
+    pitched down by ``pitch_deg``."""
     c, s = math.cos(math.radians(params.pitch_deg)), math.sin(math.radians(params.pitch_deg))
     pitch = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about body y, nose down
-    r0 = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-    return np.asarray(pitch @ r0, dtype=np.float64)
+    return np.asarray(pitch @ R_BC_FORWARD, dtype=np.float64)
 
 
 def _rz(yaw_rad: float) -> FloatArray:
@@ -152,10 +154,9 @@ def _rz(yaw_rad: float) -> FloatArray:
 def camera_pose(
     x_world_m: float, y_world_m: float, yaw_rad: float, params: CameraParams
 ) -> tuple[FloatArray, FloatArray]:
-    """Eq. 1: R_WC = R_B(psi) R^B_C and x_WC = R_B(psi) x^B_C + x_B (x_B on the water plane)."""
-    r_b = _rz(yaw_rad)
-    x_wc = r_b @ np.asarray(params.x_body_m, dtype=np.float64) + np.array([x_world_m, y_world_m, 0])
-    return r_b @ R_BC(params), x_wc
+    """Eq. 1 for this camera (seahelm.perception.triangulation.camera_pose, the one
+    implementation that the vessel side uses too)."""
+    return eq1_camera_pose((x_world_m, y_world_m), yaw_rad, params.x_body_m, R_BC(params))
 
 
 def project(
