@@ -1,0 +1,51 @@
+"""The camera pipeline on rendered frames with ground-truth boxes (the detector stands aside)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from seahelm.messages import Obstacle
+from seahelm.perception.camera_pipeline import CameraPipelineParams, CameraPipelineState, perceive
+from seahelm.sim.camera import (
+    CameraParams,
+    camera_pose,
+    intrinsics,
+    random_appearance,
+    random_scene,
+    render,
+)
+from seahelm.sim.vessel import VesselState
+
+
+def _run(boats: list[Obstacle], frames: int = 30) -> list[tuple[float, float]]:
+    rng = np.random.default_rng(1)
+    params, scene = CameraParams(), random_scene(rng)
+    K = intrinsics(params)
+    looks = [(o, random_appearance(rng)) for o in boats]
+    state, pp, out = CameraPipelineState(), CameraPipelineParams(), []
+    for k in range(frames):
+        x = k / 3.0  # 1 m/s, 3 frames/s
+        frame = render(VesselState(x, 0.0, 0.0, 1.0, 0.0, 0.0), looks, params, scene, k)
+        boxes = np.column_stack(
+            [frame.boxes, np.ones(len(frame.boxes)), np.zeros(len(frame.boxes))]
+        )
+        pose = camera_pose(x, 0.0, 0.0, params)
+        result = perceive(state, frame.image, pose, boxes.reshape(-1, 6), K, pp)
+        state = result.state
+        for e in result.estimates:
+            ob = boats[0]
+            true = float(np.hypot(ob.x_world_m - pose[1][0], ob.y_world_m - pose[1][1]))
+            out.append((e.range_m, true))
+    return out
+
+
+def test_a_boat_off_the_bow_is_ranged_by_triangulation() -> None:
+    boat = Obstacle(3, 50.0 * np.cos(0.3), 50.0 * np.sin(0.3), 0.8, 12.0, 4.0)
+    ranges = _run([boat])
+    assert len(ranges) >= 15  # a footprint in most frames once the tracks have parallax
+    errors = [abs(r - t) / t for r, t in ranges[-10:]]
+    assert float(np.median(errors)) < 0.10
+
+
+def test_a_frame_with_no_boats_yields_no_obstacles() -> None:
+    assert _run([], frames=8) == []
