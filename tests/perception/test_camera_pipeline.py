@@ -49,3 +49,24 @@ def test_a_boat_off_the_bow_is_ranged_by_triangulation() -> None:
 
 def test_a_frame_with_no_boats_yields_no_obstacles() -> None:
     assert _run([], frames=8) == []
+
+
+def test_waterline_bounds_the_range_from_below() -> None:
+    from seahelm.perception.camera_pipeline import waterline_range
+
+    params = CameraParams()
+    K = intrinsics(params)
+    pose = camera_pose(0.0, 0.0, 0.0, params)
+    boat = Obstacle(1, 80.0, 0.0, 0.0, 10.0, 3.0)
+    frame = render(
+        VesselState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        [(boat, random_appearance(np.random.default_rng(0)))],
+        params,
+        random_scene(np.random.default_rng(0)),
+        0,
+    )
+    near = waterline_range(frame.boxes[0], pose, K, 2.0)
+    nearest_hull_m = 80.0 - 5.0 - params.x_body_m[0]
+    assert 0.5 * nearest_hull_m < near < nearest_hull_m
+    sky_box = np.array([300.0, 10.0, 340.0, 60.0])  # entirely above the horizon
+    assert waterline_range(sky_box, pose, K, 2.0) == 0.0

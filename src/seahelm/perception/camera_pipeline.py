@@ -5,8 +5,10 @@ forward-backward check (III-B, Algorithm 1); every feature tracked over several 
 triangulated from the fused camera poses (III-C, eq. 2: A theta = 0 by SVD, points behind the
 camera, without parallax or with a large reprojection error rejected); the median and
 known-boat-size outlier removal and the convex hull on the water plane give each boat's
-footprint with its n0 vertices. Frame pairs without parallax (the vessel standing still) add no
-depth. The state is passed in and returned, so the pipeline knows nothing of topics.
+footprint with its n0 vertices. On a flat sea the bottom of a box also bounds the boat's range
+from below (`waterline_range`): points triangulated nearer are dropped. Frame pairs without
+parallax (the vessel standing still) add no depth. The state is passed in and returned, so
+the pipeline knows nothing of topics.
 """
 
 from __future__ import annotations
@@ -25,7 +27,13 @@ from seahelm.perception.triangulation import (
     triangulate_batch,
 )
 
-__all__ = ["BoatEstimate", "CameraPipelineParams", "CameraPipelineState", "perceive"]
+__all__ = [
+    "BoatEstimate",
+    "CameraPipelineParams",
+    "CameraPipelineState",
+    "perceive",
+    "waterline_range",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -37,6 +45,7 @@ class CameraPipelineParams:
     footprint: FootprintParams = field(default_factory=FootprintParams)
     max_boat_length_m: float = 30.0  # the known boat size of the outlier removal
     min_points: int = 4
+    waterline_margin_px: float = 2.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,6 +72,23 @@ class PerceptionOutput:
     tracking: TrackerOutput
 
 
+def waterline_range(box: FloatArray, pose: CameraPose, K: FloatArray, margin_px: float) -> float:
+    """A lower bound on the range of a boat from its box on a flat sea.
+
+    The bottom of the box is the boat's nearest waterline: the ray through the pixel
+    ``margin_px`` below it meets the water nearer than any point of the boat. Triangulated
+    points nearer than that are wrong (sea texture, too little parallax) and are dropped.
+    0 when that ray does not meet the water (the box reaches above the horizon only).
+    """
+    r_wc, x_wc = pose
+    pixel = np.array([0.5 * (box[0] + box[2]), box[3] + margin_px, 1.0])
+    ray = r_wc @ np.linalg.solve(K, pixel)
+    if ray[2] >= -1e-9:
+        return 0.0
+    depth = -x_wc[2] / ray[2]
+    return float(np.hypot(ray[0] * depth, ray[1] * depth))
+
+
 def perceive(
     state: CameraPipelineState,
     image: NDArray[np.uint8],
@@ -84,13 +110,15 @@ def perceive(
             continue
         views = [poses[f] for f in t.frames]
         tri = triangulate_batch(t.features, views, K, params.triangulation, observed=t.observed)
-        points = tri.points_world_m[tri.valid]
+        camera = pose[1][:2]
+        near = waterline_range(t.box, pose, K, params.waterline_margin_px)
+        ranges = np.hypot(*(tri.points_world_m[:, :2] - camera).T)
+        points = tri.points_world_m[tri.valid & (ranges >= near)]
         if len(points) < params.min_points:
             continue
         fp = footprint(points, params.max_boat_length_m, params.footprint)
         if fp is None:
             continue
-        camera = pose[1][:2]
         estimates.append(
             BoatEstimate(
                 t.id,
