@@ -26,6 +26,8 @@ app = typer.Typer(
 )
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks that print figures.")
 app.add_typer(bench_app, name="bench")
+detector_app = typer.Typer(no_args_is_help=True, help="The boat detector: train and evaluate.")
+app.add_typer(detector_app, name="detector")
 console = Console(stderr=True)
 
 
@@ -34,7 +36,10 @@ def run(
     scenario: Annotated[str, typer.Argument(help="bundled scenario name or path to a YAML file")],
     out: Annotated[Path | None, typer.Option(help="output folder")] = None,
     seed: Annotated[int | None, typer.Option(help="seed (default: the scenario's)")] = None,
-    perception: Annotated[str, typer.Option(help="perception: oracle")] = "oracle",
+    perception: Annotated[
+        str | None,
+        typer.Option(help="oracle, or camera (experimental: not yet reliable, see issue 4)"),
+    ] = None,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
     """Run the closed loop headless and write summary.json, timeseries.csv and plots."""
@@ -42,7 +47,7 @@ def run(
     from seahelm.plots import plot_control, plot_trajectory
     from seahelm.runner import COLUMNS, run_scenario
 
-    if perception not in PERCEPTION_MODES:
+    if perception is not None and perception not in PERCEPTION_MODES:
         raise UnknownNameError(
             f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
         )
@@ -166,6 +171,53 @@ def bench_planner(
     from seahelm.bench.planner import run as run_bench
 
     figures = run_bench(seed=seed, problems=problems)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+@detector_app.command("train")
+def detector_train(
+    seed: Annotated[int, typer.Option(help="seed of the weights, batch order, augmentation")] = 0,
+    images: Annotated[int, typer.Option(help="training frames (seeds 0..images-1)")] = 3000,
+    epochs: int = 28,
+    threads: Annotated[int, typer.Option(help="torch threads (results depend on it)")] = 1,
+    out: Annotated[
+        Path | None, typer.Option(help="ONNX file (default: the packaged model)")
+    ] = None,
+) -> None:
+    """Train the detector on rendered frames and export it to ONNX (needs the train extra)."""
+    try:
+        from seahelm.perception.detector_train import train
+    except ModuleNotFoundError as exc:
+        raise SeahelmError(
+            f"detector train: expected torch to be installed (pip install -e '.[train]'), "
+            f"got no module {exc.name!r}"
+        ) from None
+    from seahelm.perception.detector import default_model_path
+
+    figures = train(
+        out or default_model_path(),
+        seed=seed,
+        train_images=images,
+        epochs=epochs,
+        threads=threads,
+        log=lambda line: console.print(line),
+    )
+    print(json.dumps(figures, indent=2))
+
+
+@detector_app.command("eval")
+def detector_eval(
+    model: Annotated[
+        str, typer.Option(help="'model' (the packaged one) or an .onnx path")
+    ] = "model",
+    images: Annotated[int, typer.Option(help="held-out frames")] = 500,
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+) -> None:
+    """COCO mAP (pycocotools), precision, recall and latency on held-out rendered frames."""
+    from seahelm.perception.detector import make_detector
+    from seahelm.perception.detector_eval import evaluate
+
+    figures = evaluate(make_detector(model), n_images=images)
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 

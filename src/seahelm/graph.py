@@ -27,22 +27,32 @@ from seahelm.errors import UnknownNameError
 from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import yaw_from_heading_deg
 from seahelm.messages import Obstacle
+from seahelm.nodes.camera_perception import CameraPerceptionNode
 from seahelm.nodes.control import InnerLoopNode, SafetyNode
 from seahelm.nodes.fusion import FusionNode
 from seahelm.nodes.outer_loop import MissionPlan, OuterLoopNode, PlanningOptions
 from seahelm.nodes.perception import MapNode, OraclePerceptionNode
-from seahelm.nodes.simulator import SensorParams, SensorsNode, TrafficNode, VesselSimNode
+from seahelm.nodes.simulator import (
+    CameraNode,
+    SensorParams,
+    SensorsNode,
+    TrafficNode,
+    VesselSimNode,
+)
+from seahelm.perception.detector import OracleDetector, make_detector
 from seahelm.perception.oracle import OracleParams
 from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
 from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
+from seahelm.sim.camera import CameraParams
 from seahelm.sim.environment import EnvironmentParams
 from seahelm.sim.sensors import GeodeticOrigin
 from seahelm.sim.vessel import VesselParams, VesselState
 
 __all__ = ["PERCEPTION_MODES", "Graph", "build_graph", "true_obstacles"]
 
-PERCEPTION_MODES = ("oracle",)
+PERCEPTION_MODES = ("oracle", "camera")
+CAMERA_MAP_GAIN = 0.3  # camera footprints are noisy: the map averages them over frames
 
 
 @dataclass(frozen=True)
@@ -72,7 +82,7 @@ def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
     )
 
 
-def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
+def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
     """Every node of the closed loop for ``scenario``, simulator first."""
     v = scenario.vessel
     vessel = VesselParams(
@@ -135,9 +145,37 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
         v.force_limit,
     )
     p = scenario.perception
-    if perception != "oracle":
+    perception = perception or p.kind
+    if perception not in PERCEPTION_MODES:
         raise UnknownNameError(
             f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
+        )
+    camera = CameraParams(
+        p.camera.width_px,
+        p.camera.height_px,
+        p.camera.hfov_deg,
+        p.camera.rate_hz,
+        p.camera.mount_m,
+        p.camera.pitch_deg,
+    )
+    seeing: tuple[Node[Any], ...]
+    if perception == "camera":
+        detector = (
+            OracleDetector(noise_px=0.0)
+            if p.detector == "oracle-boxes"
+            else make_detector(p.detector)
+        )
+        seeing = (
+            CameraNode(camera),
+            CameraPerceptionNode(detector, camera),
+            MapNode(gain=CAMERA_MAP_GAIN),
+        )
+    else:
+        seeing = (
+            OraclePerceptionNode(
+                OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m), p.rate_hz
+            ),
+            MapNode(),
         )
     mission = mission_plan(scenario)
     safety = SafetyNode(safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz)
@@ -162,10 +200,7 @@ def build_graph(scenario: Scenario, perception: str = "oracle") -> Graph:
         VesselSimNode(vessel, env_params, start),
         SensorsNode(sensors),
         FusionNode(origin, fusion, pf.rate_hz),
-        OraclePerceptionNode(
-            OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m), p.rate_hz
-        ),
-        MapNode(),
+        *seeing,
         OuterLoopNode(mission, follower, planner, options, safety.ellipses_for, pf.rate_hz),
         safety,
         InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz),

@@ -99,7 +99,6 @@ class _Recorder:
     rows: list[tuple[float, ...]] = field(default_factory=list)
     paths: list[BSplinePath] = field(default_factory=list)
     true_reached: int = 0
-    min_clearance: float = math.inf
     finished_at: float | None = None
     statuses: dict[str, int] = field(default_factory=dict)
     planner: list[PlannerStatus] = field(default_factory=list)
@@ -175,7 +174,6 @@ class _Recorder:
         self.statuses[status.solver_status] = self.statuses.get(status.solver_status, 0) + 1
         h_est = min(status.barrier_values, default=math.inf)
         clearance = self.clearance(truth, obstacles.obstacles)
-        self.min_clearance = min(self.min_clearance, clearance)
         self.rows.append(
             (
                 t_s,
@@ -259,7 +257,7 @@ def summarize(
 def run_scenario(
     scenario: Scenario,
     seed: int | None = None,
-    perception: str = "oracle",
+    perception: str | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> RunResult:
     """Run the closed loop; ``progress(sim_time_s, duration_s)`` is called every sim second."""

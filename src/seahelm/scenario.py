@@ -159,14 +159,30 @@ class Mission(_Model):
         return self
 
 
-class Perception(_Model):
-    """Oracle perception: ground-truth rectangles within range and field of view."""
+class Camera(_Model):
+    """Njord's front camera (100 deg, 3 frames/s); a lower resolution than its 1920x1080."""
 
-    kind: Literal["oracle"] = "oracle"
+    width_px: Annotated[int, Field(ge=64, le=4096)] = 640
+    height_px: Annotated[int, Field(ge=48, le=4096)] = 360
+    hfov_deg: Annotated[float, Field(gt=10.0, lt=170.0)] = 100.0
+    rate_hz: PositiveFloat = 3.0
+    mount_m: tuple[float, float, float] = (1.0, 0.0, 1.5)
+    pitch_deg: float = 0.0
+
+
+class Perception(_Model):
+    """``oracle``: ground-truth rectangles within range and field of view (``range_m``,
+    ``fov_deg``, optional noise). ``camera``: the camera pipeline of report III with
+    ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes) or a
+    path to an .onnx file with the same outputs."""
+
+    kind: Literal["oracle", "camera"] = "oracle"
     range_m: PositiveFloat = 150.0
     fov_deg: Annotated[float, Field(gt=0.0, le=360.0)] = 100.0
     rate_hz: PositiveFloat = 3.0
     noise_std_m: NonNegativeFloat = 0.0
+    detector: str = "model"
+    camera: Camera = Camera()
 
 
 class PathFollowing(_Model):

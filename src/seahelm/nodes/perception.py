@@ -50,7 +50,10 @@ class _MapState:
 class MapNode(Node[_MapState]):
     """Keeps every obstacle perception found; publishes them all, closest first."""
 
-    def __init__(self, forget_after_s: float = 300.0, rate_hz: float = 10.0) -> None:
+    def __init__(
+        self, forget_after_s: float = 300.0, rate_hz: float = 10.0, gain: float = 1.0
+    ) -> None:
+        self.gain = gain
         self.name = "obstacle_map"
         self.rate_hz = rate_hz
         self.inputs = {DETECTIONS: ObstacleArray, STATE: Odometry}
@@ -64,7 +67,7 @@ class MapNode(Node[_MapState]):
         own: Odometry | None = inputs.last(STATE)
         for msg in inputs.new[DETECTIONS]:
             state.entries = update_map(
-                state.entries, msg.obstacles, msg.stamp_s, self.forget_after_s
+                state.entries, msg.obstacles, msg.stamp_s, self.forget_after_s, self.gain
             )
         state.entries = update_map(state.entries, (), t_s, self.forget_after_s)
         x, y = (own.x_world_m, own.y_world_m) if own is not None else (0.0, 0.0)

@@ -1,0 +1,86 @@
+"""Camera perception node (report III): Njord's front camera in, obstacle footprints out.
+
+The camera pose of each frame comes from the fused state (eq. 1), extrapolated to the image's
+stamp; the detector (a `seahelm.perception.detector.Detector`, or ground-truth boxes for tests)
+finds the boats; `seahelm.perception.camera_pipeline` tracks, triangulates and outlines them.
+Each footprint goes out as the smallest rectangle around it, with the track's id.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from seahelm.messages import CameraTruth, Image, Obstacle, ObstacleArray, Odometry
+from seahelm.nodes import CAMERA, CAMERA_TRUTH, DETECTIONS, STATE
+from seahelm.perception.camera_pipeline import (
+    BoatEstimate,
+    CameraPipelineParams,
+    CameraPipelineState,
+    perceive,
+)
+from seahelm.perception.detector import Detector, OracleDetector
+from seahelm.runtime.node import Inputs, Node, Step
+from seahelm.sim.camera import CameraParams, camera_pose, intrinsics
+
+__all__ = ["CameraPerceptionNode", "rectangle_of"]
+
+
+def rectangle_of(estimate: BoatEstimate, obstacle_id: int) -> Obstacle:
+    """The minimum-area rectangle around a footprint polygon, as an obstacle."""
+    (cx, cy), (w, h), angle = cv2.minAreaRect(estimate.polygon_world_m.astype(np.float32))
+    yaw = math.radians(angle) if w >= h else math.radians(angle + 90.0)
+    return Obstacle(
+        obstacle_id, float(cx), float(cy), yaw, float(max(w, h, 0.5)), float(max(min(w, h), 0.5))
+    )
+
+
+@dataclass(slots=True)
+class _State:
+    pipeline: CameraPipelineState = field(default_factory=CameraPipelineState)
+    last: tuple[BoatEstimate, ...] = ()
+
+
+class CameraPerceptionNode(Node[_State]):
+    def __init__(
+        self,
+        detector: Detector,
+        camera: CameraParams,
+        params: CameraPipelineParams | None = None,
+    ) -> None:
+        self.name = "perception"
+        self.rate_hz = camera.rate_hz
+        self.inputs = {CAMERA: Image, STATE: Odometry, CAMERA_TRUTH: CameraTruth}
+        self.optional_inputs = frozenset({CAMERA_TRUTH})
+        self.outputs = {DETECTIONS: ObstacleArray}
+        self.detector = detector
+        self.camera = camera
+        self.K = intrinsics(camera)
+        self.params = params or CameraPipelineParams()
+
+    def initial_state(self, rng: np.random.Generator) -> _State:
+        return _State()
+
+    def step(self, t_s: float, state: _State, inputs: Inputs) -> Step[_State]:
+        est: Odometry | None = inputs.last(STATE)
+        if est is None:
+            return Step(state)
+        for image in inputs.new[CAMERA]:
+            dt = image.header.stamp_s - est.stamp_s  # the estimate moved to the image's time
+            c, s = math.cos(est.yaw_rad), math.sin(est.yaw_rad)
+            x = est.x_world_m + (c * est.surge_mps - s * est.sway_mps) * dt
+            y = est.y_world_m + (s * est.surge_mps + c * est.sway_mps) * dt
+            pose = camera_pose(x, y, est.yaw_rad + est.yaw_rate_rps * dt, self.camera)
+            if isinstance(self.detector, OracleDetector):
+                truth: CameraTruth | None = inputs.last(CAMERA_TRUTH)
+                boxes = truth.boxes_px if truth is not None else np.zeros((0, 4))
+                detections = self.detector.detect_truth(boxes)
+            else:
+                detections = self.detector.detect(image.data)
+            out = perceive(state.pipeline, image.data, pose, detections, self.K, self.params)
+            state.pipeline, state.last = out.state, out.estimates
+        obstacles = tuple(rectangle_of(e, e.track_id) for e in state.last)
+        return Step(state, {DETECTIONS: ObstacleArray(t_s, obstacles)})

@@ -1,0 +1,228 @@
+"""Boat detectors (report III-A): boxes b = [xmin, ymin, xmax, ymax, confidence, label].
+
+Every detector returns an array of shape (n, 6), float64, in pixel coordinates of the input image
+(OpenCV convention: the centre of pixel (i, j) at (i, j)), after non-maximum suppression, sorted
+by decreasing confidence. Label 0 is "boat", the only class.
+
+- :class:`OnnxDetector`: the trained single-stage grid detector (``seahelm.models``, trained by
+  :mod:`seahelm.perception.detector_train`) run with onnxruntime on the CPU. No torch here.
+- :class:`OracleDetector`: ground-truth boxes with pixel noise and misses, for tests.
+- :func:`make_detector`: ``"model"`` (the committed model) or a path to an ``.onnx`` file with the
+  same input/output format.
+"""
+
+from __future__ import annotations
+
+import abc
+import importlib.resources
+from pathlib import Path
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from seahelm.errors import SeahelmError, UnknownNameError
+
+__all__ = [
+    "INPUT_H",
+    "INPUT_W",
+    "Detector",
+    "DetectorFileError",
+    "OnnxDetector",
+    "OracleDetector",
+    "default_model_path",
+    "letterbox",
+    "make_detector",
+    "nms",
+]
+
+INPUT_W, INPUT_H = 320, 192  # network input; 640x360 frames are scaled by 0.5, padded below
+PAD_VALUE = 114
+BOAT = 0
+FloatArray = NDArray[np.float64]
+
+
+class DetectorFileError(SeahelmError, FileNotFoundError):
+    """A detector model file is missing or is not an ONNX model of the expected format."""
+
+
+def letterbox(
+    image_bgr: NDArray[np.uint8], width: int = INPUT_W, height: int = INPUT_H
+) -> tuple[NDArray[np.uint8], float]:
+    """Resize keeping the aspect ratio (INTER_AREA) into ``width x height``, pad right/bottom.
+
+    Returns the padded image and the scale s: an input pixel u maps to (u + 0.5) s - 0.5.
+    """
+    h, w = image_bgr.shape[:2]
+    s = min(width / w, height / h)
+    nw, nh = min(width, round(w * s)), min(height, round(h * s))
+    out = np.full((height, width, 3), PAD_VALUE, np.uint8)
+    if (nw, nh) == (w, h):
+        out[:h, :w] = image_bgr
+    else:
+        out[:nh, :nw] = cv2.resize(image_bgr, (nw, nh), interpolation=cv2.INTER_AREA)
+    return out, s
+
+
+def nms(boxes: FloatArray, scores: FloatArray, iou_threshold: float) -> NDArray[np.int64]:
+    """Greedy non-maximum suppression (vectorised numpy): indices kept, by decreasing score."""
+    order = np.argsort(-scores, kind="stable")
+    boxes = np.asarray(boxes, dtype=np.float64)
+    area = np.maximum(boxes[:, 2] - boxes[:, 0], 0) * np.maximum(boxes[:, 3] - boxes[:, 1], 0)
+    keep: list[int] = []
+    while order.size:
+        i = int(order[0])
+        keep.append(i)
+        rest = order[1:]
+        iw = np.minimum(boxes[i, 2], boxes[rest, 2]) - np.maximum(boxes[i, 0], boxes[rest, 0])
+        ih = np.minimum(boxes[i, 3], boxes[rest, 3]) - np.maximum(boxes[i, 1], boxes[rest, 1])
+        inter = np.maximum(iw, 0) * np.maximum(ih, 0)
+        iou = inter / np.maximum(area[i] + area[rest] - inter, 1e-9)
+        order = rest[iou <= iou_threshold]
+    return np.asarray(keep, dtype=np.int64)
+
+
+class Detector(abc.ABC):
+    """A boat detector: ``detect(image_bgr) -> (n, 6)`` [xmin, ymin, xmax, ymax, conf, label]."""
+
+    name: str = "detector"
+
+    @abc.abstractmethod
+    def detect(self, image_bgr: NDArray[np.uint8]) -> FloatArray:
+        """Detections in pixels of ``image_bgr`` after NMS, by decreasing confidence."""
+
+
+def default_model_path() -> Path:
+    """The committed model ``seahelm/models/boat_detector.onnx`` inside the package."""
+    ref = importlib.resources.files("seahelm.models").joinpath("boat_detector.onnx")
+    return Path(str(ref))
+
+
+class OnnxDetector(Detector):
+    """The single-stage grid detector exported to ONNX, run by onnxruntime on the CPU.
+
+    The model maps ``images`` (1, 3, H, W) float32 RGB in [0, 1] to ``boxes`` (1, N, 5)
+    [x1, y1, x2, y2, score] in input pixels; H, W are read from the model. Pre-processing:
+    letterbox (scale, pad right/bottom with grey 114), BGR -> RGB, /255. Post-processing:
+    score threshold, back to image pixels, NMS, clip to the image.
+    """
+
+    def __init__(
+        self,
+        path: str | Path | None = None,
+        conf_threshold: float = 0.25,
+        iou_threshold: float = 0.5,
+        threads: int = 1,
+    ) -> None:
+        import onnxruntime as ort
+
+        self.path = Path(path) if path is not None else default_model_path()
+        if not self.path.is_file():
+            raise DetectorFileError(f"detector model file not found: {self.path}")
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = threads
+        opts.inter_op_num_threads = 1
+        opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        opts.log_severity_level = 3
+        self._session = ort.InferenceSession(
+            str(self.path), sess_options=opts, providers=["CPUExecutionProvider"]
+        )
+        inp = self._session.get_inputs()[0]
+        shape = inp.shape
+        if len(shape) != 4 or not all(isinstance(d, int) for d in shape[2:]):
+            raise DetectorFileError(
+                f"{self.path}: expected a fixed input (1, 3, H, W), got {shape}"
+            )
+        self._input = inp.name
+        self.input_h, self.input_w = int(shape[2]), int(shape[3])
+        out = self._session.get_outputs()[0].shape
+        if len(out) != 3 or out[-1] != 5:
+            raise DetectorFileError(f"{self.path}: expected an output (1, N, 5), got {out}")
+        self.conf_threshold = float(conf_threshold)
+        self.iou_threshold = float(iou_threshold)
+        self.name = f"onnx:{self.path.name}"
+
+    def raw(self, image_bgr: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float]:
+        """The model's (N, 5) output for ``image_bgr`` and the letterbox scale."""
+        img, s = letterbox(image_bgr, self.input_w, self.input_h)
+        x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
+        return self._session.run(None, {self._input: x})[0][0], s
+
+    def detect(
+        self, image_bgr: NDArray[np.uint8], conf_threshold: float | None = None
+    ) -> FloatArray:
+        """Detections (n, 6); ``conf_threshold`` overrides the detector's threshold."""
+        out, s = self.raw(image_bgr)
+        thr = self.conf_threshold if conf_threshold is None else conf_threshold
+        sel = out[out[:, 4] >= thr].astype(np.float64)
+        if not len(sel):
+            return np.zeros((0, 6))
+        boxes = (sel[:, :4] + 0.5) / s - 0.5
+        h, w = image_bgr.shape[:2]
+        boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, w - 1)
+        boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(0.0, h - 1)
+        keep = nms(boxes, sel[:, 4], self.iou_threshold)
+        return np.column_stack([boxes[keep], sel[keep, 4], np.full(len(keep), float(BOAT))])
+
+
+class OracleDetector(Detector):
+    """Ground truth with Gaussian pixel noise (sigma ``noise_px`` per box edge) and misses.
+
+    It needs the truth: use :meth:`detect_truth`; :meth:`detect` (image only) raises.
+    """
+
+    name = "oracle"
+
+    def __init__(
+        self, noise_px: float = 1.0, miss_rate: float = 0.0, rng: np.random.Generator | None = None
+    ) -> None:
+        if noise_px < 0 or not 0.0 <= miss_rate <= 1.0:
+            raise ValueError("noise_px must be >= 0 and miss_rate in [0, 1]")
+        self.noise_px = float(noise_px)
+        self.miss_rate = float(miss_rate)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+
+    def detect(self, image_bgr: NDArray[np.uint8]) -> FloatArray:
+        raise TypeError("OracleDetector needs the ground truth: call detect_truth(boxes)")
+
+    def detect_truth(
+        self, boxes: FloatArray, image_shape: tuple[int, ...] | None = None
+    ) -> FloatArray:
+        """Noisy detections (n, 6) of the true boxes (m, 4), confidence 1, label 0."""
+        b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+        kept = b[self.rng.random(len(b)) >= self.miss_rate]
+        noisy = kept + self.rng.normal(0.0, self.noise_px, kept.shape)
+        x0, x1 = np.minimum(noisy[:, 0], noisy[:, 2]), np.maximum(noisy[:, 0], noisy[:, 2])
+        y0, y1 = np.minimum(noisy[:, 1], noisy[:, 3]), np.maximum(noisy[:, 1], noisy[:, 3])
+        out = np.column_stack([x0, y0, x1, y1])
+        if image_shape is not None:
+            out[:, [0, 2]] = out[:, [0, 2]].clip(0, image_shape[1] - 1)
+            out[:, [1, 3]] = out[:, [1, 3]].clip(0, image_shape[0] - 1)
+        return np.column_stack([out, np.ones(len(out)), np.full(len(out), float(BOAT))])
+
+
+DETECTORS = ("model",)
+
+
+def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
+    """``"model"``: the committed ONNX model; a path to an ``.onnx`` file: that model.
+
+    Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
+    :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.
+
+    Keyword arguments go to :class:`OnnxDetector` (conf_threshold, iou_threshold, threads).
+    """
+    name = str(name_or_path)
+    if name == "model":
+        return OnnxDetector(default_model_path(), **kwargs)  # type: ignore[arg-type]
+    if name.endswith(".onnx") or Path(name).suffix:
+        path = Path(name)
+        if not path.is_file():
+            raise DetectorFileError(f"detector model file not found: {path}")
+        if path.suffix != ".onnx":
+            raise DetectorFileError(f"not an ONNX model (expected a .onnx file): {path}")
+        return OnnxDetector(path, **kwargs)  # type: ignore[arg-type]
+    raise UnknownNameError(
+        f"unknown detector {name!r}: use one of {', '.join(DETECTORS)} or a path to an .onnx file"
+    )

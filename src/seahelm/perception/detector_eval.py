@@ -1,0 +1,162 @@
+"""Evaluation of a boat detector on held-out rendered frames (:mod:`detector_data`).
+
+mAP@0.5 and mAP@0.5:0.95 come from pycocotools' COCOeval (the established implementation, all
+areas, up to 100 detections per image). Labelled boxes are the COCO ground truth; the *ignore*
+boxes of a sample (drawn boats below the labelling criteria) are COCO crowd regions, so a
+detection on them is neither a true nor a false positive. For the mAP the detector runs with a
+low score threshold (``map_conf_threshold``), as usual for COCO; precision and recall are counted
+at the detector's own operating threshold (greedy matching by score, IoU >= 0.5, detections on
+ignore boxes discarded). Latency: median wall time of ``detect`` per 640x360 image (including
+pre- and post-processing) at the operating threshold, with the detector's thread setting.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import time
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from seahelm.perception.detector import Detector
+from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample
+
+__all__ = ["box_iou", "evaluate", "precision_recall"]
+
+FloatArray = NDArray[np.float64]
+
+
+def box_iou(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Pairwise IoU (n, m) of xyxy boxes."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
+    iw = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
+    ih = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
+    inter = np.maximum(iw, 0) * np.maximum(ih, 0)
+    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
+    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+    return np.asarray(inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9))
+
+
+def precision_recall(
+    detections: Sequence[FloatArray],
+    truths: Sequence[FloatArray],
+    ignores: Sequence[FloatArray] | None = None,
+    iou_threshold: float = 0.5,
+) -> tuple[float, float, int, int, int]:
+    """Greedy matching per image: (precision, recall, tp, fp, fn)."""
+    tp = fp = fn = 0
+    for k, (det, gt) in enumerate(zip(detections, truths, strict=True)):
+        det = np.asarray(det).reshape(-1, 6)
+        det = det[np.argsort(-det[:, 4], kind="stable")]
+        used = np.zeros(len(gt), bool)
+        iou = box_iou(det[:, :4], gt)
+        ign = ignores[k] if ignores is not None else np.zeros((0, 4))
+        iou_ign = box_iou(det[:, :4], ign)
+        for i in range(len(det)):
+            cand = np.where(~used & (iou[i] >= iou_threshold))[0] if len(gt) else np.array([])
+            if len(cand):
+                used[cand[np.argmax(iou[i, cand])]] = True
+                tp += 1
+            elif not (len(ign) and iou_ign[i].max() >= iou_threshold):
+                fp += 1
+        fn += int((~used).sum())
+    precision = tp / (tp + fp) if tp + fp else 1.0
+    recall = tp / (tp + fn) if tp + fn else 1.0
+    return precision, recall, tp, fp, fn
+
+
+def _coco(samples: Sequence[Sample], detections: Sequence[FloatArray]) -> tuple[float, float]:
+    from pycocotools.coco import COCO
+    from pycocotools.cocoeval import COCOeval
+
+    images: list[dict[str, Any]] = []
+    anns: list[dict[str, Any]] = []
+    dets: list[dict[str, Any]] = []
+    for k, (smp, det) in enumerate(zip(samples, detections, strict=True)):
+        h, w = smp.image.shape[:2]
+        images.append({"id": k + 1, "width": w, "height": h})
+        for crowd, boxes in ((0, smp.boxes), (1, smp.ignore)):
+            for b in boxes:
+                bw, bh = float(b[2] - b[0]), float(b[3] - b[1])
+                anns.append({
+                    "id": len(anns) + 1, "image_id": k + 1, "category_id": 1, "iscrowd": crowd,
+                    "bbox": [float(b[0]), float(b[1]), bw, bh], "area": bw * bh,
+                })  # fmt: skip
+        for d in det:
+            dets.append({
+                "image_id": k + 1, "category_id": 1, "score": float(d[4]),
+                "bbox": [float(d[0]), float(d[1]), float(d[2] - d[0]), float(d[3] - d[1])],
+            })  # fmt: skip
+    if not any(a["iscrowd"] == 0 for a in anns):
+        return float("nan"), float("nan")
+    if not dets:
+        return 0.0, 0.0
+    with contextlib.redirect_stdout(io.StringIO()):
+        gt = COCO()
+        gt.dataset = {
+            "images": images,
+            "annotations": anns,
+            "categories": [{"id": 1, "name": "boat"}],
+        }
+        gt.createIndex()
+        dt = gt.loadRes(dets)
+        ev = COCOeval(gt, dt, "bbox")
+        ev.evaluate()
+        ev.accumulate()
+        ev.summarize()
+    return float(ev.stats[1]), float(ev.stats[0])
+
+
+def evaluate(
+    detector: Detector,
+    seeds: Iterable[int] | None = None,
+    n_images: int = 500,
+    map_conf_threshold: float = 0.01,
+    latency_images: int = 200,
+    warmup: int = 5,
+) -> dict[str, Any]:
+    """Figures of ``detector`` on held-out seeds (default: the first ``n_images`` ones).
+
+    Returns map50, map50_95 (COCOeval), precision, recall (at the operating threshold, IoU 0.5),
+    tp, fp, fn, detector_ms (median ms per image of ``detect``), images, boxes.
+    """
+    seeds = list(heldout_seeds(n_images) if seeds is None else seeds)
+    samples = [make_sample(s) for s in seeds]
+    low: list[FloatArray] = []
+    op: list[FloatArray] = []
+    thr = float(getattr(detector, "conf_threshold", 0.0))
+    for smp in samples:
+        if hasattr(detector, "conf_threshold"):
+            d = detector.detect(smp.image, conf_threshold=map_conf_threshold)  # type: ignore[call-arg]
+        else:
+            d = detector.detect(smp.image)
+        low.append(d)
+        op.append(d[d[:, 4] >= thr])
+    map50, map50_95 = _coco(samples, low)
+    precision, recall, tp, fp, fn = precision_recall(op, [s.boxes for s in samples],
+                                                     [s.ignore for s in samples])  # fmt: skip
+    for smp in samples[:warmup]:
+        detector.detect(smp.image)
+    times = []
+    for smp in samples[: max(latency_images, 1)]:
+        t0 = time.perf_counter()
+        detector.detect(smp.image)
+        times.append(time.perf_counter() - t0)
+    return {
+        "detector": detector.name,
+        "images": len(samples),
+        "boxes": int(sum(len(s.boxes) for s in samples)),
+        "map50": map50,
+        "map50_95": map50_95,
+        "precision": precision,
+        "recall": recall,
+        "tp": tp,
+        "fp": fp,
+        "fn": fn,
+        "conf_threshold": thr,
+        "detector_ms": float(np.median(times) * 1000.0),
+    }

@@ -1,0 +1,129 @@
+"""The committed boat detector and the detector helpers (fast, no torch)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.perception.detector import (
+    Detector,
+    DetectorFileError,
+    OnnxDetector,
+    OracleDetector,
+    default_model_path,
+    letterbox,
+    make_detector,
+    nms,
+)
+from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
+from seahelm.perception.detector_eval import box_iou, precision_recall
+
+pytest.importorskip("onnxruntime")
+
+CLEAR_SEEDS = (1_000_000, 1_000_001, 1_000_004, 1_000_006, 1_000_007, 1_000_017)
+EMPTY_SEEDS = (1_000_003, 1_000_018)
+
+
+@pytest.fixture(scope="module")
+def model() -> OnnxDetector:
+    return OnnxDetector()
+
+
+def test_committed_model_is_in_the_package() -> None:
+    path = default_model_path()
+    assert path.is_file() and path.suffix == ".onnx"
+    assert path.stat().st_size <= 10_000_000
+    assert isinstance(make_detector("model"), OnnxDetector)
+
+
+def test_output_format(model: OnnxDetector) -> None:
+    smp = make_sample(CLEAR_SEEDS[0])
+    det = model.detect(smp.image)
+    assert det.ndim == 2 and det.shape[1] == 6 and det.dtype == np.float64
+    assert np.all(np.diff(det[:, 4]) <= 0)  # by decreasing confidence
+    assert np.all(det[:, 4] >= model.conf_threshold) and np.all(det[:, 4] <= 1)
+    assert np.all(det[:, 5] == 0)
+    assert np.all(det[:, 0] <= det[:, 2]) and np.all(det[:, 1] <= det[:, 3])
+    assert (
+        np.all(det[:, :4] >= 0) and np.all(det[:, [0, 2]] <= 639) and np.all(det[:, [1, 3]] <= 359)
+    )
+    assert model.detect(smp.image, conf_threshold=0.01).shape[0] >= det.shape[0]
+
+
+@pytest.mark.parametrize("seed", CLEAR_SEEDS)
+def test_finds_clearly_visible_boats(model: OnnxDetector, seed: int) -> None:
+    smp = make_sample(seed)
+    det = model.detect(smp.image)
+    size = smp.boxes[:, 2:] - smp.boxes[:, :2]
+    clear = smp.boxes[(size[:, 0] >= 12) & (size[:, 1] >= 12)]
+    assert len(clear)
+    iou = box_iou(clear, det[:, :4])
+    assert np.all(iou.max(axis=1) >= 0.5), iou
+    _, _, _, fp, _ = precision_recall([det], [smp.boxes], [smp.ignore])
+    assert fp == 0
+
+
+@pytest.mark.parametrize("seed", EMPTY_SEEDS)
+def test_nothing_on_an_empty_sea(model: OnnxDetector, seed: int) -> None:
+    smp = make_sample(seed)
+    assert len(smp.boxes) == 0 and len(smp.ignore) == 0
+    det = model.detect(smp.image, conf_threshold=0.01)
+    assert len(model.detect(smp.image)) == 0
+    assert len(det) == 0 or det[:, 4].max() < 0.1
+
+
+def test_letterbox_geometry() -> None:
+    img = np.zeros((360, 640, 3), np.uint8)
+    out, s = letterbox(img, 320, 192)
+    assert out.shape == (192, 320, 3) and s == 0.5
+    assert np.all(out[180:] == 114) and np.all(out[:180] == 0)
+
+
+def test_nms_merges_duplicates() -> None:
+    boxes = np.array([[10, 10, 50, 30], [11, 10, 51, 31], [9, 11, 49, 29], [100, 10, 140, 30.0]])
+    scores = np.array([0.8, 0.9, 0.7, 0.6])
+    keep = nms(boxes, scores, 0.5)
+    assert keep.tolist() == [1, 3]
+    assert nms(np.zeros((0, 4)), np.zeros(0), 0.5).size == 0
+
+
+def test_oracle_noise_statistics() -> None:
+    rng = np.random.default_rng(3)
+    truth = np.tile([100.0, 150.0, 180.0, 190.0], (4000, 1))
+    det = OracleDetector(noise_px=2.0, miss_rate=0.25, rng=rng).detect_truth(truth)
+    assert det.shape[1] == 6 and np.all(det[:, 4] == 1.0) and np.all(det[:, 5] == 0)
+    assert abs(len(det) / len(truth) - 0.75) < 0.03
+    err = det[:, :4] - truth[0]
+    assert np.all(np.abs(err.mean(axis=0)) < 0.15)
+    assert np.all(np.abs(err.std(axis=0) - 2.0) < 0.15)
+    exact = OracleDetector(noise_px=0.0, rng=np.random.default_rng(0)).detect_truth(truth[:3])
+    assert np.array_equal(exact[:, :4], truth[:3])
+    with pytest.raises(TypeError):
+        OracleDetector().detect(np.zeros((360, 640, 3), np.uint8))
+    with pytest.raises(ValueError):
+        OracleDetector(miss_rate=1.5)
+    assert isinstance(OracleDetector(), Detector)
+
+
+def test_make_detector_errors(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(UnknownNameError, match="unknown detector 'yolo-giant'"):
+        make_detector("yolo-giant")
+    with pytest.raises(FileNotFoundError, match="not found"):
+        make_detector(tmp_path / "missing.onnx")
+    with pytest.raises(DetectorFileError):
+        OnnxDetector(tmp_path / "missing.onnx")
+    (tmp_path / "weights.pt").write_bytes(b"x")
+    with pytest.raises(SeahelmError, match="ONNX"):
+        make_detector(tmp_path / "weights.pt")
+    det = make_detector(str(default_model_path()), conf_threshold=0.4)
+    assert isinstance(det, OnnxDetector) and det.conf_threshold == 0.4
+
+
+def test_seed_ranges_are_disjoint() -> None:
+    assert max(train_seeds(10_000)) < HELDOUT_SEED0
+    with pytest.raises(ValueError):
+        train_seeds(HELDOUT_SEED0 + 1)
+    a, b = make_sample(HELDOUT_SEED0 + 5), make_sample(HELDOUT_SEED0 + 5)
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.boxes, b.boxes)
+    assert np.all(a.boxes[:, 3] - a.boxes[:, 1] >= 4.0)
