@@ -17,7 +17,8 @@ from seahelm.perception.detector import (
     nms,
 )
 from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
-from seahelm.perception.detector_eval import box_iou, precision_recall
+from seahelm.perception.detector_eval import precision_recall
+from seahelm.perception.tracking import box_iou
 
 pytest.importorskip("onnxruntime")
 

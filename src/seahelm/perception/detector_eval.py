@@ -23,22 +23,11 @@ from numpy.typing import NDArray
 
 from seahelm.perception.detector import Detector
 from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample
+from seahelm.perception.tracking import box_iou
 
-__all__ = ["box_iou", "evaluate", "precision_recall"]
+__all__ = ["evaluate", "precision_recall"]
 
 FloatArray = NDArray[np.float64]
-
-
-def box_iou(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Pairwise IoU (n, m) of xyxy boxes."""
-    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
-    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
-    iw = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
-    ih = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
-    inter = np.maximum(iw, 0) * np.maximum(ih, 0)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    return np.asarray(inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9))
 
 
 def precision_recall(
