@@ -43,3 +43,12 @@ def test_signed_distance_matches_sampling() -> None:
 def test_wrap_angle() -> None:
     assert wrap_angle(3 * np.pi) == pytest.approx(-np.pi)
     assert wrap_angle(-0.5) == pytest.approx(-0.5)
+
+
+def test_polygon_iou() -> None:
+    from seahelm.geometry import polygon_iou
+
+    a = rectangle_corners(0, 0, 0, 4, 2)
+    assert polygon_iou(a, a) == pytest.approx(1.0)
+    assert polygon_iou(a, rectangle_corners(2, 0, 0, 4, 2)) == pytest.approx(4.0 / 12.0)
+    assert polygon_iou(a, rectangle_corners(10, 0, 0, 4, 2)) == 0.0

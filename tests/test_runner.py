@@ -48,3 +48,13 @@ def test_a_bug_in_a_node_ends_the_run_but_keeps_the_log(monkeypatch: pytest.Monk
     assert result.summary["fault"] == "RuntimeError at t=30.00 s: simulated bug"
     t = result.table[:, COLUMNS.index("t_s")]
     assert len(t) > 250 and t[-1] < 30.0
+
+
+def test_oracle_perception_scores_perfectly() -> None:
+    """The perception figures of summary.json: exact rectangles give IoU 1 and no range error."""
+    s = run_scenario(
+        load_scenario("paper-multi-obstacle").model_copy(update={"duration_s": 500.0}), 0
+    ).summary
+    assert s["detections"] > 0 and s["obstacles_mapped"] >= 2
+    assert s["footprint_iou_mean"] == pytest.approx(1.0, abs=1e-4)
+    assert s["range_error_pct_mean"] == pytest.approx(0.0, abs=1e-6)

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "heading_deg_from_yaw",
+    "polygon_iou",
     "polygon_signed_distance",
     "rectangle_corners",
     "rot2",
@@ -90,3 +91,13 @@ def polygon_signed_distance(p: FloatArray, q: FloatArray) -> float:
     d1 = _segment_point_distance(p, np.roll(p, -1, axis=0), q).min()
     d2 = _segment_point_distance(q, np.roll(q, -1, axis=0), p).min()
     return float(min(d1, d2))
+
+
+def polygon_iou(p: FloatArray, q: FloatArray) -> float:
+    """Intersection over union of two convex polygons (n, 2), (m, 2) (OpenCV's clipping)."""
+    import cv2
+
+    a, b = p.astype(np.float32), q.astype(np.float32)
+    inter, _ = cv2.intersectConvexConvex(a, b)
+    union = float(cv2.contourArea(a)) + float(cv2.contourArea(b)) - float(inter)
+    return float(inter) / union if union > 0.0 else 0.0

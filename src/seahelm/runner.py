@@ -21,7 +21,12 @@ import numpy as np
 
 from seahelm.control.path_following import control_point
 from seahelm.control.safety_filter import SafetyEllipse, barrier
-from seahelm.geometry import polygon_signed_distance, rectangle_corners, wrap_angle
+from seahelm.geometry import (
+    polygon_iou,
+    polygon_signed_distance,
+    rectangle_corners,
+    wrap_angle,
+)
 from seahelm.graph import Graph, build_graph
 from seahelm.messages import (
     BSplinePath,
@@ -36,9 +41,11 @@ from seahelm.messages import (
 )
 from seahelm.nodes import (
     CMD_SAFE,
+    DETECTIONS,
     FORCE,
     GROUND_TRUTH,
     MISSION,
+    OBSTACLES,
     PATH,
     PLANNER,
     SAFETY,
@@ -102,6 +109,10 @@ class _Recorder:
     finished_at: float | None = None
     statuses: dict[str, int] = field(default_factory=dict)
     planner: list[PlannerStatus] = field(default_factory=list)
+    detections: int = 0
+    footprint_iou: list[float] = field(default_factory=list)
+    range_error_pct: list[float] = field(default_factory=list)
+    mapped: set[int] = field(default_factory=set)
     _ellipse_key: object = None
     _ellipses: tuple[SafetyEllipse, ...] = ()
 
@@ -122,6 +133,36 @@ class _Recorder:
 
     def on_planner(self, t_s: float, msg: PlannerStatus) -> None:
         self.planner.append(msg)
+
+    def on_detections(self, t_s: float, msg: ObstacleArray) -> None:
+        """Score each detected obstacle against the nearest true one (report III figures)."""
+        truth: Odometry | None = self.latest.get(GROUND_TRUTH)
+        true: ObstacleArray | None = self.latest.get(TRUE_OBSTACLES)
+        if truth is None or true is None or not true.obstacles:
+            return
+        for ob in msg.obstacles:
+            self.detections += 1
+            nearest = min(
+                true.obstacles,
+                key=lambda o: math.hypot(o.x_world_m - ob.x_world_m, o.y_world_m - ob.y_world_m),
+            )
+            est = rectangle_corners(ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m, ob.width_m)
+            ref = rectangle_corners(
+                nearest.x_world_m,
+                nearest.y_world_m,
+                nearest.yaw_rad,
+                nearest.length_m,
+                nearest.width_m,
+            )
+            self.footprint_iou.append(polygon_iou(est, ref))
+            r_true = math.hypot(
+                nearest.x_world_m - truth.x_world_m, nearest.y_world_m - truth.y_world_m
+            )
+            r_est = math.hypot(ob.x_world_m - truth.x_world_m, ob.y_world_m - truth.y_world_m)
+            self.range_error_pct.append(100.0 * abs(r_est - r_true) / max(r_true, 1e-9))
+
+    def on_obstacles(self, t_s: float, msg: ObstacleArray) -> None:
+        self.mapped.update(o.id for o in msg.obstacles)
 
     def on_path(self, t_s: float, msg: BSplinePath) -> None:
         self.paths.append(msg)
@@ -271,6 +312,8 @@ def run_scenario(
     executor.tap(MISSION, rec.on_mission)
     executor.tap(PATH, rec.on_path)
     executor.tap(PLANNER, rec.on_planner)
+    executor.tap(DETECTIONS, rec.on_detections)
+    executor.tap(OBSTACLES, rec.on_obstacles)
     executor.tap(SAFETY, rec.on_safety)
     duration = scenario.duration_s
     ticks_per_second = round(1.0 / executor.tick_s)
@@ -292,6 +335,12 @@ def run_scenario(
         scenario, graph.mission, seed, table, rec.true_reached, wall, len(rec.paths)
     )
     solve_ms = [s.solve_ms for s in rec.planner]
+    summary["detections"] = rec.detections
+    summary["obstacles_mapped"] = len(rec.mapped)
+    summary["footprint_iou_mean"] = float(np.mean(rec.footprint_iou)) if rec.footprint_iou else None
+    summary["range_error_pct_mean"] = (
+        float(np.mean(rec.range_error_pct)) if rec.range_error_pct else None
+    )
     summary["replans"] = sum(s.usable for s in rec.planner)
     summary["planner_solve_ms_median"] = float(np.median(solve_ms)) if solve_ms else None
     summary["planner_solve_ms_max"] = float(np.max(solve_ms)) if solve_ms else None
