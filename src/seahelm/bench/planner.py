@@ -28,10 +28,10 @@ from seahelm.planning.spline_planner import (
     PlanningProblem,
     PlanResult,
     SplinePlanner,
+    guess_route,
     nominal_duration,
 )
 from seahelm.planning.verification import MovingPolygon
-from seahelm.planning.visibility import visibility_path
 
 __all__ = ["random_problem", "run"]
 
@@ -75,12 +75,10 @@ def random_problem(
         if any(polygon_signed_distance(corners, p) < 1.0 for p in polys):
             continue
         polys.append(corners)
-    route = visibility_path(start, goal, polys, CLEARANCE_M * 1.5)
-    length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
-    duration = nominal_duration(length, 1.0, float(np.hypot(*v0)), 0.0, params.max_accel_mps2)
-    return PlanningProblem(
-        start, v0, goal, np.zeros(2), tuple(MovingPolygon(p) for p in polys), CLEARANCE_M, duration
-    )
+    obstacles_ = tuple(MovingPolygon(p) for p in polys)
+    route = guess_route(start, goal, obstacles_, CLEARANCE_M)
+    duration = nominal_duration(route, 1.0, float(np.hypot(*v0)), 0.0, params.max_accel_mps2)
+    return PlanningProblem(start, v0, goal, np.zeros(2), obstacles_, CLEARANCE_M, duration, route)
 
 
 def shifted(

@@ -57,10 +57,10 @@ from seahelm.planning.spline_planner import (
     PlanningProblem,
     PlanResult,
     SplinePlanner,
+    guess_route,
     nominal_duration,
 )
 from seahelm.planning.verification import MovingPolygon
-from seahelm.planning.visibility import visibility_path
 from seahelm.planning.waypoint_path import waypoint_path
 from seahelm.runtime.node import Inputs, Node, Step
 
@@ -228,20 +228,14 @@ class OuterLoopNode(Node[_OuterState]):
             self.options.safety_distance_m,
         )
         # T from the length of the collision-free route at the leg's speed
-        route = visibility_path(
-            x,
-            leg.goal_world_m,
-            [p.vertices_world_m for p in polygons],
-            self.options.safety_distance_m * 1.5,
-        )
-        length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        route = guess_route(x, leg.goal_world_m, polygons, self.options.safety_distance_m)
         goal_velocity = leg.goal_velocity_world_mps
         if not leg.final and len(route) > 2:
             # a horizon goal behind an obstacle is passed in the direction the route arrives in
             last = route[-1] - route[-2]
             goal_velocity = last / max(float(np.hypot(*last)), 1e-9) * leg.speed_mps
         duration = nominal_duration(
-            length,
+            route,
             leg.speed_mps,
             float(np.hypot(*v)),
             float(np.hypot(*goal_velocity)),
@@ -255,6 +249,7 @@ class OuterLoopNode(Node[_OuterState]):
             polygons,
             self.options.safety_distance_m,
             duration,
+            route,
         )
         warm = state.plan if state.plan is not None and not state.holding else None
         result = self.planner.solve(problem, warm_from=warm)

@@ -38,6 +38,7 @@ is verified by dense sampling (`seahelm.planning.verification`) before it is ret
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -55,6 +56,7 @@ __all__ = [
     "PlannerParams",
     "PlanningProblem",
     "SplinePlanner",
+    "guess_route",
     "nominal_duration",
 ]
 
@@ -82,7 +84,11 @@ class PlannerParams:
 
 @dataclass(frozen=True, slots=True)
 class PlanningProblem:
-    """One planning query in the world frame; ``duration_s`` is T of the path."""
+    """One planning query in the world frame; ``duration_s`` is T of the path.
+
+    ``route_world_m``: the collision-free polyline of `guess_route` from start to goal when the
+    caller already has it (it chose T from it); the initial guess then reuses it.
+    """
 
     start_world_m: FloatArray
     start_velocity_world_mps: FloatArray
@@ -91,6 +97,7 @@ class PlanningProblem:
     obstacles: tuple[MovingPolygon, ...]
     clearance_m: float
     duration_s: float
+    route_world_m: FloatArray | None = None
 
 
 @dataclass(frozen=True)
@@ -129,16 +136,33 @@ class PlanResult:
         )
 
 
+ROUTE_CLEARANCE_FACTOR = 1.5  # the guess keeps 1.5 delta: room for the spline to round corners
+
+
+def guess_route(
+    start_world_m: FloatArray,
+    goal_world_m: FloatArray,
+    obstacles: Sequence[MovingPolygon],
+    clearance_m: float,
+) -> FloatArray:
+    """The shortest visibility-graph route around the obstacles (as at t = 0)."""
+    polygons = [o.vertices_world_m for o in obstacles]
+    return visibility_path(
+        start_world_m, goal_world_m, polygons, clearance_m * ROUTE_CLEARANCE_FACTOR
+    )
+
+
 def nominal_duration(
-    length_m: float,
+    route_world_m: FloatArray,
     cruise_mps: float,
     start_speed_mps: float,
     end_speed_mps: float,
     accel_mps2: float,
 ) -> float:
-    """T for a path of ``length_m`` flown at the cruise speed, plus the time lost speeding up
-    from ``start_speed_mps`` and slowing down to ``end_speed_mps`` at half the acceleration limit.
+    """T for the route flown at the cruise speed, plus the time lost speeding up from
+    ``start_speed_mps`` and slowing down to ``end_speed_mps`` at half the acceleration limit.
     """
+    length_m = float(np.sum(np.hypot(*np.diff(route_world_m, axis=0).T)))
     a = 0.5 * accel_mps2
     extra = (max(0.0, cruise_mps - start_speed_mps) + max(0.0, cruise_mps - end_speed_mps)) / (
         2 * a
@@ -356,10 +380,15 @@ class SplinePlanner:
     def initial_guess(self, prob: PlanningProblem) -> FloatArray:
         """Control points along the visibility-graph path, hyperplanes facing each obstacle."""
         N = self.params.intervals
-        polygons = [o.vertices_world_m for o in prob.obstacles]
-        route = visibility_path(
-            prob.start_world_m, prob.goal_world_m, polygons, prob.clearance_m * 1.5
-        )
+        route = prob.route_world_m
+        if (
+            route is None
+            or not np.array_equal(route[0], prob.start_world_m)
+            or not np.array_equal(route[-1], prob.goal_world_m)
+        ):
+            route = guess_route(
+                prob.start_world_m, prob.goal_world_m, prob.obstacles, prob.clearance_m
+            )
         T = prob.duration_s
         c = self._boundary_projection(
             points_at_arc_length(route, self._guess_distances(route, prob)), prob
