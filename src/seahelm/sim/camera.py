@@ -511,10 +511,7 @@ def render(
     ids = np.zeros((h, w), np.uint8 if len(boats) < 255 else np.uint16)
     el, az = math.radians(scene.sun_elevation_deg), math.radians(scene.sun_azimuth_deg)
     light = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
-    feet = [
-        obstacle_corners(o)
-        for o, _ in boats
-    ]
+    feet = [obstacle_corners(o) for o, _ in boats]
     dist = [math.hypot(o.x_world_m - x_wc[0], o.y_world_m - x_wc[1]) for o, _ in boats]
     order = _draw_order(feet, dist, x_wc[:2])
     drawn: list[tuple[int, list[NDArray[np.int32]], FloatArray, bool]] = []
