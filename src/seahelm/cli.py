@@ -127,9 +127,7 @@ def report(
     scenario: Annotated[
         str | None, typer.Option(help="a bag's scenario (a run.mcap holds its own)")
     ] = None,
-    seed: Annotated[
-        int | None, typer.Option(help="a bag's seed (default: the scenario's)")
-    ] = None,
+    seed: Annotated[int | None, typer.Option(help="a bag's seed (default: the scenario's)")] = None,
 ) -> None:
     """Re-create summary.json, timeseries.csv and the plots of a run from its log."""
     from seahelm.logs.report import read_log, replay
@@ -275,8 +273,8 @@ def bench_planner(
 @bench_app.command("perception")
 def bench_perception(
     json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
-    episodes: Annotated[int, typer.Option(min=1, help="episodes per range bin")] = 4,
-    duration: Annotated[float, typer.Option(min=5.0, help="seconds per episode")] = 60.0,
+    episodes: Annotated[int, typer.Option(min=1, help="boats passed (one per episode)")] = 8,
+    duration: Annotated[float, typer.Option(min=5.0, help="seconds per episode")] = 360.0,
     heldout: Annotated[int, typer.Option(min=10, help="held-out frames for the mAP")] = 200,
     seed: int = 0,
 ) -> None:

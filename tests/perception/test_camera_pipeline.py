@@ -101,3 +101,23 @@ def test_a_far_boat_on_its_waterline_alone_is_not_published() -> None:
     """At 250 m one pixel of box bottom is ~150 m of range: no estimate is better than that."""
     boat = Obstacle(2, 250.0, 0.0, 0.5 * np.pi, 10.0, 3.0)
     assert _run([boat], frames=6) == []
+
+
+def test_the_near_face_of_a_box_off_the_bow_lies_across_the_line_of_sight() -> None:
+    """Far off the optical axis the water below a box's bottom corners lies at different ranges
+    (a plane at one depth in front of the camera); the near face is at the range of the box's
+    middle, between the bearings of its edges."""
+    from seahelm.perception.camera_pipeline import waterline
+
+    params = CameraParams()
+    K = intrinsics(params)
+    pose = camera_pose(0.0, 0.0, 0.0, params)
+    wl = waterline(np.array([560.0, 180.0, 620.0, 200.0]), pose, K, 1.0)  # 40-47 deg to starboard
+    assert wl is not None
+    camera = pose[1][:2]
+    ranges = np.hypot(*(wl.face_world_m - camera).T)
+    assert np.allclose(ranges, wl.range_m)
+    bearings = np.arctan2(*(wl.face_world_m - camera)[:, ::-1].T)
+    rays = np.linalg.inv(K) @ np.array([[560.0, 620.0], [200.0, 200.0], [1.0, 1.0]])
+    expected = np.arctan2(-rays[0], rays[2])  # camera x to starboard, world y to port
+    assert np.allclose(bearings, expected, atol=1e-9)

@@ -1,12 +1,14 @@
 """Camera perception figures (report III): stage timings, detector mAP, range and footprint errors.
 
 Episodes: the own vessel (the bundled ``paper-single-obstacle`` vessel, sensors, fusion and
-controllers) starts at rest, heading east on its way to a waypoint 1500 m ahead, with one boat
-at a seeded bearing within +-30 deg of the bow, a seeded heading and size (length 8-16 m, width
-0.25-0.4 of it), at 1.2 x the bin's distance (60, 120 or 240 m). The whole closed loop runs with
-camera perception and the committed detector for ``duration_s``; every obstacle the map
-publishes is scored against the true boat, binned by the true range at that time: ``"50"``
-25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
+controllers) starts at rest, heading east on its way to a waypoint 1500 m ahead, and passes one
+boat lying ``start_m`` (330 m) down the route at a seeded lateral offset of 15-40 m to either
+side, with a seeded heading and size (length 8-16 m, width 0.25-0.4 of it), as the report's
+scenarios meet their boats: seen first far ahead, then from a camera under way. The whole
+closed loop runs with camera perception and the committed detector for ``duration_s`` (360 s:
+until the boat leaves the camera's view); every obstacle the map publishes while the true boat
+is inside the camera's horizontal field of view is scored against it, binned by the true range
+at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
 
 - ``range_error_pct``: mean |r_est - r_true| / r_true of the mapped obstacle's centre (ranges
   from the true own position), per bin;
@@ -14,10 +16,14 @@ publishes is scored against the true boat, binned by the true range at that time
   outputs, and ``footprint_iou_by_range`` per bin;
 - ``render_ms``, ``detector_ms``, ``tracker_ms``, ``estimation_ms`` (triangulation, footprints,
   everything of :func:`perceive` after tracking), ``perception_step_ms`` (the perception node's
-  whole step: detector and pipeline): medians per frame. The process is pinned to one core
+  whole step: detector and pipeline): medians per frame (the stage times over the first
+  episode's frames with a boat being tracked). The process is pinned to one core
   (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
 - ``map50``, ``map50_95``: :func:`seahelm.perception.detector_eval.evaluate` on the first
-  ``heldout_images`` held-out frames (``seahelm detector eval`` uses 500).
+  ``heldout_images`` held-out frames (``seahelm detector eval`` uses 500);
+- ``footprint_iou_bound``: what a footprint without the boat's heading can reach: the mean IoU,
+  over the episodes' boat shapes at uniform headings, of the rectangle aligned with the line of
+  sight that has the true boat's exact extents along and across it (:func:`iou_bound`).
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from seahelm.geometry import polygon_iou, rectangle_corners
 from seahelm.graph import build_graph
 from seahelm.messages import Image, ObstacleArray, Odometry
 from seahelm.nodes import CAMERA, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
@@ -50,6 +57,21 @@ __all__ = ["BINS", "one_core", "run"]
 BINS = {"50": (25.0, 75.0), "100": (75.0, 150.0), "200": (150.0, 300.0)}
 
 
+def iou_bound(samples: int = 4000, seed: int = 0) -> float:
+    """Mean IoU of the exact bounding rectangle aligned with the line of sight, for boats of
+    the episodes' sizes (length 8-16 m, width 0.25-0.4 of it) at uniform headings: the best a
+    footprint that knows the boat's extents but not its heading can do."""
+    rng = np.random.default_rng(seed)
+    ious = []
+    for _ in range(samples):
+        length = rng.uniform(8.0, 16.0)
+        boat = rectangle_corners(0.0, 0.0, rng.uniform(0.0, math.pi), length,
+                                 length * rng.uniform(0.25, 0.4))  # fmt: skip
+        (x0, y0), (x1, y1) = boat.min(axis=0), boat.max(axis=0)  # line of sight along x
+        ious.append(polygon_iou(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]), boat))
+    return float(np.mean(ious))
+
+
 def one_core() -> None:
     """Pin this process to its first allowed core and OpenCV to one thread."""
     if hasattr(os, "sched_setaffinity"):
@@ -57,14 +79,14 @@ def one_core() -> None:
     cv2.setNumThreads(1)
 
 
-def _episode_scenario(base: Scenario, distance_m: float, rng: np.random.Generator) -> Scenario:
-    bearing = math.radians(rng.uniform(-30.0, 30.0))
+def _episode_scenario(base: Scenario, start_m: float, rng: np.random.Generator) -> Scenario:
+    offset = rng.uniform(15.0, 40.0) * rng.choice([-1.0, 1.0])
     length = rng.uniform(8.0, 16.0)
     data = base.model_dump()
     data["obstacles"] = [
         {
-            "east_m": distance_m * math.cos(bearing),
-            "north_m": distance_m * math.sin(bearing),
+            "east_m": start_m,
+            "north_m": offset,
             "heading_deg": rng.uniform(0.0, 360.0),
             "length_m": length,
             "width_m": length * rng.uniform(0.25, 0.4),
@@ -100,9 +122,10 @@ def _mean(values: list[float]) -> float | None:
 
 def run(
     seed: int = 0,
-    episodes_per_bin: int = 4,
-    duration_s: float = 60.0,
+    episodes: int = 8,
+    duration_s: float = 360.0,
     heldout_images: int = 200,
+    start_m: float = 330.0,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """The figures of the module docstring, as a JSON-ready dict."""
@@ -116,17 +139,16 @@ def run(
     errors: dict[str, list[float]] = {k: [] for k in BINS}
     ious: dict[str, list[float]] = {k: [] for k in BINS}
     detector = None
-    for name in BINS:
-        for e in range(episodes_per_bin):
-            scenario = _episode_scenario(base, 1.2 * float(name), rng)
-            seeing, frames = _episode(
-                scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious
-            )
-            detector = seeing.detector
-            if e == 0:  # stage timings: replay this episode's frames stage by stage
-                _stage_times(seeing, frames, detector_ms, tracker_ms, estimation_ms)
-            if progress is not None:
-                progress(f"bin {name} m, episode {e + 1}/{episodes_per_bin}")
+    for e in range(episodes):
+        scenario = _episode_scenario(base, start_m, rng)
+        seeing, frames = _episode(
+            scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious
+        )
+        detector = seeing.detector
+        if e == 0:  # stage timings: replay this episode's frames stage by stage
+            _stage_times(seeing, frames, detector_ms, tracker_ms, estimation_ms)
+        if progress is not None:
+            progress(f"episode {e + 1}/{episodes}")
     assert detector is not None
     heldout = evaluate(detector, n_images=heldout_images, latency_images=0)
     all_ious = [v for vs in ious.values() for v in vs]
@@ -141,9 +163,11 @@ def run(
         "range_error_pct": {k: _mean(v) for k, v in errors.items()},
         "footprint_iou": _mean(all_ious),
         "footprint_iou_by_range": {k: _mean(v) for k, v in ious.items()},
+        "footprint_iou_bound": round(iou_bound(), 3),
         "scored_outputs": {k: len(v) for k, v in errors.items()},
-        "episodes_per_bin": episodes_per_bin,
+        "episodes": episodes,
         "duration_s": duration_s,
+        "start_m": start_m,
         "heldout_images": heldout_images,
         "seed": seed,
     }
@@ -185,13 +209,19 @@ def _episode(
     executor.tap(GROUND_TRUTH, lambda t, m: latest.__setitem__("own", m))
     executor.tap(TRUE_OBSTACLES, lambda t, m: latest.__setitem__("true", m))
 
+    half_fov = math.radians(scenario.perception.camera.hfov_deg) / 2.0
+
     def score(t_s: float, msg: ObstacleArray) -> None:
         own: Odometry | None = latest.get("own")
         true: ObstacleArray | None = latest.get("true")
         if own is None or true is None or not msg.obstacles:
             return
         b = true.obstacles[0]
-        r_true = math.hypot(b.x_world_m - own.x_world_m, b.y_world_m - own.y_world_m)
+        dx, dy = b.x_world_m - own.x_world_m, b.y_world_m - own.y_world_m
+        bearing = math.atan2(dy, dx) - own.yaw_rad
+        if abs(math.remainder(bearing, math.tau)) > half_fov:
+            return
+        r_true = math.hypot(dx, dy)
         iou, range_error_pct = footprint_scores(msg.obstacles[0], b, own)
         for key, (lo, hi) in BINS.items():
             if lo <= r_true < hi:
@@ -213,6 +243,8 @@ def _stage_times(
     """Time the detector, the tracker and the rest of the pipeline on recorded frames."""
     p = node.params
     for pipeline, image, pose in frames:
+        if not pipeline.tracker.tracks:  # no boat in sight: nothing to time past the detector
+            continue
         t0 = time.perf_counter()
         detections = node.detector.detect(image.data)
         t1 = time.perf_counter()

@@ -121,10 +121,12 @@ def waterline_range(box: FloatArray, pose: CameraPose, K: FloatArray, margin_px:
 
 @dataclass(frozen=True, slots=True)
 class Waterline:
-    """The near face of a boat on a flat sea, from its box: the water points below the box's
-    bottom corners, their range from the camera and its standard deviation."""
+    """The near face of a boat on a flat sea, from its box: the range of the water point below
+    the middle of the box's bottom edge, its standard deviation, and the points at that range
+    in the directions of the box's bottom corners (across the line of sight: seen off the
+    bow, the water points below the corners lie at different ranges)."""
 
-    face_world_m: FloatArray  # (2, 2): below the bottom-left and bottom-right corners
+    face_world_m: FloatArray  # (2, 2): left and right ends of the near face
     range_m: float
     range_std_m: float
 
@@ -133,13 +135,15 @@ def waterline(box: FloatArray, pose: CameraPose, K: FloatArray, std_px: float) -
     """The boat's near face from the bottom edge of its box (None when it does not meet the
     water). With the camera at height h and a range r, one pixel of error on the bottom edge
     moves the range by about (r^2 + h^2) / (h f) (f the focal length in pixels)."""
-    face = _ground(np.array([[box[0], box[3]], [box[2], box[3]]]), pose, K)
+    corners = _ground(np.array([[box[0], box[3]], [box[2], box[3]]]), pose, K)
     mid = _ground(np.array([[0.5 * (box[0] + box[2]), box[3]]]), pose, K)
-    if face is None or mid is None:
+    if corners is None or mid is None:
         return None
-    r = float(np.hypot(*(mid[0] - pose[1][:2])))
+    camera = pose[1][:2]
+    r = float(np.hypot(*(mid[0] - camera)))
+    bearings = (corners - camera) / np.hypot(*(corners - camera).T)[:, None]
     h = float(pose[1][2])
-    return Waterline(face, r, (r * r + h * h) / (h * float(K[1, 1])) * std_px)
+    return Waterline(camera + r * bearings, r, (r * r + h * h) / (h * float(K[1, 1])) * std_px)
 
 
 def _waterline_footprint(wl: Waterline, camera_xy: FloatArray, depth_ratio: float) -> FloatArray:
@@ -175,9 +179,7 @@ def perceive(
         polygon, points, std = None, np.zeros((0, 3)), math.inf
         if len(t.frames) >= 2 and len(t.features) >= params.min_points and update.parallax:
             views = [poses[f] for f in t.frames]
-            tri = triangulate_batch(
-                t.features, views, K, params.triangulation, observed=t.observed
-            )
+            tri = triangulate_batch(t.features, views, K, params.triangulation, observed=t.observed)
             near = waterline_range(t.box, pose, K, params.waterline_margin_px)
             ranges = np.hypot(*(tri.points_world_m[:, :2] - camera).T)
             keep = tri.valid & (ranges >= near)
