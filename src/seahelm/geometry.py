@@ -1,4 +1,4 @@
-"""Planar geometry and the angle conventions of seahelm.
+"""Planar geometry, the geodetic origin of the local ENU frame, and seahelm's angle conventions.
 
 Internally yaw is counter-clockwise from east (the x axis of the local ENU frame) in radians.
 Njord/Gemini and the scenario files use heading in degrees clockwise from north; convert only
@@ -8,15 +8,18 @@ with :func:`yaw_from_heading_deg` and :func:`heading_deg_from_yaw` at those boun
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pymap3d
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from seahelm.messages import Obstacle
 
 __all__ = [
+    "GeodeticOrigin",
     "heading_deg_from_yaw",
     "obstacle_corners",
     "polygon_iou",
@@ -111,3 +114,44 @@ def polygon_iou(p: FloatArray, q: FloatArray) -> float:
     inter, _ = cv2.intersectConvexConvex(a, b)
     union = float(cv2.contourArea(a)) + float(cv2.contourArea(b)) - float(inter)
     return float(inter) / union if union > 0.0 else 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class GeodeticOrigin:
+    """Origin of the local East-North-Up frame."""
+
+    latitude_deg: float
+    longitude_deg: float
+    altitude_m: float = 0.0
+
+    def to_geodetic(self, east_m: float, north_m: float) -> tuple[float, float]:
+        """ENU metres -> (latitude, longitude) in degrees, WGS-84, at the origin's altitude.
+
+        The point is on the ellipsoid surface (the exact inverse of :meth:`to_enu`, which the
+        vessel side uses), found by a quasi-Newton iteration on pymap3d's geodetic2enu to
+        1 micrometre: pymap3d's ecef2geodetic costs ten times more per call, which would
+        dominate a simulator that publishes GNSS fixes at 5 Hz for hours.
+        """
+        lat, lon = self.latitude_deg, self.longitude_deg
+        # metres per degree at the origin: the Jacobian of the transform, close enough
+        m_lat = math.radians(6_378_137.0)
+        m_lon = m_lat * math.cos(math.radians(lat))
+        for _ in range(10):
+            e, n = self.to_enu(lat, lon)
+            lat += (north_m - n) / m_lat
+            lon += (east_m - e) / m_lon
+            if abs(north_m - n) + abs(east_m - e) < 1e-6:
+                break
+        return lat, lon
+
+    def to_enu(self, latitude_deg: float, longitude_deg: float) -> tuple[float, float]:
+        """(latitude, longitude) in degrees -> ENU metres (east, north), WGS-84."""
+        e, n, _ = pymap3d.geodetic2enu(
+            latitude_deg,
+            longitude_deg,
+            self.altitude_m,
+            self.latitude_deg,
+            self.longitude_deg,
+            self.altitude_m,
+        )
+        return float(e), float(n)

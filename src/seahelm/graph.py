@@ -25,7 +25,7 @@ from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safety_filter import SafetyFilterParams, hull_radius_about
 from seahelm.errors import UnknownNameError
 from seahelm.estimation.ekf import FusionParams
-from seahelm.geometry import yaw_from_heading_deg
+from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
 from seahelm.messages import Obstacle
 from seahelm.nodes.camera_perception import CameraPerceptionNode
 from seahelm.nodes.control import InnerLoopNode, SafetyNode
@@ -46,7 +46,6 @@ from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
 from seahelm.sim.camera import CameraParams
 from seahelm.sim.environment import EnvironmentParams
-from seahelm.sim.sensors import GeodeticOrigin
 from seahelm.sim.vessel import VesselParams, VesselState
 
 __all__ = ["PERCEPTION_MODES", "Graph", "build_graph", "true_obstacles"]

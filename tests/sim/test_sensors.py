@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from seahelm.geometry import heading_deg_from_yaw, yaw_from_heading_deg
-from seahelm.sim.sensors import GeodeticOrigin, GnssBias, measure_pose, measure_twist, walk_bias
+from seahelm.geometry import GeodeticOrigin, heading_deg_from_yaw, yaw_from_heading_deg
+from seahelm.sim.sensors import GnssBias, measure_pose, measure_twist, walk_bias
 from seahelm.sim.vessel import VesselState
 
 ORIGIN = GeodeticOrigin(63.4389, 10.3990)

@@ -13,11 +13,10 @@ import math
 import numpy as np
 
 from seahelm.estimation import ekf
-from seahelm.geometry import yaw_from_heading_deg
+from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
 from seahelm.messages import Odometry, PoseStamped, TwistStamped
 from seahelm.nodes import POSE, STATE, TWIST
 from seahelm.runtime.node import Inputs, Node, Step
-from seahelm.sim.sensors import GeodeticOrigin
 
 __all__ = ["FusionNode"]
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from seahelm.geometry import GeodeticOrigin
 from seahelm.messages import (
     CameraTruth,
     GeneralizedForce,
@@ -36,7 +37,7 @@ from seahelm.sim.camera import (
     render,
 )
 from seahelm.sim.environment import EnvironmentParams, GustState, step_gusts
-from seahelm.sim.sensors import GeodeticOrigin, GnssBias, measure_pose, measure_twist, walk_bias
+from seahelm.sim.sensors import GnssBias, measure_pose, measure_twist, walk_bias
 from seahelm.sim.vessel import VesselParams, VesselState, clamp_force, step_vessel
 
 __all__ = ["CameraNode", "SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]

@@ -14,54 +14,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pymap3d
 
-from seahelm.geometry import heading_deg_from_yaw
+from seahelm.geometry import GeodeticOrigin, heading_deg_from_yaw
 from seahelm.messages import Header, Point, PoseStamped, Twist, TwistStamped, Vector3
 from seahelm.sim.vessel import VesselState
 
-__all__ = ["GeodeticOrigin", "GnssBias", "measure_pose", "measure_twist", "walk_bias"]
-
-
-@dataclass(frozen=True, slots=True)
-class GeodeticOrigin:
-    """Origin of the local East-North-Up frame."""
-
-    latitude_deg: float
-    longitude_deg: float
-    altitude_m: float = 0.0
-
-    def to_geodetic(self, east_m: float, north_m: float) -> tuple[float, float]:
-        """ENU metres -> (latitude, longitude) in degrees, WGS-84, at the origin's altitude.
-
-        The point is on the ellipsoid surface (the exact inverse of :meth:`to_enu`, which the
-        vessel side uses), found by a quasi-Newton iteration on pymap3d's geodetic2enu to
-        1 micrometre: pymap3d's ecef2geodetic costs ten times more per call, which would
-        dominate a simulator that publishes GNSS fixes at 5 Hz for hours.
-        """
-        lat, lon = self.latitude_deg, self.longitude_deg
-        # metres per degree at the origin: the Jacobian of the transform, close enough
-        m_lat = math.radians(6_378_137.0)
-        m_lon = m_lat * math.cos(math.radians(lat))
-        for _ in range(10):
-            e, n = self.to_enu(lat, lon)
-            lat += (north_m - n) / m_lat
-            lon += (east_m - e) / m_lon
-            if abs(north_m - n) + abs(east_m - e) < 1e-6:
-                break
-        return lat, lon
-
-    def to_enu(self, latitude_deg: float, longitude_deg: float) -> tuple[float, float]:
-        """(latitude, longitude) in degrees -> ENU metres (east, north), WGS-84."""
-        e, n, _ = pymap3d.geodetic2enu(
-            latitude_deg,
-            longitude_deg,
-            self.altitude_m,
-            self.latitude_deg,
-            self.longitude_deg,
-            self.altitude_m,
-        )
-        return float(e), float(n)
+__all__ = ["GnssBias", "measure_pose", "measure_twist", "walk_bias"]
 
 
 @dataclass(frozen=True, slots=True)
