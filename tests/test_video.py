@@ -14,18 +14,7 @@ from seahelm.messages import CameraDetections, CameraTruth, Obstacle, ObstacleAr
 from seahelm.sim.camera import CameraParams
 from seahelm.video import annotate
 
-SCENARIO = """\
-name: video
-duration_s: 6
-vessel:
-  start: {east_m: 0.0, north_m: 0.0, heading_deg: 90.0}
-mission:
-  waypoints:
-    - {east_m: 300.0, north_m: 0.0}
-perception: {kind: camera, detector: oracle-boxes}
-obstacles:
-  - {east_m: 40.0, north_m: 5.0, heading_deg: 60.0, length_m: 12.0, width_m: 4.0}
-"""
+SCENARIO = Path(__file__).parent / "data" / "boat-ahead.yaml"  # 8 s, a boat 40 m ahead
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:
@@ -35,9 +24,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_video_has_one_annotated_frame_per_camera_frame(tmp_path: Path) -> None:
-    scenario = tmp_path / "video.yaml"
-    scenario.write_text(SCENARIO)
-    done = _cli("run", str(scenario), "--video", "--quiet", "--out", str(tmp_path / "out"))
+    done = _cli("run", str(SCENARIO), "--video", "--quiet", "--out", str(tmp_path / "out"))
     assert done.returncode == 0, done.stderr
     cap = cv2.VideoCapture(str(tmp_path / "out" / "camera.mp4"))
     frames = []
@@ -46,7 +33,7 @@ def test_video_has_one_annotated_frame_per_camera_frame(tmp_path: Path) -> None:
         if not ok:
             break
         frames.append(frame)
-    assert len(frames) == 18  # 6 s at 3 frames/s
+    assert len(frames) == 24  # 8 s at 3 frames/s
     assert frames[0].shape == (360, 640, 3)
 
 

@@ -28,19 +28,7 @@ from seahelm.runtime.executor import Executor
 from seahelm.runtime.node import Inputs, Step
 from seahelm.scenario import load_scenario
 
-# a boat 40 m ahead in the camera's view: detections, a map, safety ellipses within seconds
-SCENARIO = """\
-name: log-camera
-duration_s: 8
-vessel:
-  start: {east_m: 0.0, north_m: 0.0, heading_deg: 90.0}
-mission:
-  waypoints:
-    - {east_m: 300.0, north_m: 0.0}
-perception: {kind: camera, detector: oracle-boxes}
-obstacles:
-  - {east_m: 40.0, north_m: 5.0, heading_deg: 60.0, length_m: 12.0, width_m: 4.0}
-"""
+SCENARIO = Path(__file__).parents[1] / "data" / "boat-ahead.yaml"
 # what seahelm.runner.Recorder reads, lossless, and the Foxglove views
 LOSSLESS = {
     "/sim/ground_truth": "seahelm.Odometry",
@@ -78,10 +66,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
 def camera_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """`seahelm run` of SCENARIO: the folder of its outputs."""
     tmp = tmp_path_factory.mktemp("camera-run")
-    (tmp / "scenario.yaml").write_text(SCENARIO)
-    done = CliRunner().invoke(
-        app, ["run", str(tmp / "scenario.yaml"), "--quiet", "--out", str(tmp / "out")]
-    )
+    done = CliRunner().invoke(app, ["run", str(SCENARIO), "--quiet", "--out", str(tmp / "out")])
     assert done.exit_code == 0, done.output
     return tmp / "out"
 
