@@ -195,7 +195,7 @@ def test_ros1_topics_are_njords_and_rosbag_records_them(
     try:
         procs.start_master(uri)
         bag = tmp_path / "run.bag"
-        procs.start("rosbag", ["rosbag", "record", "-O", str(bag), *NJORD])
+        procs.start("rosbag", ["rosbag", "record", "-O", str(bag), *NJORD, "/seahelm/path"])
         result: dict[str, Any] = {}
         run = threading.Thread(
             target=lambda: result.update(
@@ -224,7 +224,8 @@ def test_ros1_topics_are_njords_and_rosbag_records_them(
     with AnyReader([bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         md5 = {c.topic: c.digest for c in reader.connections}
-    assert set(counts) == set(NJORD) and min(counts.values()) > 0, counts
+    # /seahelm/path: the run's one path, published at t = 0, perhaps before rosbag subscribed
+    assert set(counts) == {*NJORD, "/seahelm/path"} and min(counts.values()) > 0, counts
     assert md5["/force_control"] == "385e21af7caa029dc076e2c44c0ac1d5"  # Njord's fields
     assert counts["/nav/pose"] >= 5 * 4  # 5 Hz for most of the 8 s
 
@@ -248,3 +249,42 @@ def test_ros1_launch_file_runs_the_graph(tmp_path: Path) -> None:
     )
     assert launched.returncode == 0, launched.stdout[-2000:]
     assert (out / "summary.json").exists() and len(_table(out)) == 50
+
+
+LATE_SUBSCRIBER = """
+from seahelm.messages import Header, Twist, TwistStamped, Vector3
+from seahelm.ros.convert import ros_type
+from seahelm.runtime.ros1 import Ros1Transport, use_debian_messages
+
+use_debian_messages()
+import rospy
+
+rospy.init_node("latch_test")
+transport = Ros1Transport()
+publish = transport.publisher("/seahelm/latched", TwistStamped)
+rospy.sleep(0.5)
+zero = Vector3(0.0, 0.0, 0.0)
+publish(TwistStamped(Header(0.0, "base_link"), Twist(Vector3(0.7, 0.0, 0.0), zero)))
+rospy.sleep(0.5)  # nobody listens yet: only a latched publisher keeps the message
+cls = transport.types.get(ros_type(TwistStamped))
+print(rospy.wait_for_message("/seahelm/latched", cls, timeout=5.0).twist.linear.x)
+"""
+
+
+@pytest.mark.usefixtures("ros1")
+def test_ros1_publishers_latch_for_late_subscribers(tmp_path: Path) -> None:
+    """rosbag record or rostopic echo started after a message (the one path of a calm run)
+    still gets it, as on ROS 2 (transient local)."""
+    uri = f"http://127.0.0.1:{free_port()}"
+    env = loopback_env("ros1", {**os.environ, "ROS_MASTER_URI": uri})
+    procs = Processes(tmp_path / "test-logs", env)
+    try:
+        procs.start_master(uri)
+        done = subprocess.run(
+            [sys.executable, "-c", LATE_SUBSCRIBER], env=env, capture_output=True, text=True,
+            timeout=60,
+        )  # fmt: skip
+    finally:
+        procs.stop()
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert float(done.stdout.strip().splitlines()[-1]) == 0.7

@@ -141,9 +141,12 @@ class Ros1Transport:
 
     def publisher(self, topic: str, kind: type) -> Callable[[Any], None]:
         cls = self.types.get(ros_type(kind))
-        with warnings.catch_warnings():  # queue_size=None: publish() writes before it returns
+        # queue_size=None: publish() writes before it returns. latch: a late subscriber (rosbag
+        # record, rostopic echo) still gets the last message, e.g. the one path of a calm run,
+        # as ROS 2's transient-local durability does
+        with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            pub = self.rospy.Publisher(topic, cls, queue_size=None, tcp_nodelay=True)
+            pub = self.rospy.Publisher(topic, cls, queue_size=None, tcp_nodelay=True, latch=True)
         types = self.types
         return lambda msg: pub.publish(to_ros(msg, types))
 
