@@ -55,18 +55,19 @@ from seahelm.scenario import Scenario, load_scenario
 __all__ = ["BINS", "one_core", "run"]
 
 BINS = {"50": (25.0, 75.0), "100": (75.0, 150.0), "200": (150.0, 300.0)}
+LENGTH_M, ASPECT = (8.0, 16.0), (0.25, 0.4)  # the episodes' boats: length, width / length
 
 
 def iou_bound(samples: int = 4000, seed: int = 0) -> float:
     """Mean IoU of the exact bounding rectangle aligned with the line of sight, for boats of
-    the episodes' sizes (length 8-16 m, width 0.25-0.4 of it) at uniform headings: the best a
-    footprint that knows the boat's extents but not its heading can do."""
+    the episodes' shapes at uniform headings: the best a footprint that knows the boat's
+    extents but not its heading can do."""
     rng = np.random.default_rng(seed)
     ious = []
     for _ in range(samples):
-        length = rng.uniform(8.0, 16.0)
+        length = rng.uniform(*LENGTH_M)
         boat = rectangle_corners(0.0, 0.0, rng.uniform(0.0, math.pi), length,
-                                 length * rng.uniform(0.25, 0.4))  # fmt: skip
+                                 length * rng.uniform(*ASPECT))  # fmt: skip
         (x0, y0), (x1, y1) = boat.min(axis=0), boat.max(axis=0)  # line of sight along x
         ious.append(polygon_iou(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]), boat))
     return float(np.mean(ious))
@@ -81,7 +82,7 @@ def one_core() -> None:
 
 def _episode_scenario(base: Scenario, start_m: float, rng: np.random.Generator) -> Scenario:
     offset = rng.uniform(15.0, 40.0) * rng.choice([-1.0, 1.0])
-    length = rng.uniform(8.0, 16.0)
+    length = rng.uniform(*LENGTH_M)
     data = base.model_dump()
     data["obstacles"] = [
         {
@@ -89,7 +90,7 @@ def _episode_scenario(base: Scenario, start_m: float, rng: np.random.Generator) 
             "north_m": offset,
             "heading_deg": rng.uniform(0.0, 360.0),
             "length_m": length,
-            "width_m": length * rng.uniform(0.25, 0.4),
+            "width_m": length * rng.uniform(*ASPECT),
         }
     ]
     data["vessel"]["start"] = {"east_m": 0.0, "north_m": 0.0, "heading_deg": 90.0}
