@@ -36,7 +36,7 @@ __all__ = [
     "nms",
 ]
 
-INPUT_W, INPUT_H = 320, 192  # network input; 640x360 frames are scaled by 0.5, padded below
+INPUT_W, INPUT_H = 480, 288  # network input; 640x360 frames are scaled by 0.75, padded below
 PAD_VALUE = 114
 BOAT = 0
 FloatArray = NDArray[np.float64]

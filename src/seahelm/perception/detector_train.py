@@ -4,7 +4,7 @@ Model: a small single-stage, anchor-free grid detector in the YOLO family. Conv-
 down to stride 32, a top-down path (nearest upsampling + lateral 1x1 convs, FPN-lite) back to
 stride 8, and one head per stride-8 cell: objectness logit, centre offset (2.5 cells at most,
 tanh) and log width/height (in cells). Input: the 640x360 BGR frame letterboxed to
-``INPUT_W x INPUT_H`` (scale 0.5, padding at the bottom), RGB, /255.
+``INPUT_W x INPUT_H`` (scale 0.75, padding at the bottom), RGB, /255.
 
 Assignment: a cell is positive for a labelled box when its centre lies inside the box and within
 2.5 cells of the box centre, or when it is the cell that holds the box centre (tiny boxes); a
