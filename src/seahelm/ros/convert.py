@@ -34,6 +34,7 @@ from __future__ import annotations
 import array
 import dataclasses
 import functools
+import importlib
 import json
 import math
 import typing
@@ -63,6 +64,7 @@ __all__ = [
     "MessageTypes",
     "RosbagsTypes",
     "from_ros",
+    "message_class",
     "ros_type",
     "to_ros",
 ]
@@ -91,6 +93,16 @@ class MessageTypes(Protocol):
     """Hands out the message class of a ROS type name ``pkg/Type`` (e.g. geometry_msgs/Pose)."""
 
     def get(self, name: str) -> Any: ...
+
+
+def message_class(name: str, ros: str) -> Any:
+    """The class of ROS message type ``pkg/Type`` from the installed ``pkg.msg`` module of the
+    ``ros`` ("ROS 1", "ROS 2") in use; a one-line error names the type when it is missing."""
+    pkg, _, base = name.partition("/")
+    try:
+        return getattr(importlib.import_module(f"{pkg}.msg"), base)
+    except (ImportError, AttributeError):
+        raise SeahelmError(f"{ros}: message type {name} is not installed") from None
 
 
 def ros_type(kind: type, ros2: bool = False) -> str:

@@ -36,6 +36,7 @@ from seahelm.ros.convert import (
     GENERALIZED_FORCE_MSG,
     GENERALIZED_FORCE_TYPE,
     from_ros,
+    message_class,
     ros_type,
     to_ros,
 )
@@ -121,11 +122,7 @@ class Ros1Types:
             return generate_dynamic(GENERALIZED_FORCE_TYPE, GENERALIZED_FORCE_MSG)[
                 GENERALIZED_FORCE_TYPE
             ]
-        pkg, _, base = name.partition("/")
-        try:
-            return getattr(importlib.import_module(f"{pkg}.msg"), base)
-        except (ImportError, AttributeError):
-            raise SeahelmError(f"ROS 1: message type {name} is not installed") from None
+        return message_class(name, "ROS 1")
 
 
 class Ros1Transport:

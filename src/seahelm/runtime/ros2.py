@@ -24,9 +24,8 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from seahelm.errors import SeahelmError
 from seahelm.messages import Image
-from seahelm.ros.convert import from_ros, ros_type, to_ros
+from seahelm.ros.convert import from_ros, message_class, ros_type, to_ros
 
 __all__ = ["Ros2Transport", "Ros2Types", "available", "main"]
 
@@ -56,11 +55,7 @@ class Ros2Types:
     """rclpy message classes by ``pkg/Type``."""
 
     def get(self, name: str) -> Any:
-        pkg, _, base = name.partition("/")
-        try:
-            return getattr(importlib.import_module(f"{pkg}.msg"), base)
-        except (ImportError, AttributeError):
-            raise SeahelmError(f"ROS 2: message type {name} is not installed") from None
+        return message_class(name, "ROS 2")
 
 
 class Ros2Transport:
