@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import pytest
 
 from seahelm.messages import PoseStamped
 from seahelm.nodes import POSE
-from seahelm.nodes.fusion import FusionNode
 from seahelm.nodes.simulator import SensorsNode
 from seahelm.runner import COLUMNS, run_scenario
 from seahelm.runtime.node import Inputs, Step
@@ -35,15 +35,10 @@ def test_nan_measurements_are_survived(monkeypatch: pytest.MonkeyPatch) -> None:
     assert s["fusion_position_rms_m"] < 1.0
 
 
-def test_a_bug_in_a_node_ends_the_run_but_keeps_the_log(monkeypatch: pytest.MonkeyPatch) -> None:
-    original = FusionNode.step
-
-    def crashing(self: FusionNode, t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
-        if t_s >= 30.0:
-            raise RuntimeError("simulated bug")
-        return original(self, t_s, state, inputs)
-
-    monkeypatch.setattr(FusionNode, "step", crashing)
+def test_a_bug_in_a_node_ends_the_run_but_keeps_the_log(
+    fusion_fails_at: Callable[[float], None],
+) -> None:
+    fusion_fails_at(30.0)
     result = run_scenario(load_scenario("open-water"), 0, "oracle")
     assert result.summary["fault"] == "RuntimeError at t=30.00 s: simulated bug"
     t = result.table[:, COLUMNS.index("t_s")]

@@ -7,6 +7,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,10 +23,8 @@ from seahelm.errors import SeahelmError
 from seahelm.graph import Graph
 from seahelm.logs.mcap_log import RunLog
 from seahelm.logs.report import read_log, replay
-from seahelm.nodes.fusion import FusionNode
 from seahelm.runner import COLUMNS, Recorder, run_scenario
 from seahelm.runtime.executor import Executor
-from seahelm.runtime.node import Inputs, Step
 from seahelm.scenario import load_scenario
 
 SCENARIO = Path(__file__).parents[1] / "data" / "boat-ahead.yaml"
@@ -154,16 +153,9 @@ def test_report_of_a_bad_log_is_one_line_and_exit_2(tmp_path: Path) -> None:
 
 
 def test_a_run_that_faults_leaves_a_closed_readable_log(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, fusion_fails_at: Callable[[float], None]
 ) -> None:
-    original = FusionNode.step
-
-    def crashing(self: FusionNode, t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
-        if t_s >= 3.0:
-            raise RuntimeError("simulated bug")
-        return original(self, t_s, state, inputs)
-
-    monkeypatch.setattr(FusionNode, "step", crashing)
+    fusion_fails_at(3.0)
     done = CliRunner().invoke(app, ["run", "open-water", "--quiet", "--out", str(tmp_path)])
     assert done.exit_code == 1, done.output
     by_topic = _read(tmp_path / "run.mcap")
