@@ -17,7 +17,7 @@ from seahelm.perception.detector import (
     nms,
 )
 from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
-from seahelm.perception.detector_eval import precision_recall
+from seahelm.perception.detector_eval import bottom_errors, precision_recall
 from seahelm.perception.tracking import box_iou
 
 pytest.importorskip("onnxruntime")
@@ -72,6 +72,17 @@ def test_nothing_on_an_empty_sea(model: OnnxDetector, seed: int) -> None:
     det = model.detect(smp.image, conf_threshold=0.01)
     assert len(model.detect(smp.image)) == 0
     assert len(det) == 0 or det[:, 4].max() < 0.1
+
+
+def test_bottom_errors_are_signed_over_matched_boxes_tall_enough() -> None:
+    truth = np.array([[100.0, 50.0, 140.0, 80.0], [300.0, 60.0, 310.0, 65.0]])  # 30 and 5 px tall
+    det = np.array([
+        [100.0, 50.0, 140.0, 79.5, 0.9, 0.0],  # bottom 0.5 px high
+        [300.0, 60.0, 310.0, 66.0, 0.8, 0.0],  # matched, but its truth is under 8 px tall
+        [500.0, 60.0, 520.0, 90.0, 0.7, 0.0],  # no truth there
+    ])  # fmt: skip
+    assert bottom_errors([det], [truth]).tolist() == [-0.5]
+    assert bottom_errors([det[:0]], [truth]).size == 0
 
 
 def test_letterbox_geometry() -> None:

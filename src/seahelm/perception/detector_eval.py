@@ -8,6 +8,12 @@ low score threshold (``map_conf_threshold``), as usual for COCO; precision and r
 at the detector's own operating threshold (greedy matching by score, IoU >= 0.5, detections on
 ignore boxes discarded). Latency: median wall time of ``detect`` per 640x360 image (including
 pre- and post-processing) at the operating threshold, with the detector's thread setting.
+
+Box bottoms: on a flat sea the bottom of a box is the boat's waterline, and the camera pipeline
+turns it into a range (a pixel is 25 m at 100 m with the default camera), so a detector whose
+bottoms sit a fraction of a pixel high puts every boat too far. ``bottom_error_px`` is the median
+signed error (detection minus truth, pixels, down positive) of the bottoms of the matched boxes at
+least ``MIN_BOTTOM_BOX_PX`` tall.
 """
 
 from __future__ import annotations
@@ -25,9 +31,33 @@ from seahelm.perception.detector import Detector
 from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample
 from seahelm.perception.tracking import box_iou
 
-__all__ = ["evaluate", "precision_recall"]
+__all__ = ["bottom_errors", "evaluate", "precision_recall"]
 
 FloatArray = NDArray[np.float64]
+MIN_BOTTOM_BOX_PX = 8.0
+
+
+def bottom_errors(
+    detections: Sequence[FloatArray], truths: Sequence[FloatArray], iou_threshold: float = 0.5
+) -> FloatArray:
+    """Signed errors of the bottoms (detection minus truth) of the boxes matched greedily by
+    score at IoU >= ``iou_threshold``, for truths at least ``MIN_BOTTOM_BOX_PX`` tall."""
+    errors: list[float] = []
+    for det, gt in zip(detections, truths, strict=True):
+        det = np.asarray(det).reshape(-1, 6)
+        det = det[np.argsort(-det[:, 4], kind="stable")]
+        if not len(det) or not len(gt):
+            continue
+        iou = box_iou(det[:, :4], gt)
+        used = np.zeros(len(gt), bool)
+        for i in range(len(det)):
+            cand = np.where(~used & (iou[i] >= iou_threshold))[0]
+            if len(cand):
+                j = int(cand[np.argmax(iou[i, cand])])
+                used[j] = True
+                if gt[j, 3] - gt[j, 1] >= MIN_BOTTOM_BOX_PX:
+                    errors.append(float(det[i, 3] - gt[j, 3]))
+    return np.asarray(errors)
 
 
 def precision_recall(
@@ -111,7 +141,8 @@ def evaluate(
     """Figures of ``detector`` on held-out seeds (default: the first ``n_images`` ones).
 
     Returns map50, map50_95 (COCOeval), precision, recall (at the operating threshold, IoU 0.5),
-    tp, fp, fn, detector_ms (median ms per image of ``detect``), images, boxes.
+    tp, fp, fn, bottom_error_px (median, see the module docstring), detector_ms (median ms per
+    image of ``detect``), images, boxes.
     """
     seeds = list(heldout_seeds(n_images) if seeds is None else seeds)
     samples = [make_sample(s) for s in seeds]
@@ -126,6 +157,7 @@ def evaluate(
         low.append(d)
         op.append(d[d[:, 4] >= thr])
     map50, map50_95 = _coco(samples, low)
+    bottoms = bottom_errors(op, [s.boxes for s in samples])
     precision, recall, tp, fp, fn = precision_recall(op, [s.boxes for s in samples],
                                                      [s.ignore for s in samples])  # fmt: skip
     for smp in samples[:warmup]:
@@ -147,5 +179,6 @@ def evaluate(
         "fp": fp,
         "fn": fn,
         "conf_threshold": thr,
+        "bottom_error_px": float(np.median(bottoms)) if len(bottoms) else float("nan"),
         "detector_ms": float(np.median(times) * 1000.0),
     }
