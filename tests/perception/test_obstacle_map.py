@@ -26,6 +26,7 @@ def test_noisy_footprints_are_averaged_and_give_a_velocity() -> None:
         x, y = 50.0 + rng.normal(0, 1.0), 0.5 * t + rng.normal(0, 1.0)
         entries = update_map(entries, [Obstacle(4, x, y, 0.0, 10.0, 3.0)], t, 30.0, gain=0.3)
     ob = entries[4].obstacle
+    assert entries[4].moving  # it crosses the line of sight from (0, 0)
     assert ob.vy_world_mps == pytest.approx(0.5, abs=0.1)
     assert ob.vx_world_mps == pytest.approx(0.0, abs=0.1)
     assert ob.y_world_m == pytest.approx(0.5 * 299 / 3.0, abs=1.0)
@@ -50,3 +51,25 @@ def test_a_boat_found_again_under_a_new_track_id_stays_one_obstacle() -> None:
     assert set(entries) == {4, 11}
     # without the gate a new id is a new obstacle, as for the oracle
     assert set(update_map({}, [boat, replace(boat, id=9)], 0.0, 60.0, 0.3)) == {4, 9}
+
+
+def test_a_range_error_that_drifts_on_the_approach_gives_no_velocity() -> None:
+    """A static boat seen from a vessel closing at 1 m/s, its range 7 % long (a waterline bias
+    that shrinks with the range: it reads as motion towards the vessel) with 3 m of range
+    noise and 0.3 m across the line of sight: no velocity is published."""
+    rng = np.random.default_rng(1)
+    boat = np.array([200.0, 20.0])
+    entries: dict[int, MapEntry] = {}
+    speeds = []
+    for k in range(450):
+        t = k / 3.0
+        own = np.array([t, 0.0])
+        los = (boat - own) / np.linalg.norm(boat - own)
+        rng_err = 0.07 * np.linalg.norm(boat - own) + rng.normal(0, 3.0)
+        x, y = boat + rng_err * los + rng.normal(0, 0.3) * np.array([-los[1], los[0]])
+        entries = update_map(
+            entries, [Obstacle(4, x, y, 0.0, 10.0, 3.0)], t, 30.0, gain=0.3, own_xy=(t, 0.0)
+        )
+        (ob,) = predict_obstacles(entries, t, t, 0.0)
+        speeds.append(np.hypot(ob.vx_world_mps, ob.vy_world_mps))
+    assert max(speeds[90:]) == 0.0  # after 30 s; the filter's own estimate reads 0.1 m/s

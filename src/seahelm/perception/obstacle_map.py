@@ -23,9 +23,13 @@ __all__ = ["MapEntry", "predict_obstacles", "update_map"]
 
 @dataclass(frozen=True, slots=True)
 class MapEntry:
+    """``obstacle`` as last corrected, with its estimated velocity; ``moving``: whether that
+    velocity is published (a detection's own velocity always is)."""
+
     obstacle: Obstacle
     seen_s: float
     aliases: frozenset[int] = frozenset()
+    moving: bool = True
 
 
 def _associate(
@@ -67,6 +71,7 @@ def update_map(
     forget_after_s: float,
     gain: float = 1.0,
     velocity_gain: float = 0.005,
+    moving_min_mps: float = 0.1,
     gate_fraction: float | None = None,
     gate_min_m: float = 5.0,
     own_xy: tuple[float, float] = (0.0, 0.0),
@@ -78,7 +83,13 @@ def update_map(
     for exact oracle rectangles; below 1 averages noisy camera footprints over frames). A
     detection without a velocity of its own gets one estimated from the centre's motion with
     ``velocity_gain`` (beta): 0.005 gives about 0.02 m/s of velocity noise per metre of
-    position noise at 3 Hz, and converges in about 5 s.
+    position noise at 3 Hz, and converges in about 5 s. That velocity is published only while
+    its component across the line of sight from ``own_xy`` is at least ``moving_min_mps``: a
+    monocular camera measures bearings well and ranges poorly, and its range errors drift as a
+    boat is approached (the waterline's error grows like range^2), which the filter reads as
+    motion along the line of sight (static boats got 0.4-0.6 m/s towards or away from the
+    vessel in the camera campaigns, and the planner failed on their predicted motion). A boat
+    moving along the line of sight only is then followed by its position alone.
     """
     out = {k: e for k, e in entries.items() if t_s - e.seen_s <= forget_after_s}
     taken: set[int] = set()
@@ -96,15 +107,20 @@ def update_map(
         px, py = o.x_world_m + o.vx_world_mps * dt, o.y_world_m + o.vy_world_mps * dt
         rx, ry = ob.x_world_m - px, ob.y_world_m - py
         vx, vy = ob.vx_world_mps, ob.vy_world_mps
-        if vx == 0.0 and vy == 0.0 and dt > 0.0:
-            vx = o.vx_world_mps + velocity_gain * rx / dt
-            vy = o.vy_world_mps + velocity_gain * ry / dt
+        x, y = px + gain * rx, py + gain * ry
+        moving = True
+        if vx == 0.0 and vy == 0.0:
+            if dt > 0.0:
+                vx = o.vx_world_mps + velocity_gain * rx / dt
+                vy = o.vy_world_mps + velocity_gain * ry / dt
+            los = math.atan2(y - own_xy[1], x - own_xy[0])
+            moving = abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
         out[key] = MapEntry(
             replace(
                 ob,
                 id=key,
-                x_world_m=px + gain * rx,
-                y_world_m=py + gain * ry,
+                x_world_m=x,
+                y_world_m=y,
                 length_m=o.length_m + gain * (ob.length_m - o.length_m),
                 width_m=o.width_m + gain * (ob.width_m - o.width_m),
                 vx_world_mps=vx,
@@ -112,6 +128,7 @@ def update_map(
             ),
             t_s,
             aliases,
+            moving,
         )
     return out
 
@@ -119,13 +136,16 @@ def update_map(
 def predict_obstacles(
     entries: Mapping[int, MapEntry], t_s: float, x_world_m: float, y_world_m: float
 ) -> tuple[Obstacle, ...]:
-    """Every obstacle moved to ``t_s`` with its velocity, closest to (x, y) first."""
+    """Every obstacle moved to ``t_s`` with its published velocity (zero unless ``moving``),
+    closest to (x, y) first."""
     moved = [
         replace(
             e.obstacle,
             x_world_m=e.obstacle.x_world_m + e.obstacle.vx_world_mps * (t_s - e.seen_s),
             y_world_m=e.obstacle.y_world_m + e.obstacle.vy_world_mps * (t_s - e.seen_s),
         )
+        if e.moving
+        else replace(e.obstacle, vx_world_mps=0.0, vy_world_mps=0.0)
         for e in entries.values()
     ]
     return tuple(
