@@ -73,3 +73,15 @@ def test_a_range_error_that_drifts_on_the_approach_gives_no_velocity() -> None:
         (ob,) = predict_obstacles(entries, t, t, 0.0)
         speeds.append(np.hypot(ob.vx_world_mps, ob.vy_world_mps))
     assert max(speeds[90:]) == 0.0  # after 30 s; the filter's own estimate reads 0.1 m/s
+
+
+def test_a_new_entry_publishes_no_velocity_for_its_first_seconds() -> None:
+    """A boat crossing the line of sight at 0.5 m/s: its velocity is published from 10 s on."""
+    entries: dict[int, MapEntry] = {}
+    published = []
+    for k in range(60):
+        t = k / 3.0
+        entries = update_map(entries, [Obstacle(4, 60.0, 0.5 * t, 0.0, 10.0, 3.0)], t, 30.0, 0.3)
+        (ob,) = predict_obstacles(entries, t, 0.0, 0.0)
+        published.append(ob.vy_world_mps)
+    assert all(v == 0.0 for v in published[:30]) and published[-1] > 0.2

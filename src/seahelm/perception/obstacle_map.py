@@ -24,10 +24,12 @@ __all__ = ["MapEntry", "predict_obstacles", "update_map"]
 @dataclass(frozen=True, slots=True)
 class MapEntry:
     """``obstacle`` as last corrected, with its estimated velocity; ``moving``: whether that
-    velocity is published (a detection's own velocity always is)."""
+    velocity is published (a detection's own velocity always is); ``first_seen_s``: when the
+    entry was made."""
 
     obstacle: Obstacle
     seen_s: float
+    first_seen_s: float
     aliases: frozenset[int] = frozenset()
     moving: bool = True
 
@@ -72,6 +74,7 @@ def update_map(
     gain: float = 1.0,
     velocity_gain: float = 0.005,
     moving_min_mps: float = 0.1,
+    moving_min_age_s: float = 10.0,
     gate_fraction: float | None = None,
     gate_min_m: float = 5.0,
     own_xy: tuple[float, float] = (0.0, 0.0),
@@ -83,8 +86,11 @@ def update_map(
     for exact oracle rectangles; below 1 averages noisy camera footprints over frames). A
     detection without a velocity of its own gets one estimated from the centre's motion with
     ``velocity_gain`` (beta): 0.005 gives about 0.02 m/s of velocity noise per metre of
-    position noise at 3 Hz, and converges in about 5 s. That velocity is published only while
-    its component across the line of sight from ``own_xy`` is at least ``moving_min_mps``: a
+    position noise at 3 Hz, and converges in about 5 s. That velocity is published only once the
+    entry is ``moving_min_age_s`` old (a new entry's first footprints of a boat coming into
+    view or half out of it move with what the camera sees of it: a ghost made beside the vessel
+    crept towards it at 0.35 m/s) and while its component across the line of sight from
+    ``own_xy`` is at least ``moving_min_mps``: a
     monocular camera measures bearings well and ranges poorly, and its range errors drift as a
     boat is approached (the waterline's error grows like range^2), which the filter reads as
     motion along the line of sight (static boats got 0.4-0.6 m/s towards or away from the
@@ -101,7 +107,8 @@ def update_map(
         old = out.get(key)
         aliases = (old.aliases | {ob.id}) - {key} if old is not None else frozenset()
         if old is None or gain >= 1.0:
-            out[key] = MapEntry(replace(ob, id=key), t_s, aliases)
+            first = t_s if old is None else old.first_seen_s
+            out[key] = MapEntry(replace(ob, id=key), t_s, first, aliases)
             continue
         o, dt = old.obstacle, t_s - old.seen_s
         px, py = o.x_world_m + o.vx_world_mps * dt, o.y_world_m + o.vy_world_mps * dt
@@ -114,7 +121,10 @@ def update_map(
                 vx = o.vx_world_mps + velocity_gain * rx / dt
                 vy = o.vy_world_mps + velocity_gain * ry / dt
             los = math.atan2(y - own_xy[1], x - own_xy[0])
-            moving = abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
+            moving = (
+                t_s - old.first_seen_s >= moving_min_age_s
+                and abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
+            )
         out[key] = MapEntry(
             replace(
                 ob,
@@ -127,6 +137,7 @@ def update_map(
                 vy_world_mps=vy,
             ),
             t_s,
+            old.first_seen_s,
             aliases,
             moving,
         )
