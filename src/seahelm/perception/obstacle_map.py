@@ -86,16 +86,18 @@ def update_map(
     for exact oracle rectangles; below 1 averages noisy camera footprints over frames). A
     detection without a velocity of its own gets one estimated from the centre's motion with
     ``velocity_gain`` (beta): 0.005 gives about 0.02 m/s of velocity noise per metre of
-    position noise at 3 Hz, and converges in about 5 s. That velocity is published only once the
-    entry is ``moving_min_age_s`` old (a new entry's first footprints of a boat coming into
-    view or half out of it move with what the camera sees of it: a ghost made beside the vessel
-    crept towards it at 0.35 m/s) and while its component across the line of sight from
-    ``own_xy`` is at least ``moving_min_mps``: a
-    monocular camera measures bearings well and ranges poorly, and its range errors drift as a
-    boat is approached (the waterline's error grows like range^2), which the filter reads as
-    motion along the line of sight (static boats got 0.4-0.6 m/s towards or away from the
-    vessel in the camera campaigns, and the planner failed on their predicted motion). A boat
-    moving along the line of sight only is then followed by its position alone.
+    position noise at 3 Hz, and converges in about 5 s.
+
+    That velocity is published (:attr:`MapEntry.moving`) only once the entry is
+    ``moving_min_age_s`` old and while its component across the line of sight from ``own_xy``
+    is at least ``moving_min_mps``. A monocular camera measures bearings well and ranges
+    poorly, and its range errors drift as a boat is approached (the waterline's error grows
+    like range^2), which the filter reads as motion along the line of sight: static boats got
+    0.4-0.6 m/s towards or away from the vessel in the camera campaigns, and the planner failed
+    on their predicted motion. A new entry's first footprints of a boat coming into view, or
+    half out of it, move with what the camera sees of it (a ghost made beside the vessel crept
+    towards it at 0.35 m/s). A boat moving along the line of sight only is followed by its
+    position alone.
     """
     out = {k: e for k, e in entries.items() if t_s - e.seen_s <= forget_after_s}
     taken: set[int] = set()
