@@ -37,6 +37,25 @@ FloatArray = NDArray[np.float64]
 MIN_BOTTOM_BOX_PX = 8.0
 
 
+def _matches(
+    det: FloatArray, gt: FloatArray, iou_threshold: float
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Greedy matching of one image: the detections (n, 6) by decreasing score, and for each
+    the index of its truth (the unused one of highest IoU >= ``iou_threshold``) or -1."""
+    det = np.asarray(det).reshape(-1, 6)
+    det = det[np.argsort(-det[:, 4], kind="stable")]
+    match = np.full(len(det), -1, np.int64)
+    if len(det) and len(gt):
+        iou = box_iou(det[:, :4], gt)
+        used = np.zeros(len(gt), bool)
+        for i in range(len(det)):
+            cand = np.where(~used & (iou[i] >= iou_threshold))[0]
+            if len(cand):
+                match[i] = cand[np.argmax(iou[i, cand])]
+                used[match[i]] = True
+    return det, match
+
+
 def bottom_errors(
     detections: Sequence[FloatArray], truths: Sequence[FloatArray], iou_threshold: float = 0.5
 ) -> FloatArray:
@@ -44,19 +63,10 @@ def bottom_errors(
     score at IoU >= ``iou_threshold``, for truths at least ``MIN_BOTTOM_BOX_PX`` tall."""
     errors: list[float] = []
     for det, gt in zip(detections, truths, strict=True):
-        det = np.asarray(det).reshape(-1, 6)
-        det = det[np.argsort(-det[:, 4], kind="stable")]
-        if not len(det) or not len(gt):
-            continue
-        iou = box_iou(det[:, :4], gt)
-        used = np.zeros(len(gt), bool)
-        for i in range(len(det)):
-            cand = np.where(~used & (iou[i] >= iou_threshold))[0]
-            if len(cand):
-                j = int(cand[np.argmax(iou[i, cand])])
-                used[j] = True
-                if gt[j, 3] - gt[j, 1] >= MIN_BOTTOM_BOX_PX:
-                    errors.append(float(det[i, 3] - gt[j, 3]))
+        det, match = _matches(det, gt, iou_threshold)
+        for i, j in enumerate(match):
+            if j >= 0 and gt[j, 3] - gt[j, 1] >= MIN_BOTTOM_BOX_PX:
+                errors.append(float(det[i, 3] - gt[j, 3]))
     return np.asarray(errors)
 
 
@@ -69,20 +79,14 @@ def precision_recall(
     """Greedy matching per image: (precision, recall, tp, fp, fn)."""
     tp = fp = fn = 0
     for k, (det, gt) in enumerate(zip(detections, truths, strict=True)):
-        det = np.asarray(det).reshape(-1, 6)
-        det = det[np.argsort(-det[:, 4], kind="stable")]
-        used = np.zeros(len(gt), bool)
-        iou = box_iou(det[:, :4], gt)
+        det, match = _matches(det, gt, iou_threshold)
         ign = ignores[k] if ignores is not None else np.zeros((0, 4))
         iou_ign = box_iou(det[:, :4], ign)
-        for i in range(len(det)):
-            cand = np.where(~used & (iou[i] >= iou_threshold))[0] if len(gt) else np.array([])
-            if len(cand):
-                used[cand[np.argmax(iou[i, cand])]] = True
-                tp += 1
-            elif not (len(ign) and iou_ign[i].max() >= iou_threshold):
-                fp += 1
-        fn += int((~used).sum())
+        matched = int((match >= 0).sum())
+        on_ignore = (iou_ign.max(axis=1) >= iou_threshold) if len(ign) else np.zeros(len(det), bool)
+        tp += matched
+        fp += int(((match < 0) & ~on_ignore).sum())
+        fn += len(gt) - matched
     precision = tp / (tp + fp) if tp + fp else 1.0
     recall = tp / (tp + fn) if tp + fn else 1.0
     return precision, recall, tp, fp, fn
