@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from seahelm.messages import Obstacle
-from seahelm.perception.camera_pipeline import CameraPipelineParams, CameraPipelineState, perceive
+from seahelm.perception.camera_pipeline import (
+    CameraPipelineParams,
+    CameraPipelineState,
+    PerceptionOutput,
+    perceive,
+)
 from seahelm.sim.camera import (
     CameraParams,
     camera_pose,
@@ -121,3 +127,47 @@ def test_the_near_face_of_a_box_off_the_bow_lies_across_the_line_of_sight() -> N
     rays = np.linalg.inv(K) @ np.array([[560.0, 620.0], [200.0, 200.0], [1.0, 1.0]])
     expected = np.arctan2(-rays[0], rays[2])  # camera x to starboard, world y to port
     assert np.allclose(bearings, expected, atol=1e-9)
+
+
+def _first_frame(boat: Obstacle, state: CameraPipelineState) -> tuple[PerceptionOutput, float]:
+    """``perceive`` on one rendered frame of ``boat`` from the origin, with its true box."""
+    rng = np.random.default_rng(2)
+    params, scene = CameraParams(), random_scene(rng)
+    frame = render(
+        VesselState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        [(boat, random_appearance(rng))],
+        params,
+        scene,
+        0,
+    )
+    boxes = np.column_stack([frame.boxes, np.ones(len(frame.boxes)), np.zeros(len(frame.boxes))])
+    pose = camera_pose(0.0, 0.0, 0.0, params)
+    out = perceive(state, frame.image, pose, boxes, intrinsics(params), CameraPipelineParams())
+    return out, float(np.hypot(boat.x_world_m, boat.y_world_m))
+
+
+def test_a_boat_seen_by_its_waterline_alone_is_as_deep_as_it_is_wide() -> None:
+    """One frame: no parallax, so the footprint is the near face between the box's edges,
+    swept away from the camera by ``hidden_depth_ratio`` (1) of its width."""
+    boat = Obstacle(1, 40.0, 0.0, 0.5 * np.pi, 10.0, 3.0)  # broadside, dead ahead
+    out, _ = _first_frame(boat, CameraPipelineState())
+    (estimate,) = out.estimates
+    poly = estimate.polygon_world_m
+    depth, width = np.ptp(poly[:, 0]), np.ptp(poly[:, 1])
+    assert width == pytest.approx(10.0, rel=0.15)  # the box spans the boat's length
+    assert depth == pytest.approx(width, rel=1e-6)
+    assert np.min(poly[:, 0]) == pytest.approx(40.0 - 1.5, rel=0.08)  # the near face
+
+
+def test_a_published_track_stays_published_up_to_the_confirmed_gate() -> None:
+    """At about 100 m the waterline's deviation is 0.2-0.3 of the range: a new track is not
+    published, one published before is (a gate on the estimate alone passes the short ones)."""
+    boat = Obstacle(1, 100.0, 0.0, 0.5 * np.pi, 10.0, 3.0)
+    fresh, _ = _first_frame(boat, CameraPipelineState())
+    assert fresh.estimates == ()
+    (track,) = fresh.state.tracker.tracks
+    confirmed = CameraPipelineState(published=frozenset({track.id}))
+    out, r_true = _first_frame(boat, confirmed)
+    (estimate,) = out.estimates
+    assert estimate.range_m == pytest.approx(r_true, rel=0.1)
+    assert out.state.published == frozenset({track.id})

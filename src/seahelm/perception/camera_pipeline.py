@@ -11,12 +11,13 @@ Beyond the report: on a flat sea the bottom of a box is the boat's nearest water
 ray through it meets the water at a range known from the camera's height (`waterline`, with a
 standard deviation that grows like range^2 from the box's pixel error). It bounds the
 triangulated points from below (nearer ones are sea texture or had too little parallax), and it
-is fused with the triangulated range by inverse variance: the triangulated range's deviation
-is the pose's angular error over the parallax of its points, so triangulation wins at short
-range or with a wide baseline, the waterline at long range or head-on, where monocular
-triangulation has next to no parallax. A boat without enough triangulated points still gets a
-footprint from its waterline: the near face between the box's edges, extruded away from the
-camera by ``hidden_depth_ratio`` of its width (the far side is not seen). Frame pairs without
+is fused with the range of the triangulated hull's near edge by inverse variance: the
+triangulated range's deviation is the pose's angular error over the parallax of its points, so
+triangulation wins at short range or with a wide baseline, the waterline at long range or
+head-on, where monocular triangulation has next to no parallax. The footprint is the near face
+between the box's edges (the box bounds the boat's bearings), joined with the triangulated hull
+where there is one, swept away from the camera until it is ``hidden_depth_ratio`` times as deep
+as it is wide (the far side is not seen). Frame pairs without
 parallax (the vessel standing still) add no triangulated depth. The state is passed in and
 returned, so the pipeline knows nothing of topics.
 """
@@ -26,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -55,9 +57,15 @@ FloatArray = NDArray[np.float64]
 class CameraPipelineParams:
     """``box_bottom_std_px``: the detector's error on a box's bottom edge (pixels);
     ``pose_angle_std_rad``: the angular error of the fused camera poses (heading), which bounds
-    triangulation; ``hidden_depth_ratio``: depth of a waterline footprint over its width;
+    triangulation; ``hidden_depth_ratio``: the depth of a footprint along the line of sight
+    over its width across it, where the seen points are shallower: 1 is the median over
+    headings of any rectangle's (headings phi and 90 deg - phi swap depth and width);
     ``max_range_std_fraction``: an estimate whose range deviation exceeds this fraction of its
-    range is not published (a far boat on its waterline alone: 1 px is tens of metres there)."""
+    range is not published (a far boat on its waterline alone: 1 px is tens of metres there),
+    unless its track has been published before and it is within
+    ``confirmed_range_std_fraction``. The deviation grows with the estimated range, so a gate
+    on it alone passes a boat near its limit only when its range is underestimated (seen:
+    boats 80-100 m off published 4 % short on average, one 18 % short for 13 s)."""
 
     tracker: TrackerParams = field(default_factory=lambda: TrackerParams(max_history=24))
     triangulation: TriangulationParams = field(default_factory=TriangulationParams)
@@ -67,15 +75,17 @@ class CameraPipelineParams:
     waterline_margin_px: float = 2.0
     box_bottom_std_px: float = 1.0
     pose_angle_std_rad: float = 0.005
-    hidden_depth_ratio: float = 0.5
+    hidden_depth_ratio: float = 1.0
     max_range_m: float = 400.0
     max_range_std_fraction: float = 0.2
+    confirmed_range_std_fraction: float = 0.3
 
 
 @dataclass(frozen=True, slots=True)
 class CameraPipelineState:
     tracker: TrackerState = field(default_factory=TrackerState)
     poses: dict[int, CameraPose] = field(default_factory=dict)
+    published: frozenset[int] = frozenset()  # tracks with an estimate published
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,13 +156,21 @@ def waterline(box: FloatArray, pose: CameraPose, K: FloatArray, std_px: float) -
     return Waterline(camera + r * bearings, r, (r * r + h * h) / (h * float(K[1, 1])) * std_px)
 
 
-def _waterline_footprint(wl: Waterline, camera_xy: FloatArray, depth_ratio: float) -> FloatArray:
-    """The near face extruded away from the camera by ``depth_ratio`` of its width."""
-    a, b = wl.face_world_m
-    away = 0.5 * (a + b) - camera_xy
+def _extrude(polygon: FloatArray, camera_xy: FloatArray, depth_ratio: float) -> FloatArray:
+    """The footprint swept away from the camera until its depth along the line of sight is
+    ``depth_ratio`` of its width across it (at least 0.5 m): the far side is not seen. A near
+    face (two points) becomes a parallelogram; a polygon already that deep is returned as is."""
+    away = polygon.mean(axis=0) - camera_xy
     away /= max(float(np.hypot(*away)), 1e-9)
-    depth = max(depth_ratio * float(np.hypot(*(b - a))), 0.5)
-    return np.array([a, b, b + depth * away, a + depth * away])
+    along, across = polygon @ away, polygon @ np.array([-away[1], away[0]])
+    extra = max(depth_ratio * float(np.ptp(across)), 0.5) - float(np.ptp(along))
+    if extra <= 0.0:
+        return polygon
+    return _hull(np.vstack([polygon, polygon + extra * away]))
+
+
+def _hull(points: FloatArray) -> FloatArray:
+    return np.asarray(cv2.convexHull(points.astype(np.float32))[:, 0], dtype=np.float64)
 
 
 def perceive(
@@ -190,25 +208,34 @@ def perceive(
                 points = tri.points_world_m[keep][fp.inliers]
                 polygon = fp.polygon_world_m
                 parallax = float(np.median(tri.parallax_rad[keep][fp.inliers]))
-                centre = fp.centre_world_m
-                r_tri = float(np.hypot(*(centre - camera)))
-                std_tri = r_tri * params.pose_angle_std_rad / max(parallax, 1e-6)
-                std = std_tri
-                if wl is not None:  # inverse-variance fusion along the line of sight
-                    w = wl.range_std_m**2 / (wl.range_std_m**2 + std_tri**2)
-                    r = w * r_tri + (1.0 - w) * wl.range_m
-                    los = (centre - camera) / max(r_tri, 1e-9)
-                    polygon = polygon + (r - r_tri) * los
-                    centre = centre + (r - r_tri) * los
-                    std = 1.0 / math.sqrt(1.0 / wl.range_std_m**2 + 1.0 / std_tri**2)
+                los = fp.centre_world_m - camera
+                los /= max(float(np.hypot(*los)), 1e-9)
+                near_tri = float(np.min((polygon - camera) @ los))
+                std = near_tri * params.pose_angle_std_rad / max(parallax, 1e-6)
+                if wl is not None:  # inverse-variance fusion of the near edge's range
+                    w = wl.range_std_m**2 / (wl.range_std_m**2 + std**2)
+                    near = near_tri + (1.0 - w) * (wl.range_m - near_tri)
+                    polygon = polygon + (near - near_tri) * los
+                    std = 1.0 / math.sqrt(1.0 / wl.range_std_m**2 + 1.0 / std**2)
+                    # the box's edges bound the boat's bearings: its near face spans them
+                    face = camera + (wl.face_world_m - camera) * (near / wl.range_m)
+                    polygon = _hull(np.vstack([polygon, face]))
         if polygon is None and wl is not None:
-            polygon = _waterline_footprint(wl, camera, params.hidden_depth_ratio)
-            centre = np.asarray(polygon.mean(axis=0))  # a parallelogram's centre
-            std = wl.range_std_m
+            polygon, std = wl.face_world_m, wl.range_std_m
         if polygon is None:
             continue
+        polygon = _extrude(polygon, camera, params.hidden_depth_ratio)
+        centre = np.asarray(polygon.mean(axis=0))
         r = float(np.hypot(*(centre - camera)))
-        if r > params.max_range_m or std > params.max_range_std_fraction * r:
-            continue
+        r_near = float(np.min((polygon - camera) @ (centre - camera))) / max(r, 1e-9)
+        gate = params.max_range_std_fraction
+        if t.id in state.published:
+            gate = params.confirmed_range_std_fraction
+        if r > params.max_range_m or std > gate * r_near:
+            continue  # std is that of the near edge's range
         estimates.append(BoatEstimate(t.id, polygon, centre, points, r, std))
-    return PerceptionOutput(CameraPipelineState(tracked.state, poses), tuple(estimates), tracked)
+    live_ids = {t.id for t in tracked.state.tracks}
+    published = frozenset(state.published & live_ids | {e.track_id for e in estimates})
+    return PerceptionOutput(
+        CameraPipelineState(tracked.state, poses, published), tuple(estimates), tracked
+    )
