@@ -57,6 +57,7 @@ PERCEPTION_MODES = ("oracle", "camera")
 CAMERA_MAP_GAIN = 0.3
 CAMERA_MAP_GATE = 0.3
 CAMERA_MAP_FORGET_S = 60.0
+CAMERA_MAP_SHRINK_GAIN = 0.05
 
 
 @dataclass(frozen=True)
@@ -172,7 +173,12 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
         seeing = (
             CameraNode(camera),
             CameraPerceptionNode(detector, camera),
-            MapNode(CAMERA_MAP_FORGET_S, gain=CAMERA_MAP_GAIN, gate_fraction=CAMERA_MAP_GATE),
+            MapNode(
+                CAMERA_MAP_FORGET_S,
+                gain=CAMERA_MAP_GAIN,
+                gate_fraction=CAMERA_MAP_GATE,
+                shrink_gain=CAMERA_MAP_SHRINK_GAIN,
+            ),
         )
     else:
         seeing = (

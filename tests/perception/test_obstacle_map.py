@@ -85,3 +85,21 @@ def test_a_new_entry_publishes_no_velocity_for_its_first_seconds() -> None:
         (ob,) = predict_obstacles(entries, t, 0.0, 0.0)
         published.append(ob.vy_world_mps)
     assert all(v == 0.0 for v in published[:30]) and published[-1] > 0.2
+
+
+def test_a_footprint_grows_at_the_gain_and_shrinks_at_the_shrink_gain() -> None:
+    """A smaller footprint is mostly a partial view (a box cut by the image's edge, few
+    features): with ``shrink_gain`` set the entry shrinks towards it slowly."""
+    entries = update_map({}, [Obstacle(1, 50.0, 0.0, 0.0, 10.0, 4.0)], 0.0, 60.0, 0.3)
+    grown = update_map(
+        entries, [Obstacle(1, 50.0, 0.0, 0.0, 12.0, 5.0)], 0.3, 60.0, 0.3, shrink_gain=0.05
+    )
+    assert grown[1].obstacle.length_m == pytest.approx(10.6)
+    assert grown[1].obstacle.width_m == pytest.approx(4.3)
+    shrunk = update_map(
+        entries, [Obstacle(1, 50.0, 0.0, 0.0, 2.0, 1.0)], 0.3, 60.0, 0.3, shrink_gain=0.05
+    )
+    assert shrunk[1].obstacle.length_m == pytest.approx(9.6)
+    assert shrunk[1].obstacle.width_m == pytest.approx(3.85)
+    plain = update_map(entries, [Obstacle(1, 50.0, 0.0, 0.0, 2.0, 1.0)], 0.3, 60.0, 0.3)
+    assert plain[1].obstacle.length_m == pytest.approx(7.6)

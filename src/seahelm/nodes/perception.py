@@ -56,8 +56,10 @@ class MapNode(Node[_MapState]):
         rate_hz: float = 10.0,
         gain: float = 1.0,
         gate_fraction: float | None = None,
+        shrink_gain: float | None = None,
     ) -> None:
         self.gain = gain
+        self.shrink_gain = shrink_gain
         self.gate_fraction = gate_fraction
         self.name = "obstacle_map"
         self.rate_hz = rate_hz
@@ -80,6 +82,7 @@ class MapNode(Node[_MapState]):
                 self.gain,
                 gate_fraction=self.gate_fraction,
                 own_xy=(x, y),
+                shrink_gain=self.shrink_gain,
             )
         state.entries = update_map(state.entries, (), t_s, self.forget_after_s)
         return Step(

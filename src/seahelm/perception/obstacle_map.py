@@ -66,6 +66,11 @@ def _associate(
     return best
 
 
+def _toward(old: float, new: float, gain: float, shrink_gain: float | None) -> float:
+    """``old`` moved towards ``new`` by ``gain``, or by ``shrink_gain`` (when set) if smaller."""
+    return old + (gain if new >= old or shrink_gain is None else shrink_gain) * (new - old)
+
+
 def update_map(
     entries: Mapping[int, MapEntry],
     detections: Sequence[Obstacle],
@@ -78,6 +83,7 @@ def update_map(
     gate_fraction: float | None = None,
     gate_min_m: float = 5.0,
     own_xy: tuple[float, float] = (0.0, 0.0),
+    shrink_gain: float | None = None,
 ) -> dict[int, MapEntry]:
     """Fuse the new detections and drop the obstacles not seen for ``forget_after_s``.
 
@@ -86,7 +92,10 @@ def update_map(
     for exact oracle rectangles; below 1 averages noisy camera footprints over frames). A
     detection without a velocity of its own gets one estimated from the centre's motion with
     ``velocity_gain`` (beta): 0.005 gives about 0.02 m/s of velocity noise per metre of
-    position noise at 3 Hz, and converges in about 5 s.
+    position noise at 3 Hz, and converges in about 5 s. With ``shrink_gain`` set, a length or
+    width smaller than the entry's is approached with that gain instead: a boat does not change
+    size, and a smaller camera footprint is mostly a partial view (a box cut by the image's
+    edge, a few features).
 
     That velocity is published (:attr:`MapEntry.moving`) only once the entry is
     ``moving_min_age_s`` old and while its component across the line of sight from ``own_xy``
@@ -133,8 +142,8 @@ def update_map(
                 id=key,
                 x_world_m=x,
                 y_world_m=y,
-                length_m=o.length_m + gain * (ob.length_m - o.length_m),
-                width_m=o.width_m + gain * (ob.width_m - o.width_m),
+                length_m=_toward(o.length_m, ob.length_m, gain, shrink_gain),
+                width_m=_toward(o.width_m, ob.width_m, gain, shrink_gain),
                 vx_world_mps=vx,
                 vy_world_mps=vy,
             ),
