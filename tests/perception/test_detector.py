@@ -15,6 +15,7 @@ from seahelm.perception.detector import (
     letterbox,
     make_detector,
     nms,
+    searched_rows,
 )
 from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
 from seahelm.perception.detector_eval import bottom_errors, precision_recall
@@ -90,6 +91,27 @@ def test_letterbox_geometry() -> None:
     out, s = letterbox(img, 320, 192)
     assert out.shape == (192, 320, 3) and s == 0.5
     assert np.all(out[180:] == 114) and np.all(out[:180] == 0)
+
+
+def test_searched_rows() -> None:
+    assert searched_rows(640, 360, 480, 192) == 256  # the committed model: scale 0.75
+    assert searched_rows(640, 360, 480, 192, min_rows=300) == 300  # then scaled to fit
+    assert searched_rows(640, 360, 480, 192, min_rows=1000) == 360
+    assert searched_rows(640, 360, 640, 640) == 360  # a square input: the whole frame, padded
+
+
+def test_the_sea_below_the_searched_rows_is_not_searched(model: OnnxDetector) -> None:
+    smp = make_sample(CLEAR_SEEDS[0])
+    rows = searched_rows(640, 360, model.input_w, model.input_h)
+    assert rows < 360
+    noisy = smp.image.copy()
+    noisy[rows:] = np.random.default_rng(0).integers(0, 256, noisy[rows:].shape, np.uint8)
+    det = model.detect(smp.image)
+    assert len(det) and np.array_equal(det, model.detect(noisy))
+    assert np.all(det[:, [1, 3]] <= rows - 1)
+    # asked to search the whole frame, the detector scales it down to fit and still finds them
+    whole = OnnxDetector(min_rows=360).detect(smp.image)
+    assert box_iou(det[:, :4], whole[:, :4]).max(axis=1).min() >= 0.5
 
 
 def test_nms_merges_duplicates() -> None:

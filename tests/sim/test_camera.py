@@ -23,6 +23,7 @@ from seahelm.sim.camera import (
     random_appearance,
     random_scene,
     render,
+    sea_row,
 )
 from seahelm.sim.vessel import VesselState
 
@@ -89,6 +90,17 @@ def test_horizon_row_with_pitch() -> None:
     row = math.floor(horizon_row(pitched))
     sky_rows, sea_rows = image[row - 30 : row + 1], image[row + 20 : row + 60]
     assert sky_rows.std(axis=1).mean() < 3.0 < sea_rows.std(axis=1).mean()  # smooth sky
+
+
+def test_sea_row_is_where_the_water_ahead_projects() -> None:
+    for params in (PARAMS, CameraParams(pitch_deg=5.0), CameraParams(x_body_m=(1.0, 0.0, 4.0))):
+        r_wc, x_wc = camera_pose(3.0, 4.0, -2.0, params)
+        for forward_m in (6.0, 20.0):
+            p = x_wc + forward_m * np.array([math.cos(-2.0), math.sin(-2.0), 0.0])
+            p[2] = 0.0
+            uv, _ = project(p, r_wc, x_wc, intrinsics(params))
+            assert uv[0, 1] == pytest.approx(sea_row(params, forward_m), abs=0.01)
+    assert sea_row(PARAMS, 6.0) > sea_row(PARAMS, 20.0) > horizon_row(PARAMS)
 
 
 def test_projection_round_trip() -> None:

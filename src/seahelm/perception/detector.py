@@ -34,9 +34,10 @@ __all__ = [
     "letterbox",
     "make_detector",
     "nms",
+    "searched_rows",
 ]
 
-INPUT_W, INPUT_H = 480, 288  # network input; 640x360 frames are scaled by 0.75, padded below
+INPUT_W, INPUT_H = 480, 192  # network input: the top 256 rows of a 640x360 frame, scaled by 0.75
 PAD_VALUE = 114
 BOAT = 0
 FloatArray = NDArray[np.float64]
@@ -62,6 +63,17 @@ def letterbox(
     else:
         out[:nh, :nw] = cv2.resize(image_bgr, (nw, nh), interpolation=cv2.INTER_AREA)
     return out, s
+
+
+def searched_rows(frame_w: int, frame_h: int, input_w: int, input_h: int, min_rows: int = 0) -> int:
+    """How many top rows of a ``frame_w x frame_h`` frame a detector with a ``input_w x input_h``
+    input searches: those that fit at the scale that fits the frame's width, or ``min_rows`` if
+    more (then the letterbox scales them down to fit), at most the frame's height.
+
+    The rows below are cut: in a forward-looking camera on a flat sea, the water just ahead of
+    the bow (the bottom 104 rows of Njord's 640x360 frame are the sea nearer than 6 m ahead).
+    """
+    return min(frame_h, max(int(min_rows), (input_h * frame_w) // input_w))
 
 
 def nms(boxes: FloatArray, scores: FloatArray, iou_threshold: float) -> NDArray[np.int64]:
@@ -102,9 +114,10 @@ class OnnxDetector(Detector):
     """The single-stage grid detector exported to ONNX, run by onnxruntime on the CPU.
 
     The model maps ``images`` (1, 3, H, W) float32 RGB in [0, 1] to ``boxes`` (1, N, 5)
-    [x1, y1, x2, y2, score] in input pixels; H, W are read from the model. Pre-processing:
-    letterbox (scale, pad right/bottom with grey 114), BGR -> RGB, /255. Post-processing:
-    score threshold, back to image pixels, NMS, clip to the image.
+    [x1, y1, x2, y2, score] in input pixels; H, W are read from the model. Pre-processing: the
+    frame's top :func:`searched_rows` rows (at least ``min_rows``), letterboxed (scale, pad
+    right/bottom with grey 114), BGR -> RGB, /255. Post-processing: score threshold, back to
+    image pixels, NMS, clip to the searched rows.
     """
 
     def __init__(
@@ -113,6 +126,7 @@ class OnnxDetector(Detector):
         conf_threshold: float = 0.25,
         iou_threshold: float = 0.5,
         threads: int = 1,
+        min_rows: int = 0,
     ) -> None:
         import onnxruntime as ort
 
@@ -141,27 +155,29 @@ class OnnxDetector(Detector):
             raise DetectorFileError(f"{self.path}: expected an output (1, N, 5), got {out}")
         self.conf_threshold = float(conf_threshold)
         self.iou_threshold = float(iou_threshold)
+        self.min_rows = int(min_rows)
         self.name = f"onnx:{self.path.name}"
 
-    def raw(self, image_bgr: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float]:
-        """The model's (N, 5) output for ``image_bgr`` and the letterbox scale."""
-        img, s = letterbox(image_bgr, self.input_w, self.input_h)
+    def raw(self, image_bgr: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float, int]:
+        """The model's (N, 5) output for ``image_bgr``, the letterbox scale, the rows searched."""
+        h, w = image_bgr.shape[:2]
+        rows = searched_rows(w, h, self.input_w, self.input_h, self.min_rows)
+        img, s = letterbox(image_bgr[:rows], self.input_w, self.input_h)
         x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
-        return self._session.run(None, {self._input: x})[0][0], s
+        return self._session.run(None, {self._input: x})[0][0], s, rows
 
     def detect(
         self, image_bgr: NDArray[np.uint8], conf_threshold: float | None = None
     ) -> FloatArray:
         """Detections (n, 6); ``conf_threshold`` overrides the detector's threshold."""
-        out, s = self.raw(image_bgr)
+        out, s, rows = self.raw(image_bgr)
         thr = self.conf_threshold if conf_threshold is None else conf_threshold
         sel = out[out[:, 4] >= thr].astype(np.float64)
         if not len(sel):
             return np.zeros((0, 6))
         boxes = (sel[:, :4] + 0.5) / s - 0.5
-        h, w = image_bgr.shape[:2]
-        boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, w - 1)
-        boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(0.0, h - 1)
+        boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, image_bgr.shape[1] - 1)
+        boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(0.0, rows - 1)
         keep = nms(boxes, sel[:, 4], self.iou_threshold)
         return np.column_stack([boxes[keep], sel[keep, 4], np.full(len(keep), float(BOAT))])
 
@@ -211,7 +227,8 @@ def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
     Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
     :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.
 
-    Keyword arguments go to :class:`OnnxDetector` (conf_threshold, iou_threshold, threads).
+    Keyword arguments go to :class:`OnnxDetector` (conf_threshold, iou_threshold, threads,
+    min_rows).
     """
     name = str(name_or_path)
     if name == "model":

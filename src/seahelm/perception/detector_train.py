@@ -3,8 +3,11 @@
 Model: a small single-stage, anchor-free grid detector in the YOLO family. Conv-BN-SiLU stages
 down to stride 32, a top-down path (nearest upsampling + lateral 1x1 convs, FPN-lite) back to
 stride 8, and one head per stride-8 cell: objectness logit, centre offset (2.5 cells at most,
-tanh) and log width/height (in cells). Input: the 640x360 BGR frame letterboxed to
-``INPUT_W x INPUT_H`` (scale 0.75, padding at the bottom), RGB, /255.
+tanh) and log width/height (in cells). Training input: the whole 640x360 BGR frame
+letterboxed to ``INPUT_W x TRAIN_INPUT_H`` (scale 0.75, padding at the bottom), RGB, /255. The
+network is fully convolutional: it is exported for the run-time input ``INPUT_W x INPUT_H``,
+the frame's searched rows (:func:`~seahelm.perception.detector.searched_rows`), at the same
+scale.
 
 Assignment: a cell is positive for a labelled box when its centre lies inside the box and within
 2.5 cells of the box centre, or when it is the cell that holds the box centre (tiny boxes); a
@@ -36,7 +39,9 @@ from torch.nn import functional as F  # noqa: N812
 from seahelm.perception.detector import INPUT_H, INPUT_W, letterbox
 from seahelm.perception.detector_data import make_sample, train_seeds
 
-__all__ = ["BoatNet", "export_onnx", "train"]
+__all__ = ["TRAIN_INPUT_H", "BoatNet", "export_onnx", "train"]
+
+TRAIN_INPUT_H = 288  # the whole 640x360 frame at the run-time scale 0.75, padded below
 
 STRIDE = 8
 _CENTRE_RADIUS = 2.5
@@ -188,7 +193,7 @@ def _augment(
 
 def _letterboxed(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     smp = make_sample(seed)
-    im, scale = letterbox(smp.image)
+    im, scale = letterbox(smp.image, INPUT_W, TRAIN_INPUT_H)
     b = ((smp.boxes + 0.5) * scale - 0.5).astype(np.float32)
     return im, b, ((smp.ignore + 0.5) * scale - 0.5).astype(np.float32)
 
@@ -205,7 +210,11 @@ def _prepare(
             rows = pool.map(_letterboxed, seeds, chunksize=32)
     else:
         rows = [_letterboxed(s) for s in seeds]
-    imgs = np.stack([r[0] for r in rows]) if rows else np.zeros((0, INPUT_H, INPUT_W, 3), np.uint8)
+    imgs = (
+        np.stack([r[0] for r in rows])
+        if rows
+        else np.zeros((0, TRAIN_INPUT_H, INPUT_W, 3), np.uint8)
+    )
     return imgs, [r[1] for r in rows], [r[2] for r in rows]
 
 
@@ -258,7 +267,7 @@ def train(
             return lr * (step + 1) / warm
         return lr * (0.02 + 0.98 * 0.5 * (1 + math.cos(math.pi * (step - warm) / (total - warm))))
 
-    hg, wg = INPUT_H // STRIDE, INPUT_W // STRIDE
+    hg, wg = TRAIN_INPUT_H // STRIDE, INPUT_W // STRIDE
     step, t1 = 0, time.perf_counter()
     figures: dict[str, float] = {}
     for epoch in range(epochs):

@@ -181,6 +181,13 @@ def horizon_row(params: CameraParams) -> float:
     return float(k[1, 2] - k[0, 0] * math.tan(math.radians(params.pitch_deg)))
 
 
+def sea_row(params: CameraParams, forward_m: float) -> float:
+    """Image row of the flat sea ``forward_m`` ahead of the camera, on its axis (no roll)."""
+    k = intrinsics(params)
+    below_rad = math.atan2(params.x_body_m[2], forward_m) - math.radians(params.pitch_deg)
+    return float(k[1, 2] + k[0, 0] * math.tan(below_rad))
+
+
 def random_scene(rng: np.random.Generator) -> SceneParams:
     """A random scene: seed, sea state, sun and haze."""
     return SceneParams(
