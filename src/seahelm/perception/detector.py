@@ -71,7 +71,8 @@ def searched_rows(frame_w: int, frame_h: int, input_w: int, input_h: int, min_ro
     more (then the letterbox scales them down to fit), at most the frame's height.
 
     The rows below are cut: in a forward-looking camera on a flat sea, the water just ahead of
-    the bow (the bottom 104 rows of Njord's 640x360 frame are the sea nearer than 6 m ahead).
+    the bow (the bottom 104 rows of the default 640x360 frame, 1.5 m above the water: the sea
+    nearer than 5.3 m ahead of the camera).
     """
     return min(frame_h, max(int(min_rows), (input_h * frame_w) // input_w))
 
