@@ -10,8 +10,14 @@ from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safety_filter import SafetyEllipse, ellipse_for_obstacle
 from seahelm.messages import MissionGoal, Obstacle, ObstacleArray, Odometry
 from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, OBSTACLES, PATH, PLANNER, STATE
-from seahelm.nodes.outer_loop import MissionPlan, OuterLoopNode, PlanningOptions
-from seahelm.planning.spline_planner import PlanResult, SplinePlanner
+from seahelm.nodes.outer_loop import MissionPlan, OuterLoopNode, PlanningOptions, shorter_problem
+from seahelm.planning.spline_planner import (
+    PlannerParams,
+    PlanningProblem,
+    PlanResult,
+    SplinePlanner,
+)
+from seahelm.planning.verification import MovingPolygon
 from seahelm.runtime.node import Inputs
 
 
@@ -110,6 +116,36 @@ def test_an_unverified_path_is_never_used(monkeypatch: pytest.MonkeyPatch) -> No
     assert step.outputs[PLANNER].fallback == "hold"
     cmd = step.outputs[CMD_NOMINAL].twist
     assert (cmd.linear.x, cmd.angular.z) == (0.0, 0.0)
+
+
+def test_a_goal_halfway_along_the_route_when_the_horizon_has_no_solution() -> None:
+    """paper-single-obstacle, camera, seed 2 (session 6): heading for a boat's grown footprint
+    11 m ahead, the 120 m horizon's spline has no solution; halfway along the same route it has."""
+    octagon = np.array([[560.3, 1.9], [553.5, 7.7], [543.1, 8.6], [535.4, 4.1], [534.7, -3.1],
+                        [541.6, -8.8], [551.9, -9.8], [559.7, -5.3]])  # fmt: skip
+    route = np.array([[523.6, 1.7], [542.5, 11.7], [554.7, 10.6], [643.6, 1.4]])
+    boat = (MovingPolygon(octagon, np.zeros(2)),)
+    problem = PlanningProblem(
+        route[0],
+        np.array([0.99, -0.31]),
+        route[-1],
+        np.array([0.99, -0.1]),
+        boat,
+        2.0,
+        123.0,
+        route,
+    )
+    planner = SplinePlanner(PlannerParams())
+    assert not planner.solve(problem).usable
+    short = shorter_problem(problem, 1.0, planner.params.max_accel_mps2)
+    assert short.route_world_m is not None
+    length = np.hypot(*np.diff(route, axis=0).T).sum()
+    assert np.hypot(*np.diff(short.route_world_m, axis=0).T).sum() == pytest.approx(length / 2)
+    assert np.array_equal(short.route_world_m[-1], short.goal_world_m)
+    assert np.array_equal(short.route_world_m[:3], route[:3])  # cut on the last leg
+    assert np.hypot(*short.goal_velocity_world_mps) == pytest.approx(1.0)
+    assert short.duration_s < problem.duration_s
+    assert planner.solve(short).usable
 
 
 def test_an_obstacle_that_covers_the_start_does_not_stop_the_vessel() -> None:

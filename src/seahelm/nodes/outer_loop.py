@@ -15,7 +15,11 @@ from the control point's current state to a receding-horizon goal along the miss
 A keep-out zone that contains the start (a noisy camera footprint next to the vessel, a boat
 closer than planned) is shrunk until the start is clear of it (``clear_of_start``): the planner
 plans with the clearance it has rather than stopping where it is. Every returned path is
-verified by dense sampling. When the solver fails or its path fails the check, the current
+verified by dense sampling. When the solver fails or its path fails the check (warm-started,
+then from the visibility-graph guess), it tries once more with a goal halfway along the same
+collision-free route (`shorter_problem`): close to an obstacle, the horizon's long spline of
+fixed duration can be infeasible from the vessel's present velocity, which fixes its first
+control points several metres apart. If that fails too, the current
 path is kept if it is still verified safe from where the vessel is on it; otherwise the
 fallback is to hold: a zero velocity command (the inner loop brakes, the safety filter still
 acts) and a new attempt every ``retry_s``. A new path resets gamma to 0.
@@ -64,10 +68,55 @@ from seahelm.planning.spline_planner import (
     nominal_duration,
 )
 from seahelm.planning.verification import MovingPolygon
+from seahelm.planning.visibility import points_at_arc_length
 from seahelm.planning.waypoint_path import waypoint_path
 from seahelm.runtime.node import Inputs, Node, Step
 
-__all__ = ["MissionPlan", "OuterLoopNode", "PlanningOptions"]
+__all__ = ["MissionPlan", "OuterLoopNode", "PlanningOptions", "shorter_problem"]
+
+
+def shorter_problem(
+    problem: PlanningProblem, speed_mps: float, max_accel_mps2: float, fraction: float = 0.5
+) -> PlanningProblem:
+    """``problem`` with its goal ``fraction`` of the way along its route, passed at
+    ``speed_mps`` in the route's direction there, and the duration of that part of the route.
+
+    The spline's knot intervals shrink with its duration, so its first control points (fixed by
+    the start's position and velocity) come closer together: with a 120 m horizon they lie 4 m
+    apart at 1 m/s, and a boat 11 m ahead of a vessel heading for it can leave no feasible
+    spline at all (paper-single-obstacle, camera perception, seed 2 in session 6: every one of
+    its seven failed problems solved with the goal 40, 60 or 80 m along the route).
+    """
+    route = np.asarray(
+        problem.route_world_m
+        if problem.route_world_m is not None
+        else guess_route(
+            problem.start_world_m, problem.goal_world_m, problem.obstacles, problem.clearance_m
+        ),
+        dtype=np.float64,
+    )
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
+    length = fraction * float(arc[-1])
+    goal = points_at_arc_length(route, np.array([length]))[0]
+    cut = np.vstack([route[arc < length], goal])
+    i = min(max(int(np.searchsorted(arc, length)), 1), len(route) - 1)
+    direction = route[i] - route[i - 1]
+    velocity = direction / max(float(np.hypot(*direction)), 1e-9) * speed_mps
+    duration = nominal_duration(
+        cut,
+        speed_mps,
+        float(np.hypot(*problem.start_velocity_world_mps)),
+        speed_mps,
+        max_accel_mps2,
+    )
+    return replace(
+        problem,
+        goal_world_m=goal,
+        goal_velocity_world_mps=velocity,
+        duration_s=duration,
+        route_world_m=cut,
+    )
+
 
 START_MARGIN_M = 0.5  # a zone shrunk off the start keeps the clearance plus this (clear_of_start)
 
@@ -262,6 +311,9 @@ class OuterLoopNode(Node[_OuterState]):
         result = self.planner.solve(problem, warm_from=warm)
         if not result.usable and result.warm:
             result = self.planner.solve(problem)  # a cold start from the visibility guess
+        if not result.usable:
+            problem = shorter_problem(problem, leg.speed_mps, self.planner.params.max_accel_mps2)
+            result = self.planner.solve(problem)
         fallback = "none"
         if result.usable:
             state.path_id += 1
