@@ -222,8 +222,10 @@ class PlannerStatus:
     """One planning attempt of the outer loop.
 
     ``usable``: the solver converged and the path passed the dense-sampling check (it was
-    published on ``/seahelm/path`` with id ``path_id``). ``fallback``: "none", "kept" (the
-    previous path is still verified safe and stays) or "hold" (no safe path: zero command).
+    published on ``/seahelm/path`` with id ``path_id``). ``fallback``: "none", "shorter" (the
+    path was planned to a goal halfway along the route, after the horizon's problem failed),
+    "kept" (the previous path is still verified safe and stays) or "hold" (no safe path: zero
+    command).
     """
 
     stamp_s: float

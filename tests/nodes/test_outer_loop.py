@@ -118,6 +118,27 @@ def test_an_unverified_path_is_never_used(monkeypatch: pytest.MonkeyPatch) -> No
     assert (cmd.linear.x, cmd.angular.z) == (0.0, 0.0)
 
 
+def test_the_node_plans_halfway_when_the_horizon_fails(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The warm/cold solves of the horizon fail: the path to the halfway goal is published and
+    its status says "shorter"."""
+    node = _node(((100.0, 0.0),))
+    original = SplinePlanner.solve
+    goals: list[float] = []
+
+    def far_fails(self: SplinePlanner, problem: PlanningProblem, **kwargs: object) -> PlanResult:
+        result = original(self, problem, **kwargs)  # type: ignore[arg-type]
+        goals.append(float(np.hypot(*problem.goal_world_m)))
+        if goals[-1] > 75.0:
+            return replace(result, verification=replace(result.verification, ok=False))
+        return result
+
+    monkeypatch.setattr(SplinePlanner, "solve", far_fails)
+    step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
+    assert step.outputs[PLANNER].usable and step.outputs[PLANNER].fallback == "shorter"
+    assert PATH in step.outputs and step.outputs[PATH].id == step.outputs[PLANNER].path_id
+    assert goals[0] == pytest.approx(100.0, abs=1.0) and goals[-1] == pytest.approx(50.0, abs=1.0)
+
+
 def test_a_goal_halfway_along_the_route_when_the_horizon_has_no_solution() -> None:
     """paper-single-obstacle, camera, seed 2 (session 6): heading for a boat's grown footprint
     11 m ahead, the 120 m horizon's spline has no solution; halfway along the same route it has."""

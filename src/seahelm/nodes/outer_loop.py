@@ -311,10 +311,11 @@ class OuterLoopNode(Node[_OuterState]):
         result = self.planner.solve(problem, warm_from=warm)
         if not result.usable and result.warm:
             result = self.planner.solve(problem)  # a cold start from the visibility guess
+        fallback = "none"
         if not result.usable:
             problem = shorter_problem(problem, leg.speed_mps, self.planner.params.max_accel_mps2)
             result = self.planner.solve(problem)
-        fallback = "none"
+            fallback = "shorter"
         if result.usable:
             state.path_id += 1
             msg = result.to_message(state.path_id, t_s, self.planner.params.degree)
