@@ -18,7 +18,7 @@ from seahelm.perception.detector import (
     searched_rows,
 )
 from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
-from seahelm.perception.detector_eval import bottom_errors, precision_recall
+from seahelm.perception.detector_eval import bottom_errors, overlapping, precision_recall
 from seahelm.perception.tracking import box_iou
 
 pytest.importorskip("onnxruntime")
@@ -84,6 +84,17 @@ def test_bottom_errors_are_signed_over_matched_boxes_tall_enough() -> None:
     ])  # fmt: skip
     assert bottom_errors([det], [truth]).tolist() == [-0.5]
     assert bottom_errors([det[:0]], [truth]).size == 0
+
+
+def test_overlapping_boxes_are_those_that_intersect_another() -> None:
+    boxes = np.array([
+        [0.0, 0.0, 10.0, 10.0],
+        [9.0, 9.0, 20.0, 20.0],  # its corner is inside the first
+        [20.0, 0.0, 30.0, 9.0],  # touches the second's edge only: area 0
+        [5.0, 30.0, 6.0, 40.0],
+    ])  # fmt: skip
+    assert overlapping(boxes).tolist() == [True, True, False, False]
+    assert overlapping(boxes[:1]).tolist() == [False] and overlapping(boxes[:0]).size == 0
 
 
 def test_letterbox_geometry() -> None:

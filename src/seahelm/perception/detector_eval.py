@@ -14,6 +14,11 @@ turns it into a range (a pixel is 25 m at 100 m with the default camera), so a d
 bottoms sit a fraction of a pixel high puts every boat too far. ``bottom_error_px`` is the median
 signed error (detection minus truth, pixels, down positive) of the bottoms of the matched boxes at
 least ``MIN_BOTTOM_BOX_PX`` tall.
+
+Boats in front of each other: ``recall_overlapping`` is the recall (operating threshold, IoU 0.5)
+of the labelled boxes that intersect another labelled box of their frame (a boat partly hidden
+by a nearer one, or a nearer boat with another showing beside it), about a quarter of the
+held-out labels; nearly all the misses of the committed model are there (docs/detector.md).
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from seahelm.perception.detector import Detector
 from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample
 from seahelm.perception.tracking import box_iou
 
-__all__ = ["bottom_errors", "evaluate", "precision_recall"]
+__all__ = ["bottom_errors", "evaluate", "overlapping", "precision_recall"]
 
 FloatArray = NDArray[np.float64]
 MIN_BOTTOM_BOX_PX = 8.0
@@ -54,6 +59,28 @@ def _matches(
                 match[i] = cand[np.argmax(iou[i, cand])]
                 used[match[i]] = True
     return det, match
+
+
+def overlapping(boxes: FloatArray) -> NDArray[np.bool_]:
+    """For each box (n, 4) of one frame, whether it intersects another of them (area > 0)."""
+    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    iw = np.minimum(b[:, None, 2], b[None, :, 2]) - np.maximum(b[:, None, 0], b[None, :, 0])
+    ih = np.minimum(b[:, None, 3], b[None, :, 3]) - np.maximum(b[:, None, 1], b[None, :, 1])
+    touching = (iw > 0.0) & (ih > 0.0)
+    np.fill_diagonal(touching, False)
+    return np.asarray(touching.any(axis=1), dtype=bool)
+
+
+def _recall_overlapping(detections: Sequence[FloatArray], truths: Sequence[FloatArray]) -> float:
+    hits = total = 0
+    for det, gt in zip(detections, truths, strict=True):
+        _, match = _matches(det, gt, 0.5)
+        found = np.zeros(len(gt), bool)
+        found[match[match >= 0]] = True
+        flags = overlapping(gt)
+        hits += int((found & flags).sum())
+        total += int(flags.sum())
+    return hits / total if total else float("nan")
 
 
 def bottom_errors(
@@ -145,8 +172,9 @@ def evaluate(
     """Figures of ``detector`` on held-out seeds (default: the first ``n_images`` ones).
 
     Returns map50, map50_95 (COCOeval), precision, recall (at the operating threshold, IoU 0.5),
-    tp, fp, fn, bottom_error_px (median, see the module docstring), detector_ms (median ms per
-    image of ``detect``), images, boxes.
+    tp, fp, fn, recall_overlapping and overlapping (its number of labels, see the module
+    docstring), bottom_error_px (median), detector_ms (median ms per image of ``detect``),
+    images, boxes.
     """
     seeds = list(heldout_seeds(n_images) if seeds is None else seeds)
     samples = [make_sample(s) for s in seeds]
@@ -182,6 +210,8 @@ def evaluate(
         "tp": tp,
         "fp": fp,
         "fn": fn,
+        "recall_overlapping": _recall_overlapping(op, [s.boxes for s in samples]),
+        "overlapping": int(sum(overlapping(s.boxes).sum() for s in samples)),
         "conf_threshold": thr,
         "bottom_error_px": float(np.median(bottoms)) if len(bottoms) else float("nan"),
         "detector_ms": float(np.median(times) * 1000.0),
