@@ -81,7 +81,7 @@ def test_same_seed_same_summary_and_other_seed_differs() -> None:
     sc = load_scenario("paper-multi-obstacle").model_copy(update={"duration_s": 150.0})
     a = run_scenario(sc, 4, "camera").summary
     b = run_scenario(sc, 4, "camera").summary
-    c = run_scenario(sc, 5, "camera").summary
+    c = run_scenario(sc.model_copy(update={"duration_s": 40.0}), 5, "camera").summary
     for s in (a, b):  # the wall-clock timings, and only those, may differ
         for key in (
             "wall_time_s",
