@@ -63,12 +63,9 @@ def _matches(
 
 def overlapping(boxes: FloatArray) -> NDArray[np.bool_]:
     """For each box (n, 4) of one frame, whether it intersects another of them (area > 0)."""
-    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
-    iw = np.minimum(b[:, None, 2], b[None, :, 2]) - np.maximum(b[:, None, 0], b[None, :, 0])
-    ih = np.minimum(b[:, None, 3], b[None, :, 3]) - np.maximum(b[:, None, 1], b[None, :, 1])
-    touching = (iw > 0.0) & (ih > 0.0)
-    np.fill_diagonal(touching, False)
-    return np.asarray(touching.any(axis=1), dtype=bool)
+    iou = box_iou(boxes, boxes)
+    np.fill_diagonal(iou, 0.0)
+    return np.asarray((iou > 0.0).any(axis=1), dtype=bool)
 
 
 def _recall_overlapping(detections: Sequence[FloatArray], truths: Sequence[FloatArray]) -> float:
