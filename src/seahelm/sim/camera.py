@@ -177,12 +177,12 @@ def back_project(
 
 def horizon_row(params: CameraParams) -> float:
     """Image row of the horizon of a flat sea (no roll): c_y - f tan(pitch) (height: no effect)."""
-    k = intrinsics(params)
-    return float(k[1, 2] - k[0, 0] * math.tan(math.radians(params.pitch_deg)))
+    return sea_row(params, math.inf)
 
 
 def sea_row(params: CameraParams, forward_m: float) -> float:
-    """Image row of the flat sea ``forward_m`` ahead of the camera, on its axis (no roll)."""
+    """Image row of the flat sea ``forward_m`` ahead of the camera, on its axis (no roll):
+    c_y + f tan(atan2(height, forward_m) - pitch)."""
     k = intrinsics(params)
     below_rad = math.atan2(params.x_body_m[2], forward_m) - math.radians(params.pitch_deg)
     return float(k[1, 2] + k[0, 0] * math.tan(below_rad))
