@@ -68,7 +68,10 @@ def overlapping(boxes: FloatArray) -> NDArray[np.bool_]:
     return np.asarray((iou > 0.0).any(axis=1), dtype=bool)
 
 
-def _recall_overlapping(detections: Sequence[FloatArray], truths: Sequence[FloatArray]) -> float:
+def _recall_overlapping(
+    detections: Sequence[FloatArray], truths: Sequence[FloatArray]
+) -> tuple[float, int]:
+    """The recall of the truths that intersect another truth of their frame, and their number."""
     hits = total = 0
     for det, gt in zip(detections, truths, strict=True):
         _, match = _matches(det, gt, 0.5)
@@ -77,7 +80,7 @@ def _recall_overlapping(detections: Sequence[FloatArray], truths: Sequence[Float
         flags = overlapping(gt)
         hits += int((found & flags).sum())
         total += int(flags.sum())
-    return hits / total if total else float("nan")
+    return (hits / total if total else float("nan")), total
 
 
 def bottom_errors(
@@ -189,6 +192,7 @@ def evaluate(
     bottoms = bottom_errors(op, [s.boxes for s in samples])
     precision, recall, tp, fp, fn = precision_recall(op, [s.boxes for s in samples],
                                                      [s.ignore for s in samples])  # fmt: skip
+    recall_overlapping, n_overlapping = _recall_overlapping(op, [s.boxes for s in samples])
     for smp in samples[:warmup]:
         detector.detect(smp.image)
     times = []
@@ -207,8 +211,8 @@ def evaluate(
         "tp": tp,
         "fp": fp,
         "fn": fn,
-        "recall_overlapping": _recall_overlapping(op, [s.boxes for s in samples]),
-        "overlapping": int(sum(overlapping(s.boxes).sum() for s in samples)),
+        "recall_overlapping": recall_overlapping,
+        "overlapping": n_overlapping,
         "conf_threshold": thr,
         "bottom_error_px": float(np.median(bottoms)) if len(bottoms) else float("nan"),
         "detector_ms": float(np.median(times) * 1000.0),
