@@ -16,10 +16,10 @@ import yaml
 from seahelm.runner import COLUMNS, RunResult, run_scenario
 from seahelm.scenario import Scenario, bundled_scenarios, load_scenario, parse_scenario
 
-# Three seeds per scenario here: the acceptance's ten (seeds 0-9) took about six of the suite's ten
-# minutes on two cores, so they are a campaign: `seahelm campaign NAME --seeds 0-9 --perception oracle`
-# (the filter alone: a copy of the scenario with `control: {planner: {kind: waypoints}}`); their
-# figures are in the closing notes.
+# Three seeds per scenario here: the acceptance's ten (seeds 0-9) took about six of the suite's
+# ten minutes on two cores, so they are a campaign,
+# `seahelm campaign NAME --seeds 0-9 --perception oracle` (the filter alone: a copy of the
+# scenario with `control: {planner: {kind: waypoints}}`); their figures are in the closing notes.
 SEEDS = range(3)
 
 
