@@ -103,3 +103,31 @@ def test_a_footprint_grows_at_the_gain_and_shrinks_at_the_shrink_gain() -> None:
     assert shrunk[1].obstacle.width_m == pytest.approx(3.85)
     plain = update_map(entries, [Obstacle(1, 50.0, 0.0, 0.0, 2.0, 1.0)], 0.3, 60.0, 0.3)
     assert plain[1].obstacle.length_m == pytest.approx(7.6)
+
+
+def test_two_tracks_on_one_boat_make_one_obstacle() -> None:
+    """A second track on a mapped boat (a partial box of it, or a boat behind it ranged onto
+    it) is dropped while the boat's own track updates the entry, in either order."""
+    boat = Obstacle(4, 100.0, 10.0, 0.0, 10.0, 3.0)
+    entries = update_map({}, [boat], 0.0, 60.0, 0.3, gate_fraction=0.3)
+    seen = replace(boat, x_world_m=102.0)
+    part = replace(boat, id=9, x_world_m=103.0, length_m=4.0)
+    for message in ([seen, part], [part, seen]):
+        after = update_map(entries, message, 1.0, 60.0, 0.3, gate_fraction=0.3)
+        assert set(after) == {4} and after[4].aliases == frozenset()
+        assert after[4].obstacle.x_world_m == pytest.approx(100.6)  # from its own track
+        assert after[4].obstacle.length_m == 10.0
+
+
+def test_a_new_footprint_over_a_mapped_one_beyond_the_gate_replaces_it() -> None:
+    """A long boat's entry from a far, early view, 20 m off the new track's: the footprints
+    intersect, so the new view replaces the entry (its id kept), not a second obstacle."""
+    boat = Obstacle(4, 100.0, 10.0, 0.0, 30.0, 4.0)
+    entries = update_map({}, [boat], 0.0, 60.0, 0.3, gate_fraction=0.1)  # gate 12 m at 120 m
+    again = replace(boat, id=9, x_world_m=120.0)
+    entries = update_map(entries, [again], 1.0, 60.0, 0.3, gate_fraction=0.1)
+    assert set(entries) == {4} and entries[4].aliases == {9}
+    assert entries[4].obstacle.x_world_m == 120.0 and entries[4].first_seen_s == 1.0
+    apart = replace(boat, id=11, x_world_m=155.0)  # 35 m on: a 30 m boat there is another one
+    entries = update_map(entries, [apart], 2.0, 60.0, 0.3, gate_fraction=0.1)
+    assert set(entries) == {4, 11}

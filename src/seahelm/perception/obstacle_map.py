@@ -5,7 +5,12 @@ moves with its estimated constant velocity; one not seen for ``forget_after_s`` 
 A camera track can lose its boat and find it again under a new id: with ``gate_fraction``
 set, a detection of an unknown id is associated with the nearest entry not updated by the
 same message within max(``gate_min_m``, ``gate_fraction`` x its range from the own vessel),
-which keeps its id (the new id becomes an alias), so one boat stays one obstacle.
+which keeps its id (the new id becomes an alias), so one boat stays one obstacle. Beyond the
+gate, a new track's footprint that intersects an entry's rectangle is that boat too (or a boat
+hidden behind it, ranged onto it by a box whose bottom is the nearer boat's deck): it replaces
+the entry (the new view, under the entry's id), or is dropped if the same message already
+updated that entry, so that two tracks on one boat never make two obstacles that pull at each
+other (each track's footprint moving the other's centre reads as a velocity).
 All known obstacles go to the safety filter and planner, sorted by distance (the first is the
 closest, the one the report broadcasts).
 """
@@ -16,6 +21,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
+from seahelm.geometry import obstacle_corners, polygon_signed_distance
 from seahelm.messages import Obstacle
 
 __all__ = ["MapEntry", "predict_obstacles", "update_map"]
@@ -34,36 +40,53 @@ class MapEntry:
     moving: bool = True
 
 
-def _associate(
-    entries: Mapping[int, MapEntry],
-    ob: Obstacle,
-    t_s: float,
-    taken: set[int],
-    gate_fraction: float | None,
-    gate_min_m: float,
-    own_xy: tuple[float, float],
-) -> int | None:
-    """The key of the entry that ``ob`` updates (see the module docstring), None for a new one."""
+def _known(entries: Mapping[int, MapEntry], ob: Obstacle) -> int | None:
+    """The key of the entry made or joined by ``ob``'s track (its id or an alias), or None."""
     if ob.id in entries:
         return ob.id
     for key, e in entries.items():
         if ob.id in e.aliases:
             return key
-    if gate_fraction is None:
-        return None
+    return None
+
+
+def _predicted(e: MapEntry, t_s: float) -> Obstacle:
+    o, dt = e.obstacle, t_s - e.seen_s
+    return replace(
+        o, x_world_m=o.x_world_m + o.vx_world_mps * dt, y_world_m=o.y_world_m + o.vy_world_mps * dt
+    )
+
+
+def _associate(
+    entries: Mapping[int, MapEntry],
+    ob: Obstacle,
+    t_s: float,
+    taken: set[int],
+    gate_fraction: float,
+    gate_min_m: float,
+    own_xy: tuple[float, float],
+) -> tuple[int | None, bool]:
+    """For a new track's ``ob``: the key of the entry it joins (None: a new entry) and whether
+    it replaces that entry; a key in ``taken`` means: drop ``ob`` (see the module docstring)."""
     gate = max(gate_min_m, gate_fraction * math.dist((ob.x_world_m, ob.y_world_m), own_xy))
     best, best_d = None, gate
     for key, e in entries.items():
         if key in taken:
             continue
-        o, dt = e.obstacle, t_s - e.seen_s
-        d = math.hypot(
-            o.x_world_m + o.vx_world_mps * dt - ob.x_world_m,
-            o.y_world_m + o.vy_world_mps * dt - ob.y_world_m,
-        )
+        o = _predicted(e, t_s)
+        d = math.hypot(o.x_world_m - ob.x_world_m, o.y_world_m - ob.y_world_m)
         if d <= best_d:
             best, best_d = key, d
-    return best
+    if best is not None:
+        return best, False
+    corners = obstacle_corners(ob)
+    over = [
+        key
+        for key, e in entries.items()
+        if polygon_signed_distance(obstacle_corners(_predicted(e, t_s)), corners) < 0.0
+    ]
+    hit = next((key for key in over if key in taken), over[0] if over else None)
+    return hit, hit is not None
 
 
 def _toward(old: float, new: float, gain: float, shrink_gain: float | None) -> float:
@@ -110,15 +133,21 @@ def update_map(
     """
     out = {k: e for k, e in entries.items() if t_s - e.seen_s <= forget_after_s}
     taken: set[int] = set()
-    for ob in detections:
-        key = _associate(out, ob, t_s, taken, gate_fraction, gate_min_m, own_xy)
+    known = [(ob, _known(out, ob)) for ob in detections]
+    # the tracks the map knows go first: a new track on a mapped boat is then the one dropped
+    for ob, key in sorted(known, key=lambda pair: pair[1] is None):
+        fresh = False
+        if key is None and gate_fraction is not None:
+            key, fresh = _associate(out, ob, t_s, taken, gate_fraction, gate_min_m, own_xy)
+        if key in taken:
+            continue
         if key is None:
             key = ob.id
         taken.add(key)
         old = out.get(key)
         aliases = (old.aliases | {ob.id}) - {key} if old is not None else frozenset()
-        if old is None or gain >= 1.0:
-            first = t_s if old is None else old.first_seen_s
+        if old is None or gain >= 1.0 or fresh:
+            first = t_s if old is None or fresh else old.first_seen_s
             out[key] = MapEntry(replace(ob, id=key), t_s, first, aliases)
             continue
         o, dt = old.obstacle, t_s - old.seen_s
