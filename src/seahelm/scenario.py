@@ -173,7 +173,7 @@ class Camera(_Model):
 class Perception(_Model):
     """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
-    or a path to an .onnx file with the same outputs. ``oracle``: ground-truth rectangles
+    or a path to an .onnx file with the same outputs or an Ultralytics YOLOv8/YOLO11 export. ``oracle``: ground-truth rectangles
     within range and field of view (``range_m``, ``fov_deg``, optional noise)."""
 
     kind: Literal["oracle", "camera"] = "camera"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -159,10 +161,31 @@ def test_make_detector_errors(tmp_path) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(DetectorFileError):
         OnnxDetector(tmp_path / "missing.onnx")
     (tmp_path / "weights.pt").write_bytes(b"x")
-    with pytest.raises(SeahelmError, match="ONNX"):
+    with pytest.raises(SeahelmError, match="export them to ONNX"):
         make_detector(tmp_path / "weights.pt")
+    (tmp_path / "weights.tflite").write_bytes(b"x")
+    with pytest.raises(SeahelmError, match=r"expected a \.onnx file"):
+        make_detector(tmp_path / "weights.tflite")
     det = make_detector(str(default_model_path()), conf_threshold=0.4)
     assert isinstance(det, OnnxDetector) and det.conf_threshold == 0.4
+
+
+DATA = Path(__file__).parents[1] / "data"  # the models of make_ultralytics_fixtures.py
+
+
+def test_an_ultralytics_export_gives_its_boat_class() -> None:
+    """Ultralytics' output (1, 4 + C, N) [cx, cy, w, h, class scores] in input pixels: the
+    boat class's score, boxes back in image pixels (the 640x360 frame at scale 0.5), NMS."""
+    frame = np.zeros((360, 640, 3), np.uint8)
+    one = make_detector(DATA / "ultralytics_one_class.onnx").detect(frame)
+    # candidate 1 (score 0.9) at input (100, 50, 140, 70); its copy at IoU 0.86 is suppressed,
+    # candidate 3 is under the 0.25 threshold
+    np.testing.assert_allclose(one, [[200.5, 100.5, 280.5, 140.5, 0.9, 0.0]], rtol=1e-6)
+    coco = make_detector(DATA / "ultralytics_coco_like.onnx").detect(frame)
+    # classes person, boat: only candidate 3 is a boat (0.7)
+    np.testing.assert_allclose(coco, [[390.5, 72.5, 410.5, 88.5, 0.7, 0.0]], rtol=1e-6)
+    with pytest.raises(DetectorFileError, match=r"one class named 'boat'.*'car'"):
+        make_detector(DATA / "ultralytics_no_boat.onnx")
 
 
 def test_seed_ranges_are_disjoint() -> None:

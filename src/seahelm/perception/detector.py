@@ -7,13 +7,15 @@ by decreasing confidence. Label 0 is "boat", the only class.
 - :class:`OnnxDetector`: the trained single-stage grid detector (``seahelm.models``, trained by
   :mod:`seahelm.perception.detector_train`) run with onnxruntime on the CPU. No torch here.
 - :class:`OracleDetector`: ground-truth boxes with pixel noise and misses, for tests.
-- :func:`make_detector`: ``"model"`` (the committed model) or a path to an ``.onnx`` file with the
-  same input/output format.
+- :func:`make_detector`: ``"model"`` (the committed model) or a path to an ``.onnx`` file: one with
+  the same input/output format, or an Ultralytics YOLOv8/YOLO11 detector exported to ONNX
+  (``yolo export model=best.pt format=onnx``).
 """
 
 from __future__ import annotations
 
 import abc
+import ast
 import importlib.resources
 from pathlib import Path
 
@@ -111,14 +113,35 @@ def default_model_path() -> Path:
     return Path(str(ref))
 
 
-class OnnxDetector(Detector):
-    """The single-stage grid detector exported to ONNX, run by onnxruntime on the CPU.
+def _boat_class(path: Path, n_classes: int, metadata: dict[str, str]) -> int:
+    """The class index of boats in an Ultralytics model: its only class, or the one its
+    ``names`` metadata calls "boat" (class 8 of the COCO-trained models)."""
+    if n_classes == 1:
+        return 0
+    try:
+        names = ast.literal_eval(metadata.get("names", "{}"))
+    except (ValueError, SyntaxError):
+        names = {}
+    boats = [int(k) for k, v in dict(names).items() if str(v).lower() == "boat"]
+    if len(boats) != 1 or not 0 <= boats[0] < n_classes:
+        raise DetectorFileError(
+            f"{path}: expected one class named 'boat' among the model's {n_classes} classes "
+            f"(metadata 'names'), got {metadata.get('names', 'no names')}"
+        )
+    return boats[0]
 
-    The model maps ``images`` (1, 3, H, W) float32 RGB in [0, 1] to ``boxes`` (1, N, 5)
-    [x1, y1, x2, y2, score] in input pixels; H, W are read from the model. Pre-processing: the
-    frame's top :func:`searched_rows` rows (at least ``min_rows``), letterboxed (scale, pad
-    right/bottom with grey 114), BGR -> RGB, /255. Post-processing: score threshold, back to
-    image pixels, NMS, clip to the searched rows.
+
+class OnnxDetector(Detector):
+    """A detector exported to ONNX, run by onnxruntime on the CPU: the committed grid detector,
+    or an Ultralytics YOLOv8/YOLO11 export.
+
+    The model maps ``images`` (1, 3, H, W) float32 RGB in [0, 1] to either ``boxes`` (1, N, 5)
+    [x1, y1, x2, y2, score] in input pixels (this project's format), or Ultralytics' (1, 4 + C,
+    N) [cx, cy, w, h, one score per class] in input pixels, of which the boat class's score is
+    used (the only class, or the one named "boat" in the model's metadata). H, W are read from
+    the model. Pre-processing: the frame's top :func:`searched_rows` rows (at least
+    ``min_rows``), letterboxed (scale, pad right/bottom with grey 114), BGR -> RGB, /255.
+    Post-processing: score threshold, back to image pixels, NMS, clip to the searched rows.
     """
 
     def __init__(
@@ -152,8 +175,16 @@ class OnnxDetector(Detector):
         self._input = inp.name
         self.input_h, self.input_w = int(shape[2]), int(shape[3])
         out = self._session.get_outputs()[0].shape
-        if len(out) != 3 or out[-1] != 5:
-            raise DetectorFileError(f"{self.path}: expected an output (1, N, 5), got {out}")
+        self._boat_class: int | None = None  # None: this project's (1, N, 5) boxes
+        dims = [d if isinstance(d, int) else -1 for d in out]
+        if len(dims) == 3 and 5 <= dims[1] < dims[2]:  # Ultralytics: (1, 4 + C, N)
+            meta = self._session.get_modelmeta().custom_metadata_map
+            self._boat_class = _boat_class(self.path, dims[1] - 4, meta)
+        elif len(dims) != 3 or dims[2] != 5:
+            raise DetectorFileError(
+                f"{self.path}: expected an output (1, N, 5) [x1, y1, x2, y2, score] or "
+                f"Ultralytics' (1, 4 + classes, N), got {out}"
+            )
         self.conf_threshold = float(conf_threshold)
         self.iou_threshold = float(iou_threshold)
         self.min_rows = int(min_rows)
@@ -165,7 +196,11 @@ class OnnxDetector(Detector):
         rows = searched_rows(w, h, self.input_w, self.input_h, self.min_rows)
         img, s = letterbox(image_bgr[:rows], self.input_w, self.input_h)
         x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
-        return self._session.run(None, {self._input: x})[0][0], s, rows
+        out = self._session.run(None, {self._input: x})[0][0]
+        if self._boat_class is not None:  # Ultralytics: (4 + C, N) centre, size, class scores
+            c, half = out[:2], out[2:4] / 2
+            out = np.column_stack([(c - half).T, (c + half).T, out[4 + self._boat_class]])
+        return out, s, rows
 
     def detect(
         self, image_bgr: NDArray[np.uint8], conf_threshold: float | None = None
@@ -223,7 +258,8 @@ DETECTORS = ("model",)
 
 
 def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
-    """``"model"``: the committed ONNX model; a path to an ``.onnx`` file: that model.
+    """``"model"``: the committed ONNX model; a path to an ``.onnx`` file: that model (this
+    project's format or an Ultralytics export, see :class:`OnnxDetector`).
 
     Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
     :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.
@@ -238,6 +274,11 @@ def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
         path = Path(name)
         if not path.is_file():
             raise DetectorFileError(f"detector model file not found: {path}")
+        if path.suffix == ".pt":
+            raise DetectorFileError(
+                f"{path}: PyTorch weights; export them to ONNX first "
+                f"(Ultralytics: yolo export model={path} format=onnx)"
+            )
         if path.suffix != ".onnx":
             raise DetectorFileError(f"not an ONNX model (expected a .onnx file): {path}")
         return OnnxDetector(path, **kwargs)  # type: ignore[arg-type]

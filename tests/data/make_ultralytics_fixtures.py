@@ -1,0 +1,46 @@
+"""Writes the tiny ONNX models of tests/perception/test_detector.py that stand for Ultralytics
+YOLOv8/YOLO11 exports: input ``images`` (1, 3, 320, 320), output ``output0`` (1, 4 + C, 16),
+fixed candidates [cx, cy, w, h, class scores] in input pixels (three, then empty ones), and the
+``names`` metadata that Ultralytics writes. Needs the ``onnx`` package (the train extra):
+
+    python tests/data/make_ultralytics_fixtures.py
+"""
+
+from pathlib import Path
+
+import numpy as np
+import onnx
+from onnx import TensorProto, helper, numpy_helper
+
+HERE = Path(__file__).parent
+# candidates (columns): a boat, a weaker copy of it (NMS removes it), a faint one (threshold)
+BOXES = np.array([[120.0, 121.0, 200.0], [60.0, 61.0, 40.0], [40.0, 40.0, 10.0], [20.0, 20.0, 8.0]])
+
+
+def write(name: str, scores: list[list[float]], names: str | None) -> None:
+    out = np.zeros((1, 4 + len(scores), 16), np.float32)  # (1, 4 + C, N), N > 4 + C
+    out[0, :, :3] = np.vstack([BOXES, np.array(scores)])
+    zero = np.zeros(1, np.float32)
+    nodes = [
+        helper.make_node("ReduceMean", ["images"], ["mean"], axes=[1, 2, 3], keepdims=0),
+        helper.make_node("Mul", ["mean", "zero"], ["nothing"]),
+        helper.make_node("Add", ["candidates", "nothing"], ["output0"]),
+    ]
+    graph = helper.make_graph(
+        nodes,
+        name,
+        [helper.make_tensor_value_info("images", TensorProto.FLOAT, [1, 3, 320, 320])],
+        [helper.make_tensor_value_info("output0", TensorProto.FLOAT, list(out.shape))],
+        [numpy_helper.from_array(out, "candidates"), numpy_helper.from_array(zero, "zero")],
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)])
+    model.ir_version = 8
+    if names is not None:
+        helper.set_model_props(model, {"names": names, "imgsz": "[320, 320]"})
+    onnx.checker.check_model(model)
+    onnx.save(model, HERE / f"{name}.onnx")
+
+
+write("ultralytics_one_class", [[0.9, 0.8, 0.1]], "{0: 'boat'}")
+write("ultralytics_coco_like", [[0.9, 0.8, 0.1], [0.05, 0.0, 0.7]], "{0: 'person', 1: 'boat'}")
+write("ultralytics_no_boat", [[0.9, 0.8, 0.1], [0.05, 0.0, 0.7]], "{0: 'person', 1: 'car'}")
