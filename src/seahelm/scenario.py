@@ -173,8 +173,9 @@ class Camera(_Model):
 class Perception(_Model):
     """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
-    or a path to an .onnx file with the same outputs or an Ultralytics YOLOv8/YOLO11 export. ``oracle``: ground-truth rectangles
-    within range and field of view (``range_m``, ``fov_deg``, optional noise)."""
+    or a path to an .onnx file with the same outputs or an Ultralytics YOLOv8/YOLO11 export.
+    ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
+    ``fov_deg``, optional noise)."""
 
     kind: Literal["oracle", "camera"] = "camera"
     range_m: PositiveFloat = 150.0
