@@ -53,11 +53,13 @@ __all__ = ["PERCEPTION_MODES", "Graph", "build_graph", "true_obstacles"]
 PERCEPTION_MODES = ("oracle", "camera")
 # camera footprints are noisy: the map averages them over frames, associates a boat's new
 # track ids with its entry by position, and forgets a boat not seen for a minute (a false
-# detection should not block the way for long)
+# detection should not block the way for long); it learns a boat's velocity from views beyond
+# 30 m (nearer, the footprint drifts with the view)
 CAMERA_MAP_GAIN = 0.3
 CAMERA_MAP_GATE = 0.3
 CAMERA_MAP_FORGET_S = 60.0
 CAMERA_MAP_SHRINK_GAIN = 0.05
+CAMERA_MAP_VELOCITY_MIN_RANGE_M = 30.0
 # the detector need not search the image rows of the sea nearer than this ahead of the camera
 DETECTOR_MIN_FORWARD_M = 6.0
 
@@ -182,6 +184,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
                 gain=CAMERA_MAP_GAIN,
                 gate_fraction=CAMERA_MAP_GATE,
                 shrink_gain=CAMERA_MAP_SHRINK_GAIN,
+                velocity_min_range_m=CAMERA_MAP_VELOCITY_MIN_RANGE_M,
             ),
         )
     else:

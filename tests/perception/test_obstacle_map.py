@@ -131,3 +131,22 @@ def test_a_new_footprint_over_a_mapped_one_beyond_the_gate_replaces_it() -> None
     apart = replace(boat, id=11, x_world_m=155.0)  # 35 m on: a 30 m boat there is another one
     entries = update_map(entries, [apart], 2.0, 60.0, 0.3, gate_fraction=0.1)
     assert set(entries) == {4, 11}
+
+
+def test_a_footprint_drifting_near_the_vessel_gives_no_velocity() -> None:
+    """A static boat passed 15 m off, its footprint drifting 0.5 m per frame with the view:
+    within ``velocity_min_range_m`` the velocity is held (zero), beyond it it would grow."""
+
+    def passed(min_range_m: float) -> MapEntry:
+        entries: dict[int, MapEntry] = {}
+        for k in range(30):
+            t = k / 3.0
+            ob = Obstacle(4, 50.0 + 0.5 * k, 15.0, 0.0, 10.0, 3.0)
+            entries = update_map(
+                entries, [ob], t, 60.0, 0.3, own_xy=(50.0, 0.0), velocity_min_range_m=min_range_m
+            )
+        return entries[4]
+
+    held, learned = passed(30.0), passed(0.0)
+    assert held.obstacle.vx_world_mps == 0.0 and held.obstacle.x_world_m > 60.0
+    assert learned.obstacle.vx_world_mps > 0.3

@@ -57,8 +57,10 @@ class MapNode(Node[_MapState]):
         gain: float = 1.0,
         gate_fraction: float | None = None,
         shrink_gain: float | None = None,
+        velocity_min_range_m: float = 0.0,
     ) -> None:
         self.gain = gain
+        self.velocity_min_range_m = velocity_min_range_m
         self.shrink_gain = shrink_gain
         self.gate_fraction = gate_fraction
         self.name = "obstacle_map"
@@ -83,6 +85,7 @@ class MapNode(Node[_MapState]):
                 gate_fraction=self.gate_fraction,
                 own_xy=(x, y),
                 shrink_gain=self.shrink_gain,
+                velocity_min_range_m=self.velocity_min_range_m,
             )
         state.entries = update_map(state.entries, (), t_s, self.forget_after_s)
         return Step(

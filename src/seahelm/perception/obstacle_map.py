@@ -107,6 +107,7 @@ def update_map(
     gate_min_m: float = 5.0,
     own_xy: tuple[float, float] = (0.0, 0.0),
     shrink_gain: float | None = None,
+    velocity_min_range_m: float = 0.0,
 ) -> dict[int, MapEntry]:
     """Fuse the new detections and drop the obstacles not seen for ``forget_after_s``.
 
@@ -129,7 +130,10 @@ def update_map(
     on their predicted motion. A new entry's first footprints of a boat coming into view, or
     half out of it, move with what the camera sees of it (a ghost made beside the vessel crept
     towards it at 0.35 m/s). A boat moving along the line of sight only is followed by its
-    position alone.
+    position alone. A detection nearer to ``own_xy`` than ``velocity_min_range_m`` corrects the
+    position and leaves the velocity as it was: a camera footprint of a boat a few lengths off
+    drifts with the view as the vessel passes (it sees another part of the boat), and in the
+    camera campaigns static boats 12-18 m off got 0.25 m/s from it.
     """
     out = {k: e for k, e in entries.items() if t_s - e.seen_s <= forget_after_s}
     taken: set[int] = set()
@@ -157,9 +161,10 @@ def update_map(
         x, y = px + gain * rx, py + gain * ry
         moving = True
         if vx == 0.0 and vy == 0.0:
-            if dt > 0.0:
-                vx = o.vx_world_mps + velocity_gain * rx / dt
-                vy = o.vy_world_mps + velocity_gain * ry / dt
+            vx, vy = o.vx_world_mps, o.vy_world_mps
+            if dt > 0.0 and math.dist((ob.x_world_m, ob.y_world_m), own_xy) >= velocity_min_range_m:
+                vx += velocity_gain * rx / dt
+                vy += velocity_gain * ry / dt
             los = math.atan2(y - own_xy[1], x - own_xy[0])
             moving = (
                 t_s - old.first_seen_s >= moving_min_age_s
