@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -88,3 +89,17 @@ def test_scenarios_command_lists_bundled() -> None:
     assert proc.returncode == 0
     for name in bundled_scenarios():
         assert name in proc.stdout
+
+
+def test_a_detector_file_is_relative_to_the_scenario_and_must_exist(tmp_path: Path) -> None:
+    fixture = Path(__file__).parent / "data" / "ultralytics_one_class.onnx"
+    (tmp_path / "models").mkdir()
+    shutil.copy(fixture, tmp_path / "models" / "boats.onnx")
+    good = tmp_path / "good.yaml"
+    good.write_text(GOOD + "perception: {detector: models/boats.onnx}\n")
+    detector = load_scenario(good).perception.detector
+    assert Path(detector) == tmp_path / "models" / "boats.onnx"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(GOOD + "perception: {detector: boats.onnx}\n")
+    with pytest.raises(ScenarioError, match=r"bad\.yaml: perception\.detector: expected 'model'"):
+        load_scenario(bad)

@@ -173,7 +173,8 @@ class Camera(_Model):
 class Perception(_Model):
     """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
-    or a path to an .onnx file with the same outputs or an Ultralytics YOLOv8/YOLO11 export.
+    or a path (relative to the scenario file) to an .onnx file with the same outputs or an
+    Ultralytics YOLOv8/YOLO11 export.
     ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
     ``fov_deg``, optional noise)."""
 
@@ -332,4 +333,24 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         raise ScenarioError(
             f"{path}: (file): expected valid YAML, got a syntax error{where}"
         ) from None
-    return parse_scenario(data, str(path))
+    return _with_detector_file(parse_scenario(data, str(path)), path)
+
+
+def _with_detector_file(scenario: Scenario, path: Path) -> Scenario:
+    """``perception.detector`` as a path is relative to the scenario file and must exist."""
+    detector = scenario.perception.detector
+    if detector in ("model", "oracle-boxes"):
+        return scenario
+    model = path.parent / Path(detector).expanduser()  # an absolute path stays as it is
+    if model.suffix != ".onnx" or not model.is_file():
+        hint = (
+            " (PyTorch weights: export them, yolo export format=onnx)"
+            if model.suffix == ".pt"
+            else ""
+        )
+        raise ScenarioError(
+            f"{path}: perception.detector: expected 'model', 'oracle-boxes' or an existing .onnx "
+            f"file (relative to the scenario), got {detector!r}{hint}"
+        )
+    perception = scenario.perception.model_copy(update={"detector": str(model)})
+    return scenario.model_copy(update={"perception": perception})
