@@ -10,7 +10,8 @@ gate, a new track's footprint that intersects an entry's rectangle is that boat 
 hidden behind it, ranged onto it by a box whose bottom is the nearer boat's deck): it replaces
 the entry (the new view, under the entry's id), or is dropped if the same message already
 updated that entry, so that two tracks on one boat never make two obstacles that pull at each
-other (each track's footprint moving the other's centre reads as a velocity).
+other (each track's footprint moving the other's centre reads as a velocity). One message
+updates an entry once.
 All known obstacles go to the safety filter and planner, sorted by distance (the first is the
 closest, the one the report broadcasts).
 """
