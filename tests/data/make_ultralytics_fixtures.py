@@ -1,7 +1,8 @@
 """Writes the tiny ONNX models of tests/perception/test_detector.py that stand for Ultralytics
 YOLOv8/YOLO11 exports: input ``images`` (1, 3, 320, 320), output ``output0`` (1, 4 + C, 16),
 fixed candidates [cx, cy, w, h, class scores] in input pixels (three, then empty ones), and the
-``names`` metadata that Ultralytics writes. Needs the ``onnx`` package (the train extra):
+``names`` metadata that Ultralytics writes; and one with a grey input, which is refused. Needs
+the ``onnx`` package (the train extra):
 
     python tests/data/make_ultralytics_fixtures.py
 """
@@ -17,7 +18,7 @@ HERE = Path(__file__).parent
 BOXES = np.array([[120.0, 121.0, 200.0], [60.0, 61.0, 40.0], [40.0, 40.0, 10.0], [20.0, 20.0, 8.0]])
 
 
-def write(name: str, scores: list[list[float]], names: str | None) -> None:
+def write(name: str, scores: list[list[float]], names: str | None, channels: int = 3) -> None:
     out = np.zeros((1, 4 + len(scores), 16), np.float32)  # (1, 4 + C, N), N > 4 + C
     out[0, :, :3] = np.vstack([BOXES, np.array(scores)])
     zero = np.zeros(1, np.float32)
@@ -29,7 +30,7 @@ def write(name: str, scores: list[list[float]], names: str | None) -> None:
     graph = helper.make_graph(
         nodes,
         name,
-        [helper.make_tensor_value_info("images", TensorProto.FLOAT, [1, 3, 320, 320])],
+        [helper.make_tensor_value_info("images", TensorProto.FLOAT, [1, channels, 320, 320])],
         [helper.make_tensor_value_info("output0", TensorProto.FLOAT, list(out.shape))],
         [numpy_helper.from_array(out, "candidates"), numpy_helper.from_array(zero, "zero")],
     )
@@ -44,3 +45,4 @@ def write(name: str, scores: list[list[float]], names: str | None) -> None:
 write("ultralytics_one_class", [[0.9, 0.8, 0.1]], "{0: 'boat'}")
 write("ultralytics_coco_like", [[0.9, 0.8, 0.1], [0.05, 0.0, 0.7]], "{0: 'person', 1: 'boat'}")
 write("ultralytics_no_boat", [[0.9, 0.8, 0.1], [0.05, 0.0, 0.7]], "{0: 'person', 1: 'car'}")
+write("ultralytics_grey_input", [[0.9, 0.8, 0.1]], "{0: 'boat'}", channels=1)

@@ -168,7 +168,7 @@ class OnnxDetector(Detector):
         )
         inp = self._session.get_inputs()[0]
         shape = inp.shape
-        if len(shape) != 4 or not all(isinstance(d, int) for d in shape[2:]):
+        if len(shape) != 4 or shape[1] != 3 or not all(isinstance(d, int) for d in shape[2:]):
             raise DetectorFileError(
                 f"{self.path}: expected a fixed input (1, 3, H, W), got {shape}"
             )
