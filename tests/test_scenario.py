@@ -98,7 +98,7 @@ def test_a_detector_file_is_relative_to_the_scenario_and_must_exist(tmp_path: Pa
     good = tmp_path / "good.yaml"
     good.write_text(GOOD + "perception: {detector: models/boats.onnx}\n")
     detector = load_scenario(good).perception.detector
-    assert Path(detector) == tmp_path / "models" / "boats.onnx"
+    assert Path(detector) == (tmp_path / "models" / "boats.onnx").resolve()
     bad = tmp_path / "bad.yaml"
     bad.write_text(GOOD + "perception: {detector: boats.onnx}\n")
     with pytest.raises(ScenarioError, match=r"bad\.yaml: perception\.detector: expected 'model'"):

@@ -341,7 +341,7 @@ def _with_detector_file(scenario: Scenario, path: Path) -> Scenario:
     detector = scenario.perception.detector
     if detector in ("model", "oracle-boxes"):
         return scenario
-    model = path.parent / Path(detector).expanduser()  # an absolute path stays as it is
+    model = (path.parent / Path(detector).expanduser()).resolve()  # absolute: as it is
     if model.suffix != ".onnx" or not model.is_file():
         hint = (
             " (PyTorch weights: export them, yolo export format=onnx)"

@@ -186,7 +186,7 @@ def test_an_ultralytics_export_gives_its_boat_class() -> None:
     np.testing.assert_allclose(coco, [[390.5, 72.5, 410.5, 88.5, 0.7, 0.0]], rtol=1e-6)
     with pytest.raises(DetectorFileError, match=r"one class named 'boat'.*'car'"):
         make_detector(DATA / "ultralytics_no_boat.onnx")
-    with pytest.raises(DetectorFileError, match=r"expected a fixed input \(1, 3, H, W\)"):
+    with pytest.raises(DetectorFileError, match=r"expected a fixed float32 input \(1, 3, H, W\)"):
         make_detector(DATA / "ultralytics_grey_input.onnx")
 
 

@@ -122,7 +122,9 @@ def _boat_class(path: Path, n_classes: int, metadata: dict[str, str]) -> int:
         names = ast.literal_eval(metadata.get("names", "{}"))
     except (ValueError, SyntaxError):
         names = {}
-    boats = [int(k) for k, v in dict(names).items() if str(v).lower() == "boat"]
+    if not isinstance(names, dict):
+        names = {}
+    boats = [k for k, v in names.items() if isinstance(k, int) and str(v).lower() == "boat"]
     if len(boats) != 1 or not 0 <= boats[0] < n_classes:
         raise DetectorFileError(
             f"{path}: expected one class named 'boat' among the model's {n_classes} classes "
@@ -168,9 +170,11 @@ class OnnxDetector(Detector):
         )
         inp = self._session.get_inputs()[0]
         shape = inp.shape
-        if len(shape) != 4 or shape[1] != 3 or not all(isinstance(d, int) for d in shape[2:]):
+        fixed = len(shape) == 4 and all(isinstance(d, int) for d in shape[1:])
+        if not fixed or shape[1] != 3 or inp.type != "tensor(float)":
             raise DetectorFileError(
-                f"{self.path}: expected a fixed input (1, 3, H, W), got {shape}"
+                f"{self.path}: expected a fixed float32 input (1, 3, H, W) (export it with a "
+                f"fixed size, not dynamic or half), got {shape} {inp.type}"
             )
         self._input = inp.name
         self.input_h, self.input_w = int(shape[2]), int(shape[3])
