@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from seahelm.geometry import obstacle_corners
 from seahelm.messages import Obstacle
 from seahelm.perception.obstacle_map import MapEntry, predict_obstacles, update_map
 
@@ -150,3 +151,22 @@ def test_a_footprint_drifting_near_the_vessel_gives_no_velocity() -> None:
     held, learned = passed(30.0), passed(0.0)
     assert held.obstacle.vx_world_mps == 0.0 and held.obstacle.x_world_m > 60.0
     assert learned.obstacle.vx_world_mps > 0.3
+
+
+def test_two_boats_on_one_entry_stay_covered() -> None:
+    """Two 12 x 3 m boats whose footprints intersect, one track each: when the second's track
+    took the entry over (the first missed a frame), the first's footprints widen the entry
+    to cover it, so neither boat leaves the map."""
+    a = Obstacle(1, 60.0, 0.0, 0.0, 12.0, 3.0)
+    b = Obstacle(2, 66.0, 2.5, 0.0, 12.0, 3.0)
+    entries = update_map({}, [a], 0.0, 60.0, 0.3, gate_fraction=0.05)
+    entries = update_map(entries, [b], 0.3, 60.0, 0.3, gate_fraction=0.05)  # a missed
+    assert set(entries) == {1} and entries[1].aliases == {2}  # b's view replaced a's
+    for k in range(3):
+        entries = update_map(entries, [b, a], 0.6 + 0.3 * k, 60.0, 0.3, gate_fraction=0.05)
+    (ob,) = predict_obstacles(entries, 1.2, 0.0, 0.0)
+    assert (ob.x_world_m, ob.y_world_m) == pytest.approx((66.0, 2.5))  # b's track moves it
+    for boat in (a, b):
+        for x, y in obstacle_corners(boat):  # every corner inside the entry's rectangle
+            assert abs(x - ob.x_world_m) <= ob.length_m / 2 + 1e-9
+            assert abs(y - ob.y_world_m) <= ob.width_m / 2 + 1e-9

@@ -5,13 +5,15 @@ moves with its estimated constant velocity; one not seen for ``forget_after_s`` 
 A camera track can lose its boat and find it again under a new id: with ``gate_fraction``
 set, a detection of an unknown id is associated with the nearest entry not updated by the
 same message within max(``gate_min_m``, ``gate_fraction`` x its range from the own vessel),
-which keeps its id (the new id becomes an alias), so one boat stays one obstacle. Beyond the
-gate, a new track's footprint that intersects an entry's rectangle is that boat too (or a boat
-hidden behind it, ranged onto it by a box whose bottom is the nearer boat's deck): it replaces
-the entry (the new view, under the entry's id), or is dropped if the same message already
-updated that entry, so that two tracks on one boat never make two obstacles that pull at each
-other (each track's footprint moving the other's centre reads as a velocity). One message
-updates an entry once.
+which keeps its id (the new id becomes an alias), so one boat stays one obstacle. A new
+track with no free entry within the gate whose footprint intersects an entry's rectangle is
+that boat too (a second track on it), or a boat hidden behind it (ranged onto it by a box whose
+bottom is the nearer boat's deck), or a boat beside it: it replaces the entry (the new view,
+under the entry's id) if the message has not updated that entry yet, and otherwise only
+widens it, about its centre, to cover the new footprint. So two tracks never make two
+obstacles that pull at each other (each footprint moving the other's centre reads as a
+velocity), and what they cover stays covered. One message updates an entry's position once:
+a further footprint of a known track on it widens it too, and one apart from it is dropped.
 All known obstacles go to the safety filter and planner, sorted by distance (the first is the
 closest, the one the report broadcasts).
 """
@@ -90,6 +92,17 @@ def _associate(
     return hit, hit is not None
 
 
+def _widened(o: Obstacle, ob: Obstacle) -> Obstacle:
+    """``o`` with its length and width grown, about its centre and axes, to cover ``ob``."""
+    c, s = math.cos(o.yaw_rad), math.sin(o.yaw_rad)
+    length, width = o.length_m, o.width_m
+    for x, y in obstacle_corners(ob).tolist():
+        dx, dy = x - o.x_world_m, y - o.y_world_m
+        length = max(length, 2.0 * abs(dx * c + dy * s))
+        width = max(width, 2.0 * abs(dy * c - dx * s))
+    return replace(o, length_m=length, width_m=width)
+
+
 def _toward(old: float, new: float, gain: float, shrink_gain: float | None) -> float:
     """``old`` moved towards ``new`` by ``gain``, or by ``shrink_gain`` (when set) if smaller."""
     return old + (gain if new >= old or shrink_gain is None else shrink_gain) * (new - old)
@@ -134,7 +147,8 @@ def update_map(
     position alone. A detection nearer to ``own_xy`` than ``velocity_min_range_m`` corrects the
     position and leaves the velocity as it was: a camera footprint of a boat a few lengths off
     drifts with the view as the vessel passes (it sees another part of the boat), and in the
-    camera campaigns static boats 12-18 m off got 0.25 m/s from it.
+    camera campaigns static boats 12-18 m off got 0.25 m/s from it. The price: a boat first
+    seen nearer than that (coming into the view from beside the vessel) is mapped static.
     """
     out = {k: e for k, e in entries.items() if t_s - e.seen_s <= forget_after_s}
     taken: set[int] = set()
@@ -144,7 +158,10 @@ def update_map(
         fresh = False
         if key is None and gate_fraction is not None:
             key, fresh = _associate(out, ob, t_s, taken, gate_fraction, gate_min_m, own_xy)
-        if key in taken:
+        if key in taken:  # the message updated this entry already
+            e = out[key]
+            if polygon_signed_distance(obstacle_corners(e.obstacle), obstacle_corners(ob)) < 0.0:
+                out[key] = replace(e, obstacle=_widened(e.obstacle, ob))
             continue
         if key is None:
             key = ob.id
