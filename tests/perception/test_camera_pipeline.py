@@ -10,6 +10,7 @@ from seahelm.perception.camera_pipeline import (
     CameraPipelineParams,
     CameraPipelineState,
     PerceptionOutput,
+    _extrude,
     perceive,
 )
 from seahelm.sim.camera import (
@@ -171,3 +172,15 @@ def test_a_published_track_stays_published_up_to_the_confirmed_gate() -> None:
     (estimate,) = out.estimates
     assert estimate.range_m == pytest.approx(r_true, rel=0.1)
     assert out.state.published == frozenset({track.id})
+
+
+def test_a_footprint_is_as_deep_as_wide_and_as_deep_as_the_shortest_boat() -> None:
+    """The far side is hidden: a near face 10 m across, 40 m ahead, is swept 10 m away (depth
+    ratio 1); one 3 m across (a boat seen end on) 6 m, the shortest of the known boat sizes."""
+    camera = np.array([0.0, 0.0])
+    for across, depth in ((10.0, 10.0), (3.0, 6.0)):
+        face = np.array([[40.0, -across / 2], [40.0, across / 2]])
+        poly = _extrude(face, camera, 1.0, 6.0)
+        assert np.ptp(poly[:, 0]) == pytest.approx(depth)
+        assert poly[:, 0].min() == pytest.approx(40.0)  # the near face stays where it was
+        assert np.ptp(poly[:, 1]) == pytest.approx(across)

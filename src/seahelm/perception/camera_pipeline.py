@@ -76,6 +76,7 @@ class CameraPipelineParams:
     box_bottom_std_px: float = 1.0
     pose_angle_std_rad: float = 0.005
     hidden_depth_ratio: float = 1.0
+    min_depth_m: float = 6.0  # the shortest of the known boat sizes: a boat seen end on
     max_range_m: float = 400.0
     max_range_std_fraction: float = 0.2
     confirmed_range_std_fraction: float = 0.3
@@ -156,14 +157,17 @@ def waterline(box: FloatArray, pose: CameraPose, K: FloatArray, std_px: float) -
     return Waterline(camera + r * bearings, r, (r * r + h * h) / (h * float(K[1, 1])) * std_px)
 
 
-def _extrude(polygon: FloatArray, camera_xy: FloatArray, depth_ratio: float) -> FloatArray:
+def _extrude(
+    polygon: FloatArray, camera_xy: FloatArray, depth_ratio: float, min_depth_m: float
+) -> FloatArray:
     """The footprint swept away from the camera until its depth along the line of sight is
-    ``depth_ratio`` of its width across it (at least 0.5 m): the far side is not seen. A near
-    face (two points) becomes a parallelogram; a polygon already that deep is returned as is."""
+    ``depth_ratio`` of its width across it, and at least ``min_depth_m``: the far side is not
+    seen. A near face (two points) becomes a parallelogram; a polygon already that deep is
+    returned as is."""
     away = polygon.mean(axis=0) - camera_xy
     away /= max(float(np.hypot(*away)), 1e-9)
     along, across = polygon @ away, polygon @ np.array([-away[1], away[0]])
-    extra = max(depth_ratio * float(np.ptp(across)), 0.5) - float(np.ptp(along))
+    extra = max(depth_ratio * float(np.ptp(across)), min_depth_m) - float(np.ptp(along))
     if extra <= 0.0:
         return polygon
     return _hull(np.vstack([polygon, polygon + extra * away]))
@@ -224,7 +228,7 @@ def perceive(
             polygon, std = wl.face_world_m, wl.range_std_m
         if polygon is None:
             continue
-        polygon = _extrude(polygon, camera, params.hidden_depth_ratio)
+        polygon = _extrude(polygon, camera, params.hidden_depth_ratio, params.min_depth_m)
         centre = np.asarray(polygon.mean(axis=0))
         r = float(np.hypot(*(centre - camera)))
         r_near = float(np.min((polygon - camera) @ (centre - camera))) / max(r, 1e-9)
