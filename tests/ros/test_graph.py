@@ -196,6 +196,15 @@ def test_ros1_topics_are_njords_and_rosbag_records_them(
         procs.start_master(uri)
         bag = tmp_path / "run.bag"
         procs.start("rosbag", ["rosbag", "record", "-O", str(bag), *NJORD, "/seahelm/path"])
+        master = rosgraph.Master("/seahelm_test", master_uri=uri)
+        # rosbag opens its bag at its first message: the run starts once it has subscribed (a
+        # run that began before lost its messages on a loaded machine, and no bag was written)
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline:
+            subscribed = {topic for topic, nodes in master.getSystemState()[1] if nodes}
+            if set(NJORD) <= subscribed:
+                break
+            time.sleep(0.1)
         result: dict[str, Any] = {}
         run = threading.Thread(
             target=lambda: result.update(
@@ -203,7 +212,6 @@ def test_ros1_topics_are_njords_and_rosbag_records_them(
             )
         )
         run.start()
-        master = rosgraph.Master("/seahelm_test", master_uri=uri)
         while run.is_alive() and not set(NJORD) <= set(seen):
             seen = dict(master.getTopicTypes())
             time.sleep(0.2)
