@@ -54,6 +54,7 @@ def _known(entries: Mapping[int, MapEntry], ob: Obstacle) -> int | None:
 
 
 def _predicted(e: MapEntry, t_s: float) -> Obstacle:
+    """The entry's obstacle moved to ``t_s`` with its estimated velocity."""
     o, dt = e.obstacle, t_s - e.seen_s
     return replace(
         o, x_world_m=o.x_world_m + o.vx_world_mps * dt, y_world_m=o.y_world_m + o.vy_world_mps * dt
@@ -172,8 +173,8 @@ def update_map(
             first = t_s if old is None or fresh else old.first_seen_s
             out[key] = MapEntry(replace(ob, id=key), t_s, first, aliases)
             continue
-        o, dt = old.obstacle, t_s - old.seen_s
-        px, py = o.x_world_m + o.vx_world_mps * dt, o.y_world_m + o.vy_world_mps * dt
+        o, dt, p = old.obstacle, t_s - old.seen_s, _predicted(old, t_s)
+        px, py = p.x_world_m, p.y_world_m
         rx, ry = ob.x_world_m - px, ob.y_world_m - py
         vx, vy = ob.vx_world_mps, ob.vy_world_mps
         x, y = px + gain * rx, py + gain * ry
@@ -213,13 +214,7 @@ def predict_obstacles(
     """Every obstacle moved to ``t_s`` with its published velocity (zero unless ``moving``),
     closest to (x, y) first."""
     moved = [
-        replace(
-            e.obstacle,
-            x_world_m=e.obstacle.x_world_m + e.obstacle.vx_world_mps * (t_s - e.seen_s),
-            y_world_m=e.obstacle.y_world_m + e.obstacle.vy_world_mps * (t_s - e.seen_s),
-        )
-        if e.moving
-        else replace(e.obstacle, vx_world_mps=0.0, vy_world_mps=0.0)
+        _predicted(e, t_s) if e.moving else replace(e.obstacle, vx_world_mps=0.0, vy_world_mps=0.0)
         for e in entries.values()
     ]
     return tuple(
