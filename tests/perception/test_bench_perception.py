@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-from seahelm.bench.perception import BINS, run
+import math
+
+import pytest
+
+from seahelm.bench.perception import BINS, run, true_shape_at_estimate
+from seahelm.messages import Obstacle, Odometry
 
 
 def test_bench_reports_every_figure_from_scored_episodes() -> None:
@@ -16,3 +21,15 @@ def test_bench_reports_every_figure_from_scored_episodes() -> None:
     assert figures["range_error_pct"]["50"] is not None
     assert 0.0 <= figures["footprint_iou"] <= 1.0
     assert 0.0 < figures["footprint_iou_bound"] < 1.0
+    assert 0.0 <= figures["footprint_iou_range_bound"] <= 1.0
+
+
+def test_range_bound_keeps_only_the_estimates_near_edge_and_bearing() -> None:
+    own = Odometry(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    true = Obstacle(0, 50.0, 0.0, 0.0, 12.0, 4.0)  # end on: its near edge 44 m off
+    broadside_same_near_edge = Obstacle(1, 45.0, 0.0, math.pi / 2, 6.0, 2.0)
+    assert true_shape_at_estimate(broadside_same_near_edge, true, own) == pytest.approx(1.0)
+    two_m_far = Obstacle(1, 49.0, 0.0, 0.0, 6.0, 6.0)  # 12 x 4 moved 2 m: 40 / 56
+    assert true_shape_at_estimate(two_m_far, true, own) == pytest.approx(40.0 / 56.0)
+    one_m_aside = Obstacle(1, 47.0, 1.0, 0.0, 6.0, 6.0)  # 12 x 4 moved 1 m across: 36 / 60
+    assert true_shape_at_estimate(one_m_aside, true, own) == pytest.approx(36.0 / 60.0)

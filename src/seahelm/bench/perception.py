@@ -23,7 +23,11 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
   ``heldout_images`` held-out frames (``seahelm detector eval`` uses 500);
 - ``footprint_iou_bound``: what a footprint without the boat's heading can reach: the mean IoU,
   over the episodes' boat shapes at uniform headings, of the rectangle aligned with the line of
-  sight that has the true boat's exact extents along and across it (:func:`iou_bound`).
+  sight that has the true boat's exact extents along and across it (:func:`iou_bound`);
+- ``footprint_iou_range_bound`` (and ``..._by_range``): what a footprint that knows the boat's
+  heading and size could reach at the map's range: the mean IoU with the true rectangle of the
+  same rectangle moved so that its near edge along the line of sight and its middle across it
+  are the mapped obstacle's (:func:`true_shape_at_estimate`).
 """
 
 from __future__ import annotations
@@ -37,9 +41,9 @@ from typing import Any
 import cv2
 import numpy as np
 
-from seahelm.geometry import polygon_iou, rectangle_corners
+from seahelm.geometry import obstacle_corners, polygon_iou, rectangle_corners
 from seahelm.graph import build_graph
-from seahelm.messages import Image, ObstacleArray, Odometry
+from seahelm.messages import Image, Obstacle, ObstacleArray, Odometry
 from seahelm.nodes import CAMERA, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
 from seahelm.nodes.camera_perception import CameraPerceptionNode
 from seahelm.nodes.simulator import CameraNode
@@ -52,7 +56,7 @@ from seahelm.runtime.executor import Executor
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.scenario import Scenario, load_scenario
 
-__all__ = ["BINS", "one_core", "run"]
+__all__ = ["BINS", "iou_bound", "one_core", "run", "true_shape_at_estimate"]
 
 BINS = {"50": (25.0, 75.0), "100": (75.0, 150.0), "200": (150.0, 300.0)}
 LENGTH_M, ASPECT = (8.0, 16.0), (0.25, 0.4)  # the episodes' boats: length, width / length
@@ -71,6 +75,20 @@ def iou_bound(samples: int = 4000, seed: int = 0) -> float:
         (x0, y0), (x1, y1) = boat.min(axis=0), boat.max(axis=0)  # line of sight along x
         ious.append(polygon_iou(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]), boat))
     return float(np.mean(ious))
+
+
+def true_shape_at_estimate(estimate: Obstacle, true: Obstacle, own: Odometry) -> float:
+    """IoU with the true rectangle of itself moved to the estimate's range and bearing: its
+    near edge along the line of sight from ``own`` and its middle across it made the
+    estimate's. Only the position's error is left (heading and size are exact)."""
+    own_xy = np.array([own.x_world_m, own.y_world_m])
+    est, tru = obstacle_corners(estimate) - own_xy, obstacle_corners(true) - own_xy
+    los = np.array([true.x_world_m, true.y_world_m]) - own_xy
+    los /= max(float(np.hypot(*los)), 1e-9)
+    across = np.array([-los[1], los[0]])
+    shift = (np.min(est @ los) - np.min(tru @ los)) * los
+    shift += (np.mean(est @ across) - np.mean(tru @ across)) * across
+    return polygon_iou(tru + shift, tru)
 
 
 def one_core() -> None:
@@ -139,11 +157,12 @@ def run(
     estimation_ms: list[float] = []
     errors: dict[str, list[float]] = {k: [] for k in BINS}
     ious: dict[str, list[float]] = {k: [] for k in BINS}
+    bounds: dict[str, list[float]] = {k: [] for k in BINS}
     detector = None
     for e in range(episodes):
         scenario = _episode_scenario(base, start_m, rng)
         seeing, frames = _episode(
-            scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious
+            scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious, bounds
         )
         detector = seeing.detector
         if e == 0:  # stage timings: replay this episode's frames stage by stage
@@ -165,6 +184,8 @@ def run(
         "footprint_iou": _mean(all_ious),
         "footprint_iou_by_range": {k: _mean(v) for k, v in ious.items()},
         "footprint_iou_bound": round(iou_bound(), 3),
+        "footprint_iou_range_bound": _mean([v for vs in bounds.values() for v in vs]),
+        "footprint_iou_range_bound_by_range": {k: _mean(v) for k, v in bounds.items()},
         "scored_outputs": {k: len(v) for k, v in errors.items()},
         "episodes": episodes,
         "duration_s": duration_s,
@@ -185,6 +206,7 @@ def _episode(
     step_ms: list[float],
     errors: dict[str, list[float]],
     ious: dict[str, list[float]],
+    bounds: dict[str, list[float]],
 ) -> tuple[CameraPerceptionNode, list[_Frame]]:
     """Run one episode; score the map's output; keep each frame's pipeline state, image and
     camera pose as the node saw them (Inputs.latest is the runtime's, it changes later)."""
@@ -228,6 +250,7 @@ def _episode(
             if lo <= r_true < hi:
                 errors[key].append(range_error_pct)
                 ious[key].append(iou)
+                bounds[key].append(true_shape_at_estimate(msg.obstacles[0], b, own))
 
     executor.tap(OBSTACLES, score)
     executor.run(duration_s)
