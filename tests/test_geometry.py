@@ -3,7 +3,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from seahelm.geometry import polygon_signed_distance, rectangle_corners, wrap_angle
+from seahelm.geometry import (
+    convex_hull,
+    polygon_signed_distance,
+    rectangle_corners,
+    wrap_angle,
+)
 
 
 def test_rectangle_corners_orientation() -> None:
@@ -52,3 +57,17 @@ def test_polygon_iou() -> None:
     assert polygon_iou(a, a) == pytest.approx(1.0)
     assert polygon_iou(a, rectangle_corners(2, 0, 0, 4, 2)) == pytest.approx(4.0 / 12.0)
     assert polygon_iou(a, rectangle_corners(10, 0, 0, 4, 2)) == 0.0
+
+
+def test_convex_hull_counter_clockwise_and_degenerate_inputs() -> None:
+    rng = np.random.default_rng(3)
+    inside = rng.uniform(-0.9, 0.9, size=(40, 2))
+    square = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    hull = convex_hull(np.vstack([inside, square, [[0.0, 1.0]]]))  # (0, 1) lies on an edge
+    assert sorted(map(tuple, hull)) == sorted(map(tuple, square))
+    x, y = hull[:, 0], hull[:, 1]
+    assert np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) / 2.0 == pytest.approx(4.0)  # ccw
+    line = np.array([[0.0, 0.0], [2.0, 1.0], [1.0, 0.5], [-2.0, -1.0]])
+    assert sorted(map(tuple, convex_hull(line))) == [(-2.0, -1.0), (2.0, 1.0)]
+    assert convex_hull(np.array([[3.0, 4.0], [3.0, 4.0]])).tolist() == [[3.0, 4.0]]
+    assert convex_hull(np.zeros((0, 2))).shape == (0, 2)

@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "GeodeticOrigin",
+    "convex_hull",
     "heading_deg_from_yaw",
     "obstacle_corners",
     "polygon_iou",
@@ -104,6 +105,20 @@ def polygon_signed_distance(p: FloatArray, q: FloatArray) -> float:
     d1 = _segment_point_distance(p, np.roll(p, -1, axis=0), q).min()
     d2 = _segment_point_distance(q, np.roll(q, -1, axis=0), p).min()
     return float(min(d1, d2))
+
+
+def convex_hull(points: FloatArray) -> FloatArray:
+    """The convex hull's vertices (k, 2), counter-clockwise, no point on an edge: OpenCV's, on
+    the points moved to their mean in float32, returning the input's own float64 vertices.
+    Points on a line give its two ends; equal points, one."""
+    import cv2
+
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(pts) == 0:
+        return pts
+    centred = (pts - pts.mean(axis=0)).astype(np.float32)
+    index = cv2.convexHull(centred, clockwise=False, returnPoints=False)
+    return np.asarray(pts[index[:, 0]])
 
 
 def polygon_iou(p: FloatArray, q: FloatArray) -> float:

@@ -27,10 +27,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from seahelm.geometry import convex_hull
 from seahelm.perception.tracking import TrackerOutput, TrackerParams, TrackerState, track
 from seahelm.perception.triangulation import (
     CameraPose,
@@ -170,11 +170,7 @@ def _extrude(
     extra = max(depth_ratio * float(np.ptp(across)), min_depth_m) - float(np.ptp(along))
     if extra <= 0.0:
         return polygon
-    return _hull(np.vstack([polygon, polygon + extra * away]))
-
-
-def _hull(points: FloatArray) -> FloatArray:
-    return np.asarray(cv2.convexHull(points.astype(np.float32))[:, 0], dtype=np.float64)
+    return convex_hull(np.vstack([polygon, polygon + extra * away]))
 
 
 def perceive(
@@ -223,7 +219,7 @@ def perceive(
                     std = 1.0 / math.sqrt(1.0 / wl.range_std_m**2 + 1.0 / std**2)
                     # the box's edges bound the boat's bearings: its near face spans them
                     face = camera + (wl.face_world_m - camera) * (near / wl.range_m)
-                    polygon = _hull(np.vstack([polygon, face]))
+                    polygon = convex_hull(np.vstack([polygon, face]))
         if polygon is None and wl is not None:
             polygon, std = wl.face_world_m, wl.range_std_m
         if polygon is None:

@@ -34,6 +34,8 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from seahelm.geometry import convex_hull
+
 __all__ = [
     "GROWTH_MARGIN",
     "grow_polygon",
@@ -50,28 +52,9 @@ GROWTH_MARGIN = 0.01
 _REL_EPS = 1e-9  # geometric tolerance relative to the coordinate scale (at least 1 m)
 
 
-def _cross(o: list[float], a: list[float], b: list[float]) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
 def _convex_hull(points: FloatArray, eps: float) -> FloatArray:
-    """Counter-clockwise convex hull (Andrew's monotone chain), no collinear or close vertices."""
-    order = np.lexsort((points[:, 1], points[:, 0]))
-    pts: list[list[float]] = points[order].tolist()
-    if len(pts) < 3:
-        hull = pts
-    else:
-        lower: list[list[float]] = []
-        for p in pts:
-            while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= 0.0:
-                lower.pop()
-            lower.append(p)
-        upper: list[list[float]] = []
-        for p in reversed(pts):
-            while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= 0.0:
-                upper.pop()
-            upper.append(p)
-        hull = lower[:-1] + upper[:-1]
+    """Counter-clockwise convex hull without vertices closer than ``eps`` to each other."""
+    hull: list[list[float]] = convex_hull(points).tolist()
     kept: list[list[float]] = []
     for p in hull:
         if not kept or math.hypot(p[0] - kept[-1][0], p[1] - kept[-1][1]) > eps:
