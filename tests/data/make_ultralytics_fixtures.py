@@ -1,7 +1,8 @@
 """Writes the tiny ONNX models of tests/perception/test_detector.py that stand for Ultralytics
 YOLOv8/YOLO11 exports: input ``images`` (1, 3, 320, 320), output ``output0`` (1, 4 + C, 16),
 fixed candidates [cx, cy, w, h, class scores] in input pixels (three, then empty ones), and the
-``names`` metadata that Ultralytics writes; and one with a grey input, which is refused. Needs
+``names`` metadata that Ultralytics writes; one with a grey input, which is refused; and one for
+the end-to-end YOLOv10/YOLO26 exports: output (1, 300, 6) [x1, y1, x2, y2, score, class]. Needs
 the ``onnx`` package (the train extra):
 
     python tests/data/make_ultralytics_fixtures.py
@@ -18,9 +19,7 @@ HERE = Path(__file__).parent
 BOXES = np.array([[120.0, 121.0, 200.0], [60.0, 61.0, 40.0], [40.0, 40.0, 10.0], [20.0, 20.0, 8.0]])
 
 
-def write(name: str, scores: list[list[float]], names: str | None, channels: int = 3) -> None:
-    out = np.zeros((1, 4 + len(scores), 16), np.float32)  # (1, 4 + C, N), N > 4 + C
-    out[0, :, :3] = np.vstack([BOXES, np.array(scores)])
+def write(name: str, out: np.ndarray, names: str | None, channels: int = 3) -> None:
     zero = np.zeros(1, np.float32)
     nodes = [
         helper.make_node("ReduceMean", ["images"], ["mean"], axes=[1, 2, 3], keepdims=0),
@@ -42,7 +41,24 @@ def write(name: str, scores: list[list[float]], names: str | None, channels: int
     onnx.save(model, HERE / f"{name}.onnx")
 
 
-write("ultralytics_one_class", [[0.9, 0.8, 0.1]], "{0: 'boat'}")
-write("ultralytics_coco_like", [[0.9, 0.8, 0.1], [0.05, 0.0, 0.7]], "{0: 'person', 1: 'boat'}")
-write("ultralytics_no_boat", [[0.9, 0.8, 0.1], [0.05, 0.0, 0.7]], "{0: 'person', 1: 'car'}")
-write("ultralytics_grey_input", [[0.9, 0.8, 0.1]], "{0: 'boat'}", channels=1)
+def candidates(scores: list[list[float]]) -> np.ndarray:
+    out = np.zeros((1, 4 + len(scores), 16), np.float32)  # (1, 4 + C, N), N > 4 + C
+    out[0, :, :3] = np.vstack([BOXES, np.array(scores)])
+    return out
+
+
+# end to end: a boat, a boat overlapping it at IoU 0.6 (kept: no NMS), a person, a faint boat
+END_TO_END = np.zeros((1, 300, 6), np.float32)
+END_TO_END[0, :4] = [
+    [100.0, 50.0, 140.0, 70.0, 0.9, 8.0],
+    [110.0, 50.0, 150.0, 70.0, 0.6, 8.0],
+    [10.0, 10.0, 30.0, 60.0, 0.95, 0.0],
+    [200.0, 100.0, 210.0, 110.0, 0.1, 8.0],
+]
+
+write("ultralytics_one_class", candidates([[0.9, 0.8, 0.1]]), "{0: 'boat'}")
+coco_like = candidates([[0.9, 0.8, 0.1], [0.05, 0.0, 0.7]])
+write("ultralytics_coco_like", coco_like, "{0: 'person', 1: 'boat'}")
+write("ultralytics_no_boat", coco_like, "{0: 'person', 1: 'car'}")
+write("ultralytics_grey_input", candidates([[0.9, 0.8, 0.1]]), "{0: 'boat'}", channels=1)
+write("ultralytics_end_to_end", END_TO_END, "{0: 'person', 1: 'bicycle', 8: 'boat'}")

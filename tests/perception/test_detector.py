@@ -13,6 +13,7 @@ from seahelm.perception.detector import (
     DetectorFileError,
     OnnxDetector,
     OracleDetector,
+    _boat_class,
     default_model_path,
     letterbox,
     make_detector,
@@ -188,6 +189,23 @@ def test_an_ultralytics_export_gives_its_boat_class() -> None:
         make_detector(DATA / "ultralytics_no_boat.onnx")
     with pytest.raises(DetectorFileError, match=r"expected a fixed float32 input \(1, 3, H, W\)"):
         make_detector(DATA / "ultralytics_grey_input.onnx")
+
+
+def test_an_end_to_end_ultralytics_export_gives_its_boats_without_nms() -> None:
+    """YOLOv10/YOLO26's (1, 300, 6) [x1, y1, x2, y2, score, class]: the rows of the class
+    named boat (8 here), in image pixels; two boats overlapping at IoU 0.6 both stay (the
+    model's one-to-one head chose them), the person and the faint boat go."""
+    frame = np.zeros((360, 640, 3), np.uint8)
+    boats = make_detector(DATA / "ultralytics_end_to_end.onnx").detect(frame)
+    np.testing.assert_allclose(
+        boats,
+        [[200.5, 100.5, 280.5, 140.5, 0.9, 0.0], [220.5, 100.5, 300.5, 140.5, 0.6, 0.0]],
+        rtol=1e-6,
+    )
+    path = Path("yolo26n.onnx")
+    assert _boat_class(path, None, {"names": "{0: 'ship'}"}) == 0  # a one-class model
+    with pytest.raises(DetectorFileError, match=r"one class named 'boat' among the model's cl"):
+        _boat_class(path, None, {"names": "{0: 'person', 2: 'car'}"})
 
 
 def test_seed_ranges_are_disjoint() -> None:

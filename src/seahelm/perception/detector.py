@@ -8,8 +8,8 @@ by decreasing confidence. Label 0 is "boat", the only class.
   :mod:`seahelm.perception.detector_train`) run with onnxruntime on the CPU. No torch here.
 - :class:`OracleDetector`: ground-truth boxes with pixel noise and misses, for tests.
 - :func:`make_detector`: ``"model"`` (the committed model) or a path to an ``.onnx`` file: one with
-  the same input/output format, or an Ultralytics YOLOv8/YOLO11 detector exported to ONNX
-  (``yolo export model=best.pt format=onnx``).
+  the same input/output format, or an Ultralytics detector exported to ONNX (YOLOv8/YOLO11, or
+  the end-to-end YOLOv10/YOLO26: ``yolo export model=best.pt format=onnx``).
 """
 
 from __future__ import annotations
@@ -113,9 +113,10 @@ def default_model_path() -> Path:
     return Path(str(ref))
 
 
-def _boat_class(path: Path, n_classes: int, metadata: dict[str, str]) -> int:
+def _boat_class(path: Path, n_classes: int | None, metadata: dict[str, str]) -> int:
     """The class index of boats in an Ultralytics model: its only class, or the one its
-    ``names`` metadata calls "boat" (class 8 of the COCO-trained models)."""
+    ``names`` metadata calls "boat" (class 8 of the COCO-trained models). ``n_classes`` None:
+    an end-to-end output, which does not say how many classes there are (the names do)."""
     if n_classes == 1:
         return 0
     try:
@@ -124,10 +125,13 @@ def _boat_class(path: Path, n_classes: int, metadata: dict[str, str]) -> int:
         names = {}
     if not isinstance(names, dict):
         names = {}
+    if n_classes is None and len(names) == 1 and isinstance(next(iter(names)), int):
+        return int(next(iter(names)))
     boats = [k for k, v in names.items() if isinstance(k, int) and str(v).lower() == "boat"]
-    if len(boats) != 1 or not 0 <= boats[0] < n_classes:
+    if len(boats) != 1 or not 0 <= boats[0] < (n_classes or boats[0] + 1):
+        among = f"the model's {n_classes} classes" if n_classes else "the model's classes"
         raise DetectorFileError(
-            f"{path}: expected one class named 'boat' among the model's {n_classes} classes "
+            f"{path}: expected one class named 'boat' among {among} "
             f"(metadata 'names'), got {metadata.get('names', 'no names')}"
         )
     return boats[0]
@@ -135,15 +139,22 @@ def _boat_class(path: Path, n_classes: int, metadata: dict[str, str]) -> int:
 
 class OnnxDetector(Detector):
     """A detector exported to ONNX, run by onnxruntime on the CPU: the committed grid detector,
-    or an Ultralytics YOLOv8/YOLO11 export.
+    or an Ultralytics export.
 
-    The model maps ``images`` (1, 3, H, W) float32 RGB in [0, 1] to either ``boxes`` (1, N, 5)
-    [x1, y1, x2, y2, score] in input pixels (this project's format), or Ultralytics' (1, 4 + C,
-    N) [cx, cy, w, h, one score per class] in input pixels, of which the boat class's score is
-    used (the only class, or the one named "boat" in the model's metadata). H, W are read from
-    the model. Pre-processing: the frame's top :func:`searched_rows` rows (at least
-    ``min_rows``), letterboxed (scale, pad right/bottom with grey 114), BGR -> RGB, /255.
-    Post-processing: score threshold, back to image pixels, NMS, clip to the searched rows.
+    The model maps ``images`` (1, 3, H, W) float32 RGB in [0, 1], H, W read from the model, to
+    one of, in input pixels:
+
+    - ``boxes`` (1, N, 5) [x1, y1, x2, y2, score] (this project's format);
+    - Ultralytics' YOLOv8/YOLO11 (1, 4 + C, N) [cx, cy, w, h, one score per class], of which
+      the boat class's score is used (the only class, or the one named "boat" in the model's
+      ``names`` metadata);
+    - Ultralytics' end-to-end YOLOv10/YOLO26 (1, N, 6) [x1, y1, x2, y2, score, class]: the
+      boat class's rows (the only name, or the one named "boat"), without NMS (the model's
+      one-to-one head has made each boat one row; NMS would drop boats it kept side by side).
+
+    Pre-processing: the frame's top :func:`searched_rows` rows (at least ``min_rows``),
+    letterboxed (scale, pad right/bottom with grey 114), BGR -> RGB, /255. Post-processing:
+    score threshold, back to image pixels, NMS, clip to the searched rows.
     """
 
     def __init__(
@@ -180,14 +191,17 @@ class OnnxDetector(Detector):
         self.input_h, self.input_w = int(shape[2]), int(shape[3])
         out = self._session.get_outputs()[0].shape
         self._boat_class: int | None = None  # None: this project's (1, N, 5) boxes
+        self._end_to_end = False  # Ultralytics' NMS-free (1, N, 6) detections
         dims = [d if isinstance(d, int) else -1 for d in out]
+        meta = self._session.get_modelmeta().custom_metadata_map
         if len(dims) == 3 and 5 <= dims[1] < dims[2]:  # Ultralytics: (1, 4 + C, N)
-            meta = self._session.get_modelmeta().custom_metadata_map
             self._boat_class = _boat_class(self.path, dims[1] - 4, meta)
+        elif len(dims) == 3 and dims[2] == 6:  # Ultralytics end to end (YOLOv10, YOLO26)
+            self._boat_class, self._end_to_end = _boat_class(self.path, None, meta), True
         elif len(dims) != 3 or dims[2] != 5:
             raise DetectorFileError(
-                f"{self.path}: expected an output (1, N, 5) [x1, y1, x2, y2, score] or "
-                f"Ultralytics' (1, 4 + classes, N), got {out}"
+                f"{self.path}: expected an output (1, N, 5) [x1, y1, x2, y2, score], "
+                f"Ultralytics' (1, 4 + classes, N) or its end-to-end (1, N, 6), got {out}"
             )
         self.conf_threshold = float(conf_threshold)
         self.iou_threshold = float(iou_threshold)
@@ -201,7 +215,9 @@ class OnnxDetector(Detector):
         img, s = letterbox(image_bgr[:rows], self.input_w, self.input_h)
         x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
         out = self._session.run(None, {self._input: x})[0][0]
-        if self._boat_class is not None:  # Ultralytics: (4 + C, N) centre, size, class scores
+        if self._end_to_end:  # (N, 6) [x1, y1, x2, y2, score, class]
+            out = out[out[:, 5] == self._boat_class, :5]
+        elif self._boat_class is not None:  # Ultralytics: (4 + C, N) centre, size, class scores
             c, half = out[:2], out[2:4] / 2
             out = np.column_stack([(c - half).T, (c + half).T, out[4 + self._boat_class]])
         return out, s, rows
@@ -218,7 +234,10 @@ class OnnxDetector(Detector):
         boxes = (sel[:, :4] + 0.5) / s - 0.5
         boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, image_bgr.shape[1] - 1)
         boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(0.0, rows - 1)
-        keep = nms(boxes, sel[:, 4], self.iou_threshold)
+        if self._end_to_end:  # the model's one-to-one head has no duplicates to suppress
+            keep = np.argsort(-sel[:, 4], kind="stable")
+        else:
+            keep = nms(boxes, sel[:, 4], self.iou_threshold)
         return np.column_stack([boxes[keep], sel[keep, 4], np.full(len(keep), float(BOAT))])
 
 
