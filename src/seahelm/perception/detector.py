@@ -154,7 +154,7 @@ class OnnxDetector(Detector):
 
     Pre-processing: the frame's top :func:`searched_rows` rows (at least ``min_rows``),
     letterboxed (scale, pad right/bottom with grey 114), BGR -> RGB, /255. Post-processing:
-    score threshold, back to image pixels, NMS, clip to the searched rows.
+    score threshold, back to image pixels, clip to the searched rows, NMS (but end to end).
     """
 
     def __init__(
@@ -216,7 +216,7 @@ class OnnxDetector(Detector):
         x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
         out = self._session.run(None, {self._input: x})[0][0]
         if self._end_to_end:  # (N, 6) [x1, y1, x2, y2, score, class]
-            out = out[out[:, 5] == self._boat_class, :5]
+            out = out[np.rint(out[:, 5]) == self._boat_class, :5]
         elif self._boat_class is not None:  # Ultralytics: (4 + C, N) centre, size, class scores
             c, half = out[:2], out[2:4] / 2
             out = np.column_stack([(c - half).T, (c + half).T, out[4 + self._boat_class]])
