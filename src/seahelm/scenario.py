@@ -174,7 +174,7 @@ class Perception(_Model):
     """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
     or a path (relative to the scenario file) to an .onnx file with the same outputs or an
-    Ultralytics YOLOv8/YOLO11 export.
+    Ultralytics export (YOLOv8/YOLO11, or the end-to-end YOLOv10/YOLO26).
     ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
     ``fov_deg``, optional noise)."""
 

@@ -71,7 +71,8 @@ def _associate(
     own_xy: tuple[float, float],
 ) -> tuple[int | None, bool]:
     """For a new track's ``ob``: the key of the entry it joins (None: a new entry) and whether
-    it replaces that entry; a key in ``taken`` means: drop ``ob`` (see the module docstring)."""
+    it replaces that entry; a key in ``taken`` means: ``ob`` only widens that entry (see the
+    module docstring)."""
     gate = max(gate_min_m, gate_fraction * math.dist((ob.x_world_m, ob.y_world_m), own_xy))
     best, best_d = None, gate
     for key, e in entries.items():
