@@ -128,7 +128,7 @@ def _boat_class(path: Path, n_classes: int | None, metadata: dict[str, str]) -> 
     if n_classes is None and len(names) == 1 and isinstance(next(iter(names)), int):
         return int(next(iter(names)))
     boats = [k for k, v in names.items() if isinstance(k, int) and str(v).lower() == "boat"]
-    if len(boats) != 1 or not 0 <= boats[0] < (n_classes or boats[0] + 1):
+    if len(boats) != 1 or boats[0] < 0 or (n_classes is not None and boats[0] >= n_classes):
         among = f"the model's {n_classes} classes" if n_classes else "the model's classes"
         raise DetectorFileError(
             f"{path}: expected one class named 'boat' among {among} "
