@@ -107,6 +107,17 @@ def test_letterbox_geometry() -> None:
     assert np.all(out[180:] == 114) and np.all(out[:180] == 0)
 
 
+def test_letterbox_keeps_pixel_centres() -> None:
+    """At the committed model's scale (0.75, the top 256 rows of a frame) a block of the frame
+    lands where the pixel map u -> (u + 0.5) s - 0.5 puts its edges, with nothing padded."""
+    img = np.zeros((256, 640, 3), np.uint8)
+    img[40:80, 100:200] = 255  # pixel edges 40, 80 and 100, 200: at scale 0.75, 30, 60 and 75, 150
+    out, s = letterbox(img, 480, 192)
+    expected = np.zeros((192, 480, 3), np.uint8)
+    expected[30:60, 75:150] = 255  # every output pixel wholly inside or outside: no blur
+    assert s == 0.75 and np.array_equal(out, expected)
+
+
 def test_searched_rows() -> None:
     assert searched_rows(640, 360, 480, 192) == 256  # the committed model: scale 0.75
     assert searched_rows(640, 360, 480, 192, min_rows=300) == 300  # then scaled to fit
