@@ -161,12 +161,14 @@ def run(
     detector = None
     for e in range(episodes):
         scenario = _episode_scenario(base, start_m, rng)
-        seeing, frames = _episode(
-            scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious, bounds
+        frames: list[_Frame] | None = [] if e == 0 else None  # stage timings: the first's
+        seeing = _episode(
+            scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious, bounds, frames
         )
         detector = seeing.detector
-        if e == 0:  # stage timings: replay this episode's frames stage by stage
+        if frames is not None:  # replay the first episode's frames stage by stage
             _stage_times(seeing, frames, detector_ms, tracker_ms, estimation_ms)
+            frames = None
         if progress is not None:
             progress(f"episode {e + 1}/{episodes}")
     assert detector is not None
@@ -207,20 +209,21 @@ def _episode(
     errors: dict[str, list[float]],
     ious: dict[str, list[float]],
     bounds: dict[str, list[float]],
-) -> tuple[CameraPerceptionNode, list[_Frame]]:
-    """Run one episode; score the map's output; keep each frame's pipeline state, image and
-    camera pose as the node saw them (Inputs.latest is the runtime's, it changes later)."""
+    frames: list[_Frame] | None = None,
+) -> CameraPerceptionNode:
+    """Run one episode; score the map's output; append to ``frames`` (when given) each
+    frame's pipeline state, image and camera pose as the node saw them (Inputs.latest is the
+    runtime's, it changes later)."""
     graph = build_graph(scenario, "camera")
     camera = next(n for n in graph.nodes if isinstance(n, CameraNode))
     seeing = next(n for n in graph.nodes if isinstance(n, CameraPerceptionNode))
     _timed(camera, render_ms)
     _timed(seeing, step_ms)
-    frames: list[_Frame] = []
     inner = seeing.step
 
     def keep(t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
         est: Odometry | None = inputs.last(STATE)
-        if inputs.new.get(CAMERA) and est is not None:
+        if frames is not None and inputs.new.get(CAMERA) and est is not None:
             image: Image = inputs.new[CAMERA][-1]
             pose = seeing.camera_pose_for(image.header.stamp_s, est)
             frames.append((state.pipeline, image, pose))
@@ -254,7 +257,10 @@ def _episode(
 
     executor.tap(OBSTACLES, score)
     executor.run(duration_s)
-    return seeing, frames
+    # the wrappers hold their node (a reference cycle): drop them, or every episode's graph
+    # (about 1 GB with the frames) waits for the cyclic garbage collector
+    del camera.step, seeing.step
+    return seeing
 
 
 def _stage_times(
