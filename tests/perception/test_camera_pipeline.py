@@ -130,8 +130,14 @@ def test_the_near_face_of_a_box_off_the_bow_lies_across_the_line_of_sight() -> N
     assert np.allclose(bearings, expected, atol=1e-9)
 
 
-def _first_frame(boat: Obstacle, state: CameraPipelineState) -> tuple[PerceptionOutput, float]:
-    """``perceive`` on one rendered frame of ``boat`` from the origin, with its true box."""
+def _first_frame(
+    boat: Obstacle,
+    state: CameraPipelineState,
+    confirm_frames: int = 1,
+    detected: bool = True,
+) -> tuple[PerceptionOutput, float]:
+    """``perceive`` on one rendered frame of ``boat`` from the origin, with its true box (none
+    unless ``detected``); a new track is published from its first frame by default."""
     rng = np.random.default_rng(2)
     params, scene = CameraParams(), random_scene(rng)
     frame = render(
@@ -143,8 +149,28 @@ def _first_frame(boat: Obstacle, state: CameraPipelineState) -> tuple[Perception
     )
     boxes = np.column_stack([frame.boxes, np.ones(len(frame.boxes)), np.zeros(len(frame.boxes))])
     pose = camera_pose(0.0, 0.0, 0.0, params)
-    out = perceive(state, frame.image, pose, boxes, intrinsics(params), CameraPipelineParams())
+    pp = CameraPipelineParams(confirm_frames=confirm_frames)
+    out = perceive(
+        state, frame.image, pose, boxes if detected else boxes[:0], intrinsics(params), pp
+    )
     return out, float(np.hypot(boat.x_world_m, boat.y_world_m))
+
+
+def test_a_new_track_is_published_once_it_passed_the_gate_in_frames_in_a_row() -> None:
+    """One frame's estimate within the gate is not enough (one box 3 px low puts a far boat
+    near, within the gate): the track is published from its second frame in a row, and a frame
+    it is missed in starts the row again."""
+    boat = Obstacle(1, 40.0, 0.0, 0.5 * np.pi, 10.0, 3.0)
+    first, _ = _first_frame(boat, CameraPipelineState(), confirm_frames=2)
+    assert first.estimates == () and list(first.state.passes.values()) == [1]
+    second, r_true = _first_frame(boat, first.state, confirm_frames=2)
+    (estimate,) = second.estimates
+    assert estimate.range_m == pytest.approx(r_true, rel=0.1)
+    assert second.state.published == {estimate.track_id} and second.state.passes == {}
+    missed, _ = _first_frame(boat, first.state, confirm_frames=2, detected=False)
+    assert missed.estimates == () and missed.state.passes == {}
+    again, _ = _first_frame(boat, missed.state, confirm_frames=2)
+    assert again.estimates == ()  # the row starts again
 
 
 def test_a_boat_seen_by_its_waterline_alone_is_as_deep_as_it_is_wide() -> None:

@@ -65,7 +65,11 @@ class CameraPipelineParams:
     unless its track has been published before and it is within
     ``confirmed_range_std_fraction``. The deviation grows with the estimated range, so a gate
     on it alone passes a boat near its limit only when its range is underestimated (seen:
-    boats 80-100 m off published 4 % short on average, one 18 % short for 13 s)."""
+    boats 80-100 m off published 4 % short on average, one 18 % short for 13 s).
+    ``confirm_frames``: a track is first published once its estimates have passed the gate in
+    that many of its frames in a row (a frame it is not detected in breaks the row): one box
+    whose bottom is 3 px low puts a boat 230 m off at 80 m, within the gate, and the map kept
+    such a ghost for a minute (docs/perception.md, Known errors)."""
 
     tracker: TrackerParams = field(default_factory=lambda: TrackerParams(max_history=24))
     triangulation: TriangulationParams = field(default_factory=TriangulationParams)
@@ -80,6 +84,7 @@ class CameraPipelineParams:
     max_range_m: float = 400.0
     max_range_std_fraction: float = 0.2
     confirmed_range_std_fraction: float = 0.3
+    confirm_frames: int = 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,6 +92,7 @@ class CameraPipelineState:
     tracker: TrackerState = field(default_factory=TrackerState)
     poses: dict[int, CameraPose] = field(default_factory=dict)
     published: frozenset[int] = frozenset()  # tracks with an estimate published
+    passes: dict[int, int] = field(default_factory=dict)  # unpublished: frames passed in a row
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,6 +195,7 @@ def perceive(
     oldest = min(live, default=tracked.frame_index)
     poses = {f: p for f, p in poses.items() if f >= oldest}
     estimates = []
+    passes: dict[int, int] = {}  # this frame's: a track that fails the gate starts again
     camera = pose[1][:2]
     for t, update in zip(tracked.state.tracks, tracked.updates, strict=True):
         if update.detection_index is None:
@@ -233,9 +240,14 @@ def perceive(
             gate = params.confirmed_range_std_fraction
         if r > params.max_range_m or std > gate * r_near:
             continue  # std is that of the near edge's range
+        if t.id not in state.published:
+            passes[t.id] = state.passes.get(t.id, 0) + 1
+            if passes[t.id] < params.confirm_frames:
+                continue
         estimates.append(BoatEstimate(t.id, polygon, centre, points, r, std))
     live_ids = {t.id for t in tracked.state.tracks}
     published = frozenset(state.published & live_ids | {e.track_id for e in estimates})
+    passes = {k: n for k, n in passes.items() if k not in published}
     return PerceptionOutput(
-        CameraPipelineState(tracked.state, poses, published), tuple(estimates), tracked
+        CameraPipelineState(tracked.state, poses, published, passes), tuple(estimates), tracked
     )
