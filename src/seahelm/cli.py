@@ -303,7 +303,7 @@ def bench_transport(
 def detector_train(
     seed: Annotated[int, typer.Option(help="seed of the weights, batch order, augmentation")] = 0,
     images: Annotated[int, typer.Option(help="training frames (seeds 0..images-1)")] = 3000,
-    epochs: int = 28,
+    epochs: int = 40,
     threads: Annotated[int, typer.Option(help="torch threads (results depend on it)")] = 1,
     out: Annotated[
         Path | None, typer.Option(help="ONNX file (default: the packaged model)")

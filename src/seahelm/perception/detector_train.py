@@ -235,7 +235,7 @@ def train(
     out_path: str | Path,
     seed: int = 0,
     train_images: int = 3000,
-    epochs: int = 28,
+    epochs: int = 40,
     batch_size: int = 32,
     lr: float = 3e-3,
     weight_decay: float = 5e-4,
