@@ -168,7 +168,6 @@ def run(
         detector = seeing.detector
         if frames is not None:  # replay the first episode's frames stage by stage
             _stage_times(seeing, frames, detector_ms, tracker_ms, estimation_ms)
-            frames = None
         if progress is not None:
             progress(f"episode {e + 1}/{episodes}")
     assert detector is not None
