@@ -46,10 +46,12 @@ def test_camera_perception_gets_there_without_touching(name: str, seed: int) -> 
     assert s["range_error_pct_mean"] < 15.0
 
 
-def test_the_map_holds_the_boat_while_the_camera_is_silent() -> None:
+@pytest.mark.parametrize("frozen", [False, True], ids=["silent", "frozen"])
+def test_the_map_holds_the_boat_while_the_camera_is_silent(frozen: bool) -> None:
     """A camera dropout (``sensors.dropouts`` on the image topic) as the vessel closes on its
-    boat: no frame and no detection in the window (the perception node publishes only what a
-    new frame showed), the map keeps publishing the boat, and the vessel passes it."""
+    boat: no frame (or, ``frozen``, the last one again and again) and no detection in the
+    window (the perception node publishes only what a new frame showed), the map keeps
+    publishing the boat, and the vessel passes it."""
     window = (130.0, 170.0)  # mapped from 112 s on; in the window 66 to 28 m ahead
     data = yaml.safe_load(bundled_scenarios()["paper-single-obstacle"].read_text())
     data["vessel"]["start"] = {"east_m": 370.0, "north_m": 0.0, "heading_deg": 90.0}
@@ -58,7 +60,12 @@ def test_the_map_holds_the_boat_while_the_camera_is_silent() -> None:
     data["perception"] = {"kind": "camera"}
     data["sensors"] = {
         "dropouts": [
-            {"topic": "/optical/Front/image_raw", "start_s": window[0], "end_s": window[1]}
+            {
+                "topic": "/optical/Front/image_raw",
+                "start_s": window[0],
+                "end_s": window[1],
+                "frozen": frozen,
+            }
         ]
     }
     seen: dict[str, list[tuple[float, int]]] = {CAMERA: [], DETECTIONS: [], OBSTACLES: []}
@@ -73,7 +80,7 @@ def test_the_map_holds_the_boat_while_the_camera_is_silent() -> None:
     def inside(topic: str) -> list[int]:
         return [n for t, n in seen[topic] if window[0] <= t < window[1]]
 
-    assert len(seen[CAMERA]) > 300 and not inside(CAMERA)
+    assert len(seen[CAMERA]) > 300 and len(inside(CAMERA)) == (120 if frozen else 0)
     assert len(seen[DETECTIONS]) > 300 and not inside(DETECTIONS)
     assert len(inside(OBSTACLES)) > 100 and min(inside(OBSTACLES)) >= 1
     assert s["fault"] is None and s["all_goals_reached"] and not s["collision"], s

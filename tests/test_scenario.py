@@ -50,6 +50,14 @@ BAD = {
         "vessel.length_m: expected greater than 0, got -3",
     ),
     "unknown-key": (GOOD + "vesel: {}\n", "vesel: expected no such field (unknown key)"),
+    "frozen-gnss": (
+        GOOD + "sensors: {dropouts: [{topic: /nav/pose, start_s: 1, end_s: 2, frozen: true}]}\n",
+        "sensors.dropouts.0: expected frozen only for /optical/Front/image_raw, got /nav/pose",
+    ),
+    "detect-every-zero": (
+        GOOD + "perception: {detect_every: 0}\n",
+        "perception.detect_every: expected greater than or equal to 1, got 0",
+    ),
     "unreadable-yaml": ("name: [unclosed\n", "expected valid YAML"),
 }
 
@@ -67,6 +75,7 @@ def test_bad_file_exits_2_with_one_line(kind: str, tmp_path: Path) -> None:
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith(f"seahelm: error: {path}: ")
     assert expected in lines[0]
+    assert lines[0].count(", got ") == 1, lines[0]  # what it got, said once
     assert "Traceback" not in proc.stderr
 
 

@@ -170,6 +170,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
     )
     seeing: tuple[Node[Any], ...]
     if perception == "camera":
+        camera_faults = [d for d in s.dropouts if d.topic == CAMERA]
         detector = (
             OracleDetector(noise_px=0.0)
             if p.detector == "oracle-boxes"
@@ -180,9 +181,10 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
         seeing = (
             CameraNode(
                 camera,
-                tuple((d.start_s, d.end_s) for d in s.dropouts if d.topic == CAMERA),
+                tuple((d.start_s, d.end_s) for d in camera_faults if not d.frozen),
+                tuple((d.start_s, d.end_s) for d in camera_faults if d.frozen),
             ),
-            CameraPerceptionNode(detector, camera),
+            CameraPerceptionNode(detector, camera, detect_every=p.detect_every),
             MapNode(
                 CAMERA_MAP_FORGET_S,
                 gain=CAMERA_MAP_GAIN,

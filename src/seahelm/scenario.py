@@ -99,16 +99,20 @@ class VelocitySensor(_Model):
 
 class Dropout(_Model):
     """No message on ``topic`` between ``start_s`` and ``end_s`` (the GNSS fix and heading,
-    the body twist, or the front camera's frames)."""
+    the body twist, or the front camera's frames); with ``frozen`` (the camera only) its last
+    frame again and again instead, under new stamps (a hung driver)."""
 
     topic: Literal["/nav/pose", "/nav/twist", "/optical/Front/image_raw"] = "/nav/pose"
     start_s: NonNegativeFloat
     end_s: NonNegativeFloat
+    frozen: bool = False
 
     @model_validator(mode="after")
     def _ordered(self) -> Dropout:
         if self.end_s < self.start_s:
             raise ValueError(f"expected end_s >= start_s, got {self.end_s} < {self.start_s}")
+        if self.frozen and self.topic != "/optical/Front/image_raw":
+            raise ValueError(f"expected frozen only for /optical/Front/image_raw, got {self.topic}")
         return self
 
 
@@ -176,6 +180,8 @@ class Perception(_Model):
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
     or a path (relative to the scenario file) to an .onnx file with the same outputs or an
     Ultralytics export (YOLOv8/YOLO11, or the end-to-end YOLOv10/YOLO26).
+    ``detect_every``: the detector looks at one camera frame in that many; the tracker carries
+    the boxes through the frames between (their features' flow), which give no estimate.
     ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
     ``fov_deg``, optional noise)."""
 
@@ -185,6 +191,7 @@ class Perception(_Model):
     rate_hz: PositiveFloat = 3.0
     noise_std_m: NonNegativeFloat = 0.0
     detector: str = "model"
+    detect_every: Annotated[int, Field(ge=1, le=30)] = 1
     camera: Camera = Camera()
 
 
@@ -292,6 +299,8 @@ def _describe(error: ErrorDetails) -> str:
     msg = msg.removeprefix("Value error, ").removeprefix("Input should be ")
     if not msg.startswith("expected"):
         msg = f"expected {msg}"
+    if ", got " in msg:  # a validator of ours that says what it got
+        return f"{loc}: {msg}"
     return f"{loc}: {msg}, got {error['input']!r}"
 
 

@@ -1,5 +1,5 @@
 """The camera perception node between its topics: one output per frame, none for a frame it
-has no pose for."""
+has no pose for or has seen already, the detector on one frame in ``detect_every``."""
 
 from __future__ import annotations
 
@@ -16,32 +16,79 @@ from seahelm.sim.camera import CameraParams, random_appearance, random_scene, re
 from seahelm.sim.vessel import VesselState
 
 
-def test_a_frame_without_a_finite_pose_is_skipped_and_the_tracks_wait() -> None:
-    rng = np.random.default_rng(0)
-    params, scene = CameraParams(), random_scene(rng)
-    boat = (Obstacle(1, 40.0, 0.0, 0.5 * math.pi, 10.0, 3.0), random_appearance(rng))
-    node = CameraPerceptionNode(OracleDetector(noise_px=0.0), params)
-    state = node.initial_state(rng)
+class _Drive:
+    """Frames of a boat 40 m ahead, rendered from a vessel moving east at 1 m/s, into a node."""
 
-    def step(k: int, x_world_m: float) -> dict[str, object]:
-        nonlocal state
-        t = k / params.rate_hz
-        frame = render(VesselState(t, 0.0, 0.0, 1.0, 0.0, 0.0), [boat], params, scene, k)
-        image = Image(Header(t, "camera_front"), params.height_px, params.width_px, "bgr8",
-                      frame.image)  # fmt: skip
+    def __init__(self, node: CameraPerceptionNode) -> None:
+        rng = np.random.default_rng(0)
+        self.params, self.scene = CameraParams(), random_scene(rng)
+        self.boat = (Obstacle(1, 40.0, 0.0, 0.5 * math.pi, 10.0, 3.0), random_appearance(rng))
+        self.node, self.state = node, node.initial_state(rng)
+        self.image: Image | None = None
+
+    def step(self, k: int, x_world_m: float, again: bool = False) -> dict[str, object]:
+        """Frame ``k`` (or, ``again``, the last frame's pixels under frame ``k``'s stamp)."""
+        t = k / self.params.rate_hz
+        frame = render(VesselState(t, 0.0, 0.0, 1.0, 0.0, 0.0), [self.boat], self.params,
+                       self.scene, k)  # fmt: skip
+        pixels = self.image.data if again and self.image is not None else frame.image
+        self.image = Image(Header(t, "camera_front"), self.params.height_px,
+                           self.params.width_px, "bgr8", pixels.copy())  # fmt: skip
         truth = CameraTruth(t, (1,), frame.boxes, frame.footprints_world_m, frame.distance_m)
         est = Odometry(t, x_world_m, 0.0, 0.0, 1.0, 0.0, 0.0)
-        latest = {CAMERA: image, STATE: est, CAMERA_TRUTH: truth}
-        result = node.step(t, state, Inputs({CAMERA: (image,)}, latest))
-        state = result.state
+        latest = {CAMERA: self.image, STATE: est, CAMERA_TRUTH: truth}
+        result = self.node.step(t, self.state, Inputs({CAMERA: (self.image,)}, latest))
+        self.state = result.state
         return dict(result.outputs)
 
+
+def test_a_frame_without_a_finite_pose_is_skipped_and_the_tracks_wait() -> None:
+    drive = _Drive(CameraPerceptionNode(OracleDetector(noise_px=0.0), CameraParams()))
+    rate = drive.params.rate_hz
     for k in range(3):
-        assert DETECTIONS in step(k, k / params.rate_hz)
-    before = state.pipeline
-    assert step(3, math.nan) == {}  # nothing published, the pipeline as it was
-    assert state.pipeline is before
-    out = step(4, 4 / params.rate_hz)
+        assert DETECTIONS in drive.step(k, k / rate)
+    before = drive.state.pipeline
+    assert drive.step(3, math.nan) == {}  # nothing published, the pipeline as it was
+    assert drive.state.pipeline is before
+    out = drive.step(4, 4 / rate)
     assert CAMERA_DETECTIONS in out
     (seen,) = out[DETECTIONS].obstacles  # type: ignore[attr-defined]
     assert math.isfinite(seen.x_world_m) and abs(seen.y_world_m) < 5.0
+
+
+def test_a_frame_with_the_last_frames_pixels_is_skipped() -> None:
+    """A frozen driver: the vessel moved on, the image did not; nothing is published."""
+    drive = _Drive(CameraPerceptionNode(OracleDetector(noise_px=0.0), CameraParams()))
+    rate = drive.params.rate_hz
+    for k in range(3):
+        assert DETECTIONS in drive.step(k, k / rate)
+    before = drive.state.pipeline
+    for k in (3, 4):
+        assert drive.step(k, k / rate, again=True) == {}
+    assert drive.state.pipeline is before
+    assert DETECTIONS in drive.step(5, 5 / rate)
+
+
+class _Counting(OracleDetector):
+    """The true boxes, counting the frames it is asked to look at."""
+
+    calls = 0
+
+    def detect_truth(self, boxes, image_shape=None):  # type: ignore[no-untyped-def]
+        self.calls += 1
+        return super().detect_truth(boxes, image_shape)
+
+
+def test_with_detect_every_the_detector_looks_at_one_frame_in_n() -> None:
+    detector = _Counting(noise_px=0.0)
+    drive = _Drive(CameraPerceptionNode(detector, CameraParams(), detect_every=3))
+    published = []
+    for k in range(9):
+        out = drive.step(k, k / drive.params.rate_hz)
+        seen = out[CAMERA_DETECTIONS]
+        assert len(seen.boxes_px) == (1 if k % 3 == 0 else 0)  # type: ignore[attr-defined]
+        published.append(len(out[DETECTIONS].obstacles))  # type: ignore[attr-defined]
+    assert detector.calls == 3
+    # confirmed at its second detected frame (k = 3); estimates only from detected frames
+    assert published == [0, 0, 0, 1, 0, 0, 1, 0, 0]
+    assert len(drive.state.pipeline.tracker.tracks) == 1

@@ -135,9 +135,11 @@ def _first_frame(
     state: CameraPipelineState,
     confirm_frames: int = 1,
     detected: bool = True,
+    looked: bool = True,
 ) -> tuple[PerceptionOutput, float]:
     """``perceive`` on one rendered frame of ``boat`` from the origin, with its true box (none
-    unless ``detected``); a new track is published from its first frame by default."""
+    unless ``detected``; None, the detector not run, unless ``looked``); a new track is
+    published from its first frame by default."""
     rng = np.random.default_rng(2)
     params, scene = CameraParams(), random_scene(rng)
     frame = render(
@@ -150,9 +152,8 @@ def _first_frame(
     boxes = np.column_stack([frame.boxes, np.ones(len(frame.boxes)), np.zeros(len(frame.boxes))])
     pose = camera_pose(0.0, 0.0, 0.0, params)
     pp = CameraPipelineParams(confirm_frames=confirm_frames)
-    out = perceive(
-        state, frame.image, pose, boxes if detected else boxes[:0], intrinsics(params), pp
-    )
+    dets = (boxes if detected else boxes[:0]) if looked else None
+    out = perceive(state, frame.image, pose, dets, intrinsics(params), pp)
     return out, float(np.hypot(boat.x_world_m, boat.y_world_m))
 
 
@@ -171,6 +172,11 @@ def test_a_new_track_is_published_once_it_passed_the_gate_in_frames_in_a_row() -
     assert missed.estimates == () and missed.state.passes == {}
     again, _ = _first_frame(boat, missed.state, confirm_frames=2)
     assert again.estimates == ()  # the row starts again
+    # a frame the detector did not look at gives no estimate and leaves the row as it was
+    carried, _ = _first_frame(boat, first.state, confirm_frames=2, looked=False)
+    assert carried.estimates == () and carried.state.passes == first.state.passes
+    (later,) = _first_frame(boat, carried.state, confirm_frames=2)[0].estimates
+    assert later.track_id == estimate.track_id
 
 
 def test_a_boat_seen_by_its_waterline_alone_is_as_deep_as_it_is_wide() -> None:

@@ -236,6 +236,26 @@ def test_track_dropped_after_max_missed() -> None:
     assert out.state.tracks == () and out.dropped_ids == (tid,)
 
 
+def test_frames_the_detector_did_not_look_at_carry_the_tracks() -> None:
+    """detections None: boxes follow the flow, no miss is counted, no track starts."""
+    rng = np.random.default_rng(14)
+    a, b = make_blobs(rng, 90, 60), make_blobs(rng, 70, 50)
+    va = (2.1, 0.3)
+    params = TrackerParams(max_missed=0)  # a frame counted as missed would drop the track
+    out = track(TrackerState(), render([(a, (150.0, 120.0))]), [det(a, (150.0, 120.0))], params)
+    for f in range(1, 5):
+        oa = (150.0 + va[0] * f, 120.0 + va[1] * f)
+        # b appears in frame 1, but the detector looks only at frame 4
+        dets = np.array([det(a, oa), det(b, (400.0, 200.0))]) if f == 4 else None
+        out = track(out.state, render([(a, oa), (b, (400.0, 200.0))]), dets, params)
+        if f < 4:
+            assert len(out.state.tracks) == 1 and out.state.tracks[0].missed == 0
+            assert out.updates[0].detection_index is None
+            np.testing.assert_allclose(out.state.tracks[0].box, det(a, oa)[:4], atol=0.3)
+    assert len(out.state.tracks) == 2 and out.state.tracks[0].age == 4
+    assert [u.detection_index for u in out.updates] == [0, 1]
+
+
 def test_static_pair_has_no_parallax() -> None:
     rng = np.random.default_rng(5)
     a = make_blobs(rng, 100, 70)

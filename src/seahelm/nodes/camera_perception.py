@@ -7,7 +7,9 @@ Each footprint goes out as the smallest rectangle around it, with the track's id
 ``/seahelm/detections``; what the node saw in the frame (the detector's boxes, the features
 Algorithm 1 kept and rejected) goes out on ``/seahelm/camera_detections`` for the video, the log
 and the user. Both once per frame: nothing while the camera is silent, nothing for a frame
-whose camera pose is not finite (a NaN state; the tracks wait for the next frame).
+whose camera pose is not finite (a NaN state) or whose pixels are the last frame's (a frozen
+driver: the vessel has moved, the image has not, so its boats would seem to move with it); the
+tracks wait for the next frame.
 """
 
 from __future__ import annotations
@@ -50,6 +52,14 @@ def rectangle_of(estimate: BoatEstimate, obstacle_id: int) -> Obstacle:
     )
 
 
+def _same_pixels(a: np.ndarray, b: np.ndarray | None) -> bool:
+    """Whether two frames are the same bytes: a live camera's noise never repeats, a frozen
+    driver's does (a sparse sample first: two live frames differ there)."""
+    if b is None or a.shape != b.shape:
+        return False
+    return bool(np.array_equal(a[::17, ::13], b[::17, ::13]) and np.array_equal(a, b))
+
+
 def _stack(points: list[np.ndarray]) -> np.ndarray:
     return np.concatenate([np.zeros((0, 2)), *(p.reshape(-1, 2) for p in points)])
 
@@ -57,6 +67,8 @@ def _stack(points: list[np.ndarray]) -> np.ndarray:
 @dataclass(slots=True)
 class _State:
     pipeline: CameraPipelineState = field(default_factory=CameraPipelineState)
+    frames: int = 0  # frames processed, for ``detect_every``
+    last: np.ndarray | None = None  # the last frame's pixels
 
 
 class CameraPerceptionNode(Node[_State]):
@@ -65,7 +77,10 @@ class CameraPerceptionNode(Node[_State]):
         detector: Detector,
         camera: CameraParams,
         params: CameraPipelineParams | None = None,
+        detect_every: int = 1,
     ) -> None:
+        if detect_every < 1:
+            raise ValueError("detect_every must be at least 1")
         self.name = "perception"
         self.rate_hz = camera.rate_hz
         self.inputs = {CAMERA: Image, STATE: Odometry, CAMERA_TRUTH: CameraTruth}
@@ -75,6 +90,7 @@ class CameraPerceptionNode(Node[_State]):
         self.camera = camera
         self.K = intrinsics(camera)
         self.params = params or CameraPipelineParams()
+        self.detect_every = int(detect_every)
 
     def initial_state(self, rng: np.random.Generator) -> _State:
         return _State()
@@ -96,18 +112,24 @@ class CameraPerceptionNode(Node[_State]):
             pose = self.camera_pose_for(image.header.stamp_s, est)
             if not (np.isfinite(pose[0]).all() and np.isfinite(pose[1]).all()):
                 continue  # no pose for this frame (a NaN state): skipped, the tracks wait
-            if isinstance(self.detector, OracleDetector):
+            if _same_pixels(image.data, state.last):
+                continue  # a hung driver's frame again: no news, the tracks wait
+            state.last = image.data
+            looks = state.frames % self.detect_every == 0
+            state.frames += 1
+            detections: np.ndarray | None = None  # a frame between two the detector looks at
+            if looks and isinstance(self.detector, OracleDetector):
                 truth: CameraTruth | None = inputs.last(CAMERA_TRUTH)
                 boxes = truth.boxes_px if truth is not None else np.zeros((0, 4))
                 detections = self.detector.detect_truth(boxes)
-            else:
+            elif looks:
                 detections = self.detector.detect(image.data)
             out = perceive(state.pipeline, image.data, pose, detections, self.K, self.params)
             state.pipeline = out.state
             updates = out.tracking.updates
             outputs[CAMERA_DETECTIONS] = CameraDetections(
                 image.header.stamp_s,
-                np.asarray(detections, dtype=np.float64).reshape(-1, 6),
+                np.zeros((0, 6)) if detections is None else np.asarray(detections).reshape(-1, 6),
                 _stack([u.kept_px for u in updates]),
                 _stack([u.rejected_px for u in updates]),
             )

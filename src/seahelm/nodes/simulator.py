@@ -224,17 +224,23 @@ class _CameraState:
     rng: np.random.Generator
     appearances: dict[int, BoatAppearance]
     frame_index: int = 0
+    last: tuple[Image, CameraTruth] | None = None  # the frame a frozen driver repeats
 
 
 class CameraNode(Node[_CameraState]):
     """Njord's front camera: renders the true scene from the true pose (seahelm.sim.camera).
 
     ``dropouts``: (start_s, end_s) windows without frames (a camera or its driver gone quiet);
-    the frame count goes on, so the sea moves on as in the frames that were not sent.
+    ``freezes``: windows in which the last frame before is sent again, pixels and truth, under
+    new stamps (a hung driver). The frame count goes on, so the sea moves on as in the frames
+    that were not rendered.
     """
 
     def __init__(
-        self, params: CameraParams, dropouts: tuple[tuple[float, float], ...] = ()
+        self,
+        params: CameraParams,
+        dropouts: tuple[tuple[float, float], ...] = (),
+        freezes: tuple[tuple[float, float], ...] = (),
     ) -> None:
         self.name = "camera"
         self.rate_hz = params.rate_hz
@@ -242,6 +248,7 @@ class CameraNode(Node[_CameraState]):
         self.outputs = {CAMERA: Image, CAMERA_TRUTH: CameraTruth}
         self.params = params
         self.dropouts = dropouts
+        self.freezes = freezes
 
     def initial_state(self, rng: np.random.Generator) -> _CameraState:
         return _CameraState(random_scene(rng), rng, {})
@@ -257,6 +264,12 @@ class CameraNode(Node[_CameraState]):
         if any(t0 <= t_s < t1 for t0, t1 in self.dropouts):
             state.frame_index += 1
             return Step(state)
+        if state.last is not None and any(t0 <= t_s < t1 for t0, t1 in self.freezes):
+            state.frame_index += 1
+            image, gt = state.last
+            header = replace(image.header, stamp_s=t_s)
+            return Step(state, {CAMERA: replace(image, header=header),
+                                CAMERA_TRUTH: replace(gt, stamp_s=t_s)})  # fmt: skip
         frame = render(
             own,
             [(o, state.appearances[o.id]) for o in truth.obstacles],
@@ -279,4 +292,5 @@ class CameraNode(Node[_CameraState]):
             frame.footprints_world_m,
             frame.distance_m,
         )
+        state.last = (image, gt)
         return Step(state, {CAMERA: image, CAMERA_TRUTH: gt})

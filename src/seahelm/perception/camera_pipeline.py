@@ -67,9 +67,10 @@ class CameraPipelineParams:
     on it alone passes a boat near its limit only when its range is underestimated (seen:
     boats 80-100 m off published 4 % short on average, one 18 % short for 13 s).
     ``confirm_frames``: a track is first published once its estimates have passed the gate in
-    that many of its frames in a row (a frame it is not detected in breaks the row): one box
-    whose bottom is 3 px low puts a boat 230 m off at 80 m, within the gate, and the map kept
-    such a ghost for a minute (docs/perception.md, Known errors)."""
+    that many of its detected frames in a row (a frame the detector looked at and did not find
+    it in breaks the row): one box whose bottom is 3 px low puts a boat 230 m off at 80 m,
+    within the gate, and the map kept such a ghost for a minute (docs/perception.md, Known
+    errors)."""
 
     tracker: TrackerParams = field(default_factory=lambda: TrackerParams(max_history=24))
     triangulation: TriangulationParams = field(default_factory=TriangulationParams)
@@ -183,11 +184,15 @@ def perceive(
     state: CameraPipelineState,
     image: NDArray[np.uint8],
     pose: CameraPose,
-    detections: NDArray[np.float64],
+    detections: NDArray[np.float64] | None,
     K: FloatArray,
     params: CameraPipelineParams,
 ) -> PerceptionOutput:
-    """Track, triangulate and outline the boats of one frame (see the module docstring)."""
+    """Track, triangulate and outline the boats of one frame (see the module docstring).
+
+    ``detections`` None: the detector did not look at this frame; the tracks are carried by
+    their features' flow and give no estimate (their boxes are the last detection's, moved),
+    and a track's row of frames towards ``confirm_frames`` goes on at the next detection."""
     tracked = track(state.tracker, image, detections, params.tracker)
     poses = dict(state.poses)
     poses[tracked.frame_index] = pose
@@ -199,6 +204,8 @@ def perceive(
     camera = pose[1][:2]
     for t, update in zip(tracked.state.tracks, tracked.updates, strict=True):
         if update.detection_index is None:
+            if detections is None and t.id in state.passes:
+                passes[t.id] = state.passes[t.id]
             continue
         wl = waterline(t.box, pose, K, params.box_bottom_std_px)
         polygon, points, std = None, np.zeros((0, 3)), math.inf

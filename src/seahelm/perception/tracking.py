@@ -20,8 +20,10 @@ top-left corner) becomes a :class:`Track` holding up to ``max_features`` Shi-Tom
 
 Detections are associated to the (predicted) track boxes by intersection over union with the
 Hungarian algorithm (``scipy.optimize.linear_sum_assignment``); unmatched detections start new
-tracks, unmatched tracks count missed frames and are dropped after ``max_missed``. A track
-whose kept features fall below ``min_features`` is topped up with new features.
+tracks, unmatched tracks count missed frames and are dropped after ``max_missed``; on a frame
+the detector did not look at (``None`` instead of the detections) every track is carried by
+its median flow without counting a miss. A track whose kept features fall below
+``min_features`` is topped up with new features.
 
 Each feature keeps its pixel history over the last ``max_history`` frames, stored densely per
 track as ``features[i, j] = s_i(frames[j])`` (NaN before the feature was extracted), which is
@@ -340,15 +342,22 @@ def _with_extracted(
 
 
 def track(
-    state: TrackerState, image: NDArray[np.uint8], detections: ArrayLike, params: TrackerParams
+    state: TrackerState,
+    image: NDArray[np.uint8],
+    detections: ArrayLike | None,
+    params: TrackerParams,
 ) -> TrackerOutput:
     """One step of Algorithm 1 on a new frame with its detection boxes (n, 6).
 
+    ``detections`` None: the detector did not look at this frame; every track is carried (its
+    box moved by the median flow) without counting a missed frame, and no track starts.
     The frame gets index ``state.frame_index + 1``. See the module docstring for the steps.
     """
     gray = to_gray(image)
     frame = state.frame_index + 1
-    dets, det_rows = _detections(detections, (gray.shape[0], gray.shape[1]), params.min_confidence)
+    looked = detections is not None
+    boxes = np.zeros((0, 6)) if detections is None else detections
+    dets, det_rows = _detections(boxes, (gray.shape[0], gray.shape[1]), params.min_confidence)
     tracks = state.tracks
     prev = state.gray if state.gray is not None and state.gray.shape == gray.shape else None
 
@@ -395,7 +404,7 @@ def track(
     dropped: list[int] = []
     for i, t in enumerate(tracks):
         det_i = match.get(i)
-        missed = 0 if det_i is not None else t.missed + 1
+        missed = 0 if det_i is not None else t.missed + looked
         if missed > params.max_missed:
             dropped.append(t.id)
             continue
