@@ -16,8 +16,8 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
   outputs, and ``footprint_iou_by_range`` per bin;
 - ``render_ms``, ``detector_ms``, ``tracker_ms``, ``estimation_ms`` (triangulation, footprints,
   everything of :func:`perceive` after tracking), ``perception_step_ms`` (the perception node's
-  whole step: detector and pipeline): medians per frame (the stage times over the first
-  episode's frames with a boat being tracked). The process is pinned to one core
+  whole step: detector and pipeline): medians per frame (the stage times over one in four of
+  the first episode's frames with a boat being tracked). The process is pinned to one core
   (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
 - ``map50``, ``map50_95``: :func:`seahelm.perception.detector_eval.evaluate` on the first
   ``heldout_images`` held-out frames (``seahelm detector eval`` uses 500);
@@ -257,16 +257,22 @@ def _episode(
     return seeing
 
 
-def _record(node: CameraPerceptionNode, frames: list[_Frame]) -> None:
-    """Append each camera frame's pipeline state, image and camera pose, as ``node`` sees
-    them, to ``frames`` (Inputs.latest is the runtime's, it changes later)."""
+def _record(node: CameraPerceptionNode, frames: list[_Frame], every: int = 4) -> None:
+    """Append one camera frame in ``every`` (about 1 MB each) with its pipeline state and camera
+    pose, as ``node`` sees them, to ``frames`` (Inputs.latest is the runtime's, it changes
+    later)."""
     inner = node.step
+    seen = 0
 
     def keep(t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
+        nonlocal seen
         est: Odometry | None = inputs.last(STATE)
         if inputs.new.get(CAMERA) and est is not None:
             image: Image = inputs.new[CAMERA][-1]
-            frames.append((state.pipeline, image, node.camera_pose_for(image.header.stamp_s, est)))
+            if seen % every == 0:
+                pose = node.camera_pose_for(image.header.stamp_s, est)
+                frames.append((state.pipeline, image, pose))
+            seen += 1
         return inner(t_s, state, inputs)
 
     node.step = keep  # type: ignore[method-assign]
