@@ -54,9 +54,9 @@ BAD = {
         GOOD + "sensors: {dropouts: [{topic: /nav/pose, start_s: 1, end_s: 2, frozen: true}]}\n",
         "sensors.dropouts.0: expected frozen only for /optical/Front/image_raw, got /nav/pose",
     ),
-    "detect-every-zero": (
-        GOOD + "perception: {detect_every: 0}\n",
-        "perception.detect_every: expected greater than or equal to 1, got 0",
+    "search-every-zero": (
+        GOOD + "perception: {search_every: 0}\n",
+        "perception.search_every: expected greater than or equal to 1, got 0",
     ),
     "unreadable-yaml": ("name: [unclosed\n", "expected valid YAML"),
 }

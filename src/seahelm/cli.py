@@ -277,16 +277,16 @@ def bench_perception(
     duration: Annotated[float, typer.Option(min=5.0, help="seconds per episode")] = 360.0,
     heldout: Annotated[int, typer.Option(min=10, help="held-out frames for the mAP")] = 200,
     seed: int = 0,
-    detect_every: Annotated[
-        int, typer.Option(min=1, max=30, help="the detector looks at one frame in N")
-    ] = 1,
+    search_every: Annotated[
+        int, typer.Option(min=1, max=30, help="no boat ranged: the detector on 1 frame in N")
+    ] = 2,
 ) -> None:
     """Camera perception on one core: stage times, detector mAP, range and footprint errors."""
     from seahelm.bench.perception import one_core
     from seahelm.bench.perception import run as run_bench
 
     one_core()
-    figures = run_bench(seed, episodes, duration, heldout, detect_every=detect_every)
+    figures = run_bench(seed, episodes, duration, heldout, search_every=search_every)
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 

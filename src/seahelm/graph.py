@@ -184,7 +184,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
                 tuple((d.start_s, d.end_s) for d in camera_faults if not d.frozen),
                 tuple((d.start_s, d.end_s) for d in camera_faults if d.frozen),
             ),
-            CameraPerceptionNode(detector, camera, detect_every=p.detect_every),
+            CameraPerceptionNode(detector, camera, search_every=p.search_every),
             MapNode(
                 CAMERA_MAP_FORGET_S,
                 gain=CAMERA_MAP_GAIN,

@@ -180,8 +180,10 @@ class Perception(_Model):
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
     or a path (relative to the scenario file) to an .onnx file with the same outputs or an
     Ultralytics export (YOLOv8/YOLO11, or the end-to-end YOLOv10/YOLO26).
-    ``detect_every``: the detector looks at one camera frame in that many; the tracker carries
-    the boxes through the frames between (their features' flow), which give no estimate.
+    ``search_every``: while no boat is ranged (no track's estimate published, or none left in
+    view), the detector looks at one camera frame in that many; the tracker carries the boxes
+    through the frames between (their features' flow), which give no estimate. Once a boat is
+    ranged, it looks at every frame.
     ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
     ``fov_deg``, optional noise)."""
 
@@ -191,7 +193,7 @@ class Perception(_Model):
     rate_hz: PositiveFloat = 3.0
     noise_std_m: NonNegativeFloat = 0.0
     detector: str = "model"
-    detect_every: Annotated[int, Field(ge=1, le=30)] = 1
+    search_every: Annotated[int, Field(ge=1, le=30)] = 2
     camera: Camera = Camera()
 
 

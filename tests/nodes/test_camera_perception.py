@@ -1,5 +1,6 @@
 """The camera perception node between its topics: one output per frame, none for a frame it
-has no pose for or has seen already, the detector on one frame in ``detect_every``."""
+has no pose for or has seen already, the detector on one frame in ``search_every`` until a
+boat is ranged."""
 
 from __future__ import annotations
 
@@ -79,16 +80,16 @@ class _Counting(OracleDetector):
         return super().detect_truth(boxes, image_shape)
 
 
-def test_with_detect_every_the_detector_looks_at_one_frame_in_n() -> None:
+def test_searching_the_detector_looks_at_one_frame_in_n_then_at_all_once_ranging() -> None:
     detector = _Counting(noise_px=0.0)
-    drive = _Drive(CameraPerceptionNode(detector, CameraParams(), detect_every=3))
-    published = []
-    for k in range(9):
+    drive = _Drive(CameraPerceptionNode(detector, CameraParams(), search_every=3))
+    boxes, published = [], []
+    for k in range(8):
         out = drive.step(k, k / drive.params.rate_hz)
-        seen = out[CAMERA_DETECTIONS]
-        assert len(seen.boxes_px) == (1 if k % 3 == 0 else 0)  # type: ignore[attr-defined]
+        boxes.append(len(out[CAMERA_DETECTIONS].boxes_px))  # type: ignore[attr-defined]
         published.append(len(out[DETECTIONS].obstacles))  # type: ignore[attr-defined]
-    assert detector.calls == 3
-    # confirmed at its second detected frame (k = 3); estimates only from detected frames
-    assert published == [0, 0, 0, 1, 0, 0, 1, 0, 0]
+    # the boat's track is confirmed at its second detected frame (k = 3), no estimate from the
+    # frames skipped before; from then on the detector looks at every frame
+    assert boxes == [1, 0, 0, 1, 1, 1, 1, 1] and detector.calls == 6
+    assert published == [0, 0, 0, 1, 1, 1, 1, 1]
     assert len(drive.state.pipeline.tracker.tracks) == 1

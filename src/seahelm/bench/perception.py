@@ -99,7 +99,7 @@ def one_core() -> None:
 
 
 def _episode_scenario(
-    base: Scenario, start_m: float, rng: np.random.Generator, detect_every: int = 1
+    base: Scenario, start_m: float, rng: np.random.Generator, search_every: int = 2
 ) -> Scenario:
     offset = rng.uniform(15.0, 40.0) * rng.choice([-1.0, 1.0])
     length = rng.uniform(*LENGTH_M)
@@ -115,7 +115,7 @@ def _episode_scenario(
     ]
     data["vessel"]["start"] = {"east_m": 0.0, "north_m": 0.0, "heading_deg": 90.0}
     data["mission"]["waypoints"] = [{"east_m": 1500.0, "north_m": 0.0}]
-    data["perception"].update(kind="camera", detect_every=detect_every)
+    data["perception"].update(kind="camera", search_every=search_every)
     return Scenario.model_validate(data)
 
 
@@ -148,10 +148,10 @@ def run(
     heldout_images: int = 200,
     start_m: float = 330.0,
     progress: Callable[[str], None] | None = None,
-    detect_every: int = 1,
+    search_every: int = 2,
 ) -> dict[str, Any]:
-    """The figures of the module docstring, as a JSON-ready dict; ``detect_every`` is the
-    scenario's ``perception.detect_every``."""
+    """The figures of the module docstring, as a JSON-ready dict; ``search_every`` is the
+    scenario's ``perception.search_every``."""
     base = load_scenario("paper-single-obstacle")
     rng = np.random.default_rng(seed)
     render_ms: list[float] = []
@@ -164,7 +164,7 @@ def run(
     bounds: dict[str, list[float]] = {k: [] for k in BINS}
     detector = None
     for e in range(episodes):
-        scenario = _episode_scenario(base, start_m, rng, detect_every)
+        scenario = _episode_scenario(base, start_m, rng, search_every)
         frames: list[_Frame] | None = [] if e == 0 else None  # stage timings: the first's
         seeing = _episode(
             scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious, bounds, frames
@@ -197,7 +197,7 @@ def run(
         "start_m": start_m,
         "heldout_images": heldout_images,
         "seed": seed,
-        "detect_every": detect_every,
+        "search_every": search_every,
     }
 
 

@@ -3,6 +3,9 @@
 The camera pose of each frame comes from the fused state (eq. 1), extrapolated to the image's
 stamp; the detector (a `seahelm.perception.detector.Detector`, or ground-truth boxes for tests)
 finds the boats; `seahelm.perception.camera_pipeline` tracks, triangulates and outlines them.
+While it searches (no boat's estimate published yet, or none left in view) the detector looks at
+one frame in ``search_every`` and the tracker carries the boxes through the others; while a
+boat is ranged, at every frame.
 Each footprint goes out as the smallest rectangle around it, with the track's id, on
 ``/seahelm/detections``; what the node saw in the frame (the detector's boxes, the features
 Algorithm 1 kept and rejected) goes out on ``/seahelm/camera_detections`` for the video, the log
@@ -67,7 +70,7 @@ def _stack(points: list[np.ndarray]) -> np.ndarray:
 @dataclass(slots=True)
 class _State:
     pipeline: CameraPipelineState = field(default_factory=CameraPipelineState)
-    frames: int = 0  # frames processed, for ``detect_every``
+    frames: int = 0  # frames processed, for ``search_every``
     last: np.ndarray | None = None  # the last frame's pixels
 
 
@@ -77,10 +80,10 @@ class CameraPerceptionNode(Node[_State]):
         detector: Detector,
         camera: CameraParams,
         params: CameraPipelineParams | None = None,
-        detect_every: int = 1,
+        search_every: int = 1,
     ) -> None:
-        if detect_every < 1:
-            raise ValueError("detect_every must be at least 1")
+        if search_every < 1:
+            raise ValueError("search_every must be at least 1")
         self.name = "perception"
         self.rate_hz = camera.rate_hz
         self.inputs = {CAMERA: Image, STATE: Odometry, CAMERA_TRUTH: CameraTruth}
@@ -90,7 +93,7 @@ class CameraPerceptionNode(Node[_State]):
         self.camera = camera
         self.K = intrinsics(camera)
         self.params = params or CameraPipelineParams()
-        self.detect_every = int(detect_every)
+        self.search_every = int(search_every)
 
     def initial_state(self, rng: np.random.Generator) -> _State:
         return _State()
@@ -115,9 +118,10 @@ class CameraPerceptionNode(Node[_State]):
             if _same_pixels(image.data, state.last):
                 continue  # a hung driver's frame again: no news, the tracks wait
             state.last = image.data
-            looks = state.frames % self.detect_every == 0
+            ranging = bool(state.pipeline.published)  # a boat's estimates go to the map
+            looks = ranging or state.frames % self.search_every == 0
             state.frames += 1
-            detections: np.ndarray | None = None  # a frame between two the detector looks at
+            detections: np.ndarray | None = None  # searching: a frame the detector skips
             if looks and isinstance(self.detector, OracleDetector):
                 truth: CameraTruth | None = inputs.last(CAMERA_TRUTH)
                 boxes = truth.boxes_px if truth is not None else np.zeros((0, 4))
