@@ -16,7 +16,8 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
   outputs, and ``footprint_iou_by_range`` per bin;
 - ``render_ms``, ``detector_ms``, ``tracker_ms``, ``estimation_ms`` (triangulation, footprints,
   everything of :func:`perceive` after tracking), ``perception_step_ms`` (the perception node's
-  whole step: detector and pipeline): medians per frame (the stage times over one in four of
+  whole step: detector and pipeline, over every frame, those the detector skips while it
+  searches included): medians per frame (the stage times over one in four of
   the first episode's frames with a boat being tracked). The process is pinned to one core
   (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
 - ``map50``, ``map50_95``: :func:`seahelm.perception.detector_eval.evaluate` on the first
