@@ -42,12 +42,16 @@ class _Drive:
         self.state = result.state
         return dict(result.outputs)
 
+    def three_frames(self) -> None:
+        """Frames 0-2 from the true poses, each one published."""
+        for k in range(3):
+            assert DETECTIONS in self.step(k, k / self.params.rate_hz)
+
 
 def test_a_frame_without_a_finite_pose_is_skipped_and_the_tracks_wait() -> None:
     drive = _Drive(CameraPerceptionNode(OracleDetector(noise_px=0.0), CameraParams()))
     rate = drive.params.rate_hz
-    for k in range(3):
-        assert DETECTIONS in drive.step(k, k / rate)
+    drive.three_frames()
     before = drive.state.pipeline
     assert drive.step(3, math.nan) == {}  # nothing published, the pipeline as it was
     assert drive.state.pipeline is before
@@ -61,8 +65,7 @@ def test_a_frame_with_the_last_frames_pixels_is_skipped() -> None:
     """A frozen driver: the vessel moved on, the image did not; nothing is published."""
     drive = _Drive(CameraPerceptionNode(OracleDetector(noise_px=0.0), CameraParams()))
     rate = drive.params.rate_hz
-    for k in range(3):
-        assert DETECTIONS in drive.step(k, k / rate)
+    drive.three_frames()
     before = drive.state.pipeline
     for k in (3, 4):
         assert drive.step(k, k / rate, again=True) == {}
