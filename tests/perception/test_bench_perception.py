@@ -15,6 +15,7 @@ def test_bench_reports_every_figure_from_scored_episodes() -> None:
     for key in ("render_ms", "detector_ms", "tracker_ms", "estimation_ms", "perception_step_ms"):
         assert figures[key] is not None and figures[key] > 0.0, key
     assert figures["perception_step_ms"] >= figures["detector_ms"] * 0.5
+    assert figures["perception_step_p95_ms"] >= figures["perception_step_ms"]
     assert 0.0 < figures["map50_95"] <= figures["map50"] <= 1.0
     assert set(figures["range_error_pct"]) == set(BINS) == {"50", "100", "200"}
     assert figures["scored_outputs"]["50"] > 0  # a boat 50-65 m ahead is mapped within 10 s

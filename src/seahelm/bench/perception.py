@@ -17,9 +17,10 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
 - ``render_ms``, ``detector_ms``, ``tracker_ms``, ``estimation_ms`` (triangulation, footprints,
   everything of :func:`perceive` after tracking), ``perception_step_ms`` (the perception node's
   whole step: detector and pipeline, over every frame, those the detector skips while it
-  searches included): medians per frame (the stage times over one in four of
-  the first episode's frames with a boat being tracked). The process is pinned to one core
-  (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
+  searches included): medians per frame (the stage times over one in four of the first
+  episode's frames with a boat being tracked); ``perception_step_p95_ms``, the 95th percentile
+  of the whole step, is that of the frames the detector looks at. The process is pinned to one
+  core (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
 - ``map50``, ``map50_95``: :func:`seahelm.perception.detector_eval.evaluate` on the first
   ``heldout_images`` held-out frames (``seahelm detector eval`` uses 500);
 - ``footprint_iou_bound``: what a footprint without the boat's heading can reach: the mean IoU,
@@ -184,6 +185,7 @@ def run(
         "tracker_ms": _median(tracker_ms),
         "estimation_ms": _median(estimation_ms),
         "perception_step_ms": _median(step_ms),
+        "perception_step_p95_ms": round(float(np.percentile(step_ms, 95)), 3) if step_ms else None,
         "map50": round(float(heldout["map50"]), 4),
         "map50_95": round(float(heldout["map50_95"]), 4),
         "range_error_pct": {k: _mean(v) for k, v in errors.items()},
