@@ -10,10 +10,13 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 
+from seahelm.nodes import POSE
 from seahelm.runner import COLUMNS, RunResult, run_scenario
+from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario, bundled_scenarios, load_scenario, parse_scenario
 
 # Three seeds per scenario here: the acceptance's ten (seeds 0-9) took about six of the suite's
@@ -115,6 +118,30 @@ def test_fusion_beats_raw_gnss_and_survives_dropout() -> None:
     )
     in_dropout = (t > 100.0) & (t < 140.0)
     assert float(abs(err[in_dropout]).max()) < 3.0  # dead reckoning on /nav/twist
+
+
+@pytest.mark.parametrize("topic", ["/nav/pose", "/nav/twist"])
+def test_a_frozen_sensor_is_fused_as_a_dropout(topic: str) -> None:
+    """A hung receiver (``frozen``) repeats its last message under new stamps; the fusion skips
+    the repeats, so the run is the run with that sensor silent, to the last bit."""
+    window = {"topic": topic, "start_s": 100.0, "end_s": 140.0}
+    frozen = _variant("open-water", sensors__dropouts=[{**window, "frozen": True}])
+    sent: list[tuple[float, object]] = []
+
+    def observe(graph: object, executor: Executor) -> None:
+        def keep(t_s: float, msg: Any) -> None:
+            if 100.0 <= msg.header.stamp_s < 140.0:
+                sent.append((msg.header.stamp_s, msg.position if topic == POSE else msg.twist))
+
+        executor.tap(topic, keep)
+
+    a = run_scenario(frozen, 0, "oracle", observe=observe)
+    stamps = [t for t, _ in sent]
+    assert len(sent) > 100 and stamps == sorted(set(stamps))  # sent on, with new stamps
+    assert all(values == sent[0][1] for _, values in sent)  # the last message before, again
+    b = run_scenario(_variant("open-water", sensors__dropouts=[window]), 0, "oracle")
+    assert a.summary["all_goals_reached"] and a.summary["fault"] is None
+    assert np.array_equal(a.table, b.table)
 
 
 @pytest.mark.parametrize("kind", ["pi", "mrac"])

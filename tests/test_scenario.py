@@ -50,9 +50,9 @@ BAD = {
         "vessel.length_m: expected greater than 0, got -3",
     ),
     "unknown-key": (GOOD + "vesel: {}\n", "vesel: expected no such field (unknown key)"),
-    "frozen-gnss": (
-        GOOD + "sensors: {dropouts: [{topic: /nav/pose, start_s: 1, end_s: 2, frozen: true}]}\n",
-        "sensors.dropouts.0: expected frozen only for /optical/Front/image_raw, got /nav/pose",
+    "frozen-backwards": (
+        GOOD + "sensors: {dropouts: [{topic: /nav/pose, start_s: 2, end_s: 1, frozen: true}]}\n",
+        "sensors.dropouts.0: expected end_s >= start_s, got 1.0 < 2.0",
     ),
     "search-every-zero": (
         GOOD + "perception: {search_every: 0}\n",

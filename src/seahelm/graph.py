@@ -126,7 +126,8 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
         velocity_noise_std_mps=s.velocity.noise_std_mps,
         yaw_rate_noise_std_rps=s.velocity.yaw_rate_noise_std_rps,
         drop_probability=s.drop_probability,
-        dropouts=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts),
+        dropouts=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if not d.frozen),
+        freezes=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if d.frozen),
     )
     fusion = FusionParams(
         position_std_m=max(s.gnss.noise_std_m, 0.05),

@@ -99,8 +99,8 @@ class VelocitySensor(_Model):
 
 class Dropout(_Model):
     """No message on ``topic`` between ``start_s`` and ``end_s`` (the GNSS fix and heading,
-    the body twist, or the front camera's frames); with ``frozen`` (the camera only) its last
-    frame again and again instead, under new stamps (a hung driver)."""
+    the body twist, or the front camera's frames); with ``frozen`` the last message before it
+    again and again instead, under new stamps (a hung receiver or driver)."""
 
     topic: Literal["/nav/pose", "/nav/twist", "/optical/Front/image_raw"] = "/nav/pose"
     start_s: NonNegativeFloat
@@ -111,8 +111,6 @@ class Dropout(_Model):
     def _ordered(self) -> Dropout:
         if self.end_s < self.start_s:
             raise ValueError(f"expected end_s >= start_s, got {self.end_s} < {self.start_s}")
-        if self.frozen and self.topic != "/optical/Front/image_raw":
-            raise ValueError(f"expected frozen only for /optical/Front/image_raw, got {self.topic}")
         return self
 
 

@@ -4,11 +4,20 @@ The Njord conventions end here: latitude/longitude become ENU metres about the s
 (pymap3d), the heading in degrees clockwise from north becomes yaw counter-clockwise from east.
 Messages are fused in the order of their stamps; a NaN or gated measurement is skipped by the
 filter (see seahelm.estimation.ekf), a dropout leaves the filter predicting on what remains.
+
+A hung receiver or driver sends its last message again under new stamps. A fix whose latitude,
+longitude and heading are all exactly the previous fix's, or a twist whose three components
+are the previous twist's, is such a repeat (a noisy sensor does not repeat three floats): it is
+skipped and counted (``stale``), so the filter dead-reckons through a frozen sensor as through
+a dropout. Without the check, a frozen GNSS fix on a vessel under way pulled the estimate back
+until the gate rejected it, and after ``max_consecutive_rejections`` the filter re-initialised
+on the stale fix: 50 m off after 30 s at 2.5 m/s (paper-single-obstacle, fix frozen 60-120 s).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -18,10 +27,20 @@ from seahelm.messages import Odometry, PoseStamped, TwistStamped
 from seahelm.nodes import POSE, STATE, TWIST
 from seahelm.runtime.node import Inputs, Node, Step
 
-__all__ = ["FusionNode"]
+__all__ = ["FusionNode", "FusionNodeState"]
 
 
-class FusionNode(Node[ekf.FusionState]):
+@dataclass(frozen=True, slots=True)
+class FusionNodeState:
+    """The filter and the last values received per topic (to tell a repeat)."""
+
+    filter: ekf.FusionState
+    last_pose: tuple[float, float, float] | None = None
+    last_twist: tuple[float, float, float] | None = None
+    stale: int = 0
+
+
+class FusionNode(Node[FusionNodeState]):
     def __init__(
         self, origin: GeodeticOrigin, params: ekf.FusionParams, rate_hz: float = 10.0
     ) -> None:
@@ -32,27 +51,40 @@ class FusionNode(Node[ekf.FusionState]):
         self.origin = origin
         self.params = params
 
-    def initial_state(self, rng: np.random.Generator) -> ekf.FusionState:
-        return ekf.initial_state()
+    def initial_state(self, rng: np.random.Generator) -> FusionNodeState:
+        return FusionNodeState(ekf.initial_state())
 
-    def step(self, t_s: float, state: ekf.FusionState, inputs: Inputs) -> Step[ekf.FusionState]:
+    def step(self, t_s: float, state: FusionNodeState, inputs: Inputs) -> Step[FusionNodeState]:
         p = self.params
+        f = state.filter
+        last_pose, last_twist, stale = state.last_pose, state.last_twist, state.stale
         messages: list[PoseStamped | TwistStamped] = [*inputs.new[POSE], *inputs.new[TWIST]]
         messages.sort(key=lambda m: m.header.stamp_s)
         for msg in messages:
-            state = ekf.predict(state, msg.header.stamp_s, p)
             if isinstance(msg, PoseStamped):
-                lat, lon, heading = msg.position.x, msg.position.y, msg.position.z
+                lat, lon, heading = values = (msg.position.x, msg.position.y, msg.position.z)
+                repeat, last_pose = values == last_pose, values
+                if repeat:
+                    stale += 1
+                    continue
+                f = ekf.predict(f, msg.header.stamp_s, p)
                 if math.isfinite(lat) and math.isfinite(lon):
                     x, y = self.origin.to_enu(lat, lon)
-                    state = ekf.update_position(state, x, y, p)
-                state = ekf.update_heading(
-                    state, yaw_from_heading_deg(heading) if math.isfinite(heading) else math.nan, p
+                    f = ekf.update_position(f, x, y, p)
+                f = ekf.update_heading(
+                    f, yaw_from_heading_deg(heading) if math.isfinite(heading) else math.nan, p
                 )
             else:
                 lin, ang = msg.twist.linear, msg.twist.angular
-                state = ekf.update_body_velocity(state, lin.x, lin.y, ang.z, p)
-        if not state.initialised:
+                values = (lin.x, lin.y, ang.z)
+                repeat, last_twist = values == last_twist, values
+                if repeat:
+                    stale += 1
+                    continue
+                f = ekf.predict(f, msg.header.stamp_s, p)
+                f = ekf.update_body_velocity(f, *values, p)
+        state = FusionNodeState(f, last_pose, last_twist, stale)
+        if not f.initialised:
             return Step(state)
-        state = ekf.predict(state, t_s, p)
-        return Step(state, {STATE: ekf.to_odometry(state)})
+        state = replace(state, filter=ekf.predict(f, t_s, p))
+        return Step(state, {STATE: ekf.to_odometry(state.filter)})

@@ -3,14 +3,14 @@
 ``VesselSimNode`` integrates the hull under ``/force_control`` (clamped to +-100 as Njord),
 the current and the gusts, and publishes the truth on ``/sim/ground_truth``. ``SensorsNode``
 turns the truth into ``/nav/pose`` (latitude, longitude, heading in degrees clockwise from
-north) and ``/nav/twist`` with noise, bias and dropouts. ``TrafficNode`` moves the other boats.
-A real vessel or the Njord simulator replaces these three nodes and nothing else.
+north) and ``/nav/twist`` with noise, bias, dropouts and freezes. ``TrafficNode`` moves the
+other boats. A real vessel or the Njord simulator replaces these three nodes and nothing else.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -126,6 +126,7 @@ class SensorParams:
     yaw_rate_noise_std_rps: float = 0.01
     drop_probability: float = 0.0
     dropouts: tuple[tuple[str, float, float], ...] = ()  # (topic, start_s, end_s)
+    freezes: tuple[tuple[str, float, float], ...] = ()  # the last message again, new stamps
 
 
 @dataclass(slots=True)
@@ -134,6 +135,7 @@ class _SensorsState:
     next_pose_s: float
     next_twist_s: float
     rng: np.random.Generator
+    last: dict[str, PoseStamped | TwistStamped] = field(default_factory=dict)  # what freezes
 
 
 class SensorsNode(Node[_SensorsState]):
@@ -153,6 +155,21 @@ class SensorsNode(Node[_SensorsState]):
         if any(tp == topic and t0 <= t_s < t1 for tp, t0, t1 in self.params.dropouts):
             return True
         return self.params.drop_probability > 0.0 and rng.random() < self.params.drop_probability
+
+    def _publish(
+        self, topic: str, msg: PoseStamped | TwistStamped, t_s: float, state: _SensorsState
+    ) -> PoseStamped | TwistStamped | None:
+        """What goes out on ``topic``: ``msg``, nothing (a dropout), or inside a freeze the
+        last message sent before it under the new stamp (a receiver that hangs on its last fix)."""
+        last = state.last.get(topic)
+        if last is not None and any(
+            tp == topic and t0 <= t_s < t1 for tp, t0, t1 in self.params.freezes
+        ):
+            msg = replace(last, header=msg.header)
+        if self._dropped(topic, t_s, state.rng):
+            return None
+        state.last[topic] = msg
+        return msg
 
     def step(self, t_s: float, state: _SensorsState, inputs: Inputs) -> Step[_SensorsState]:
         p = self.params
@@ -178,15 +195,15 @@ class SensorsNode(Node[_SensorsState]):
             pose = measure_pose(
                 t_s, truth, state.bias, p.origin, p.gnss_noise_std_m, p.heading_noise_std_deg, rng
             )
-            if not self._dropped(POSE, t_s, rng):
-                out[POSE] = pose
+            if (sent := self._publish(POSE, pose, t_s, state)) is not None:
+                out[POSE] = sent
         if t_s + eps >= state.next_twist_s:
             state.next_twist_s += 1.0 / p.twist_rate_hz
             twist = measure_twist(
                 t_s, truth, p.velocity_noise_std_mps, p.yaw_rate_noise_std_rps, rng
             )
-            if not self._dropped(TWIST, t_s, rng):
-                out[TWIST] = twist
+            if (sent := self._publish(TWIST, twist, t_s, state)) is not None:
+                out[TWIST] = sent
         return Step(state, out)
 
 
