@@ -12,6 +12,9 @@ skipped and counted (``stale``), so the filter dead-reckons through a frozen sen
 a dropout. Without the check, a frozen GNSS fix on a vessel under way pulled the estimate back
 until the gate rejected it, and after ``max_consecutive_rejections`` the filter re-initialised
 on the stale fix: 50 m off after 30 s at 2.5 m/s (paper-single-obstacle, fix frozen 60-120 s).
+A source without noise (a simulator's) repeats itself rightly while what it measures holds
+still; its repeats are skipped too, which costs only the shrinking of the covariance they
+would have brought.
 """
 
 from __future__ import annotations
