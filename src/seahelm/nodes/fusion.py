@@ -20,7 +20,7 @@ would have brought.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -65,12 +65,17 @@ class FusionNode(Node[FusionNodeState]):
         messages.sort(key=lambda m: m.header.stamp_s)
         for msg in messages:
             if isinstance(msg, PoseStamped):
-                lat, lon, heading = values = (msg.position.x, msg.position.y, msg.position.z)
+                values = (msg.position.x, msg.position.y, msg.position.z)
                 repeat, last_pose = values == last_pose, values
-                if repeat:
-                    stale += 1
-                    continue
-                f = ekf.predict(f, msg.header.stamp_s, p)
+            else:
+                values = (msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z)
+                repeat, last_twist = values == last_twist, values
+            if repeat:
+                stale += 1
+                continue
+            f = ekf.predict(f, msg.header.stamp_s, p)
+            if isinstance(msg, PoseStamped):
+                lat, lon, heading = values
                 if math.isfinite(lat) and math.isfinite(lon):
                     x, y = self.origin.to_enu(lat, lon)
                     f = ekf.update_position(f, x, y, p)
@@ -78,16 +83,8 @@ class FusionNode(Node[FusionNodeState]):
                     f, yaw_from_heading_deg(heading) if math.isfinite(heading) else math.nan, p
                 )
             else:
-                lin, ang = msg.twist.linear, msg.twist.angular
-                values = (lin.x, lin.y, ang.z)
-                repeat, last_twist = values == last_twist, values
-                if repeat:
-                    stale += 1
-                    continue
-                f = ekf.predict(f, msg.header.stamp_s, p)
                 f = ekf.update_body_velocity(f, *values, p)
+        if f.initialised:
+            f = ekf.predict(f, t_s, p)
         state = FusionNodeState(f, last_pose, last_twist, stale)
-        if not f.initialised:
-            return Step(state)
-        state = replace(state, filter=ekf.predict(f, t_s, p))
-        return Step(state, {STATE: ekf.to_odometry(state.filter)})
+        return Step(state, {STATE: ekf.to_odometry(f)} if f.initialised else {})

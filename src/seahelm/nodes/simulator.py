@@ -129,6 +129,11 @@ class SensorParams:
     freezes: tuple[tuple[str, float, float], ...] = ()  # the last message again, new stamps
 
 
+def _within(windows: tuple[tuple[str, float, float], ...], topic: str, t_s: float) -> bool:
+    """Whether ``t_s`` lies in one of the (topic, start_s, end_s) ``windows`` of ``topic``."""
+    return any(tp == topic and t0 <= t_s < t1 for tp, t0, t1 in windows)
+
+
 @dataclass(slots=True)
 class _SensorsState:
     bias: GnssBias
@@ -152,7 +157,7 @@ class SensorsNode(Node[_SensorsState]):
         return _SensorsState(GnssBias(), 0.0, 0.0, rng)
 
     def _dropped(self, topic: str, t_s: float, rng: np.random.Generator) -> bool:
-        if any(tp == topic and t0 <= t_s < t1 for tp, t0, t1 in self.params.dropouts):
+        if _within(self.params.dropouts, topic, t_s):
             return True
         return self.params.drop_probability > 0.0 and rng.random() < self.params.drop_probability
 
@@ -162,9 +167,7 @@ class SensorsNode(Node[_SensorsState]):
         """What goes out on ``topic``: ``msg``, nothing (a dropout), or inside a freeze the
         last message sent before it under the new stamp (a receiver that hangs on its last fix)."""
         last = state.last.get(topic)
-        if last is not None and any(
-            tp == topic and t0 <= t_s < t1 for tp, t0, t1 in self.params.freezes
-        ):
+        if last is not None and _within(self.params.freezes, topic, t_s):
             msg = replace(last, header=msg.header)
         if self._dropped(topic, t_s, state.rng):
             return None
