@@ -16,6 +16,9 @@ def test_campaign_is_the_same_runs_in_parallel() -> None:
         assert summaries[1][key] == direct[key]
     agg = aggregate(summaries)
     assert agg["runs"] == 2 and agg["all_goals_reached_rate"] == 1.0 and agg["collisions"] == 0
+    faulty = {**summaries[0], "fusion_rejected": 5, "fusion_resets": 2}  # a run whose GNSS jumped
+    agg = aggregate([*summaries, faulty])
+    assert (agg["fusion_rejected_total"], agg["fusion_resets_total"]) == (5, 2)
 
 
 def test_bad_seed_range_is_a_one_line_error() -> None:

@@ -142,6 +142,7 @@ def test_a_frozen_sensor_is_fused_as_a_dropout(topic: str) -> None:
     b = run_scenario(_variant("open-water", sensors__dropouts=[window]), 0, "oracle")
     assert a.summary["all_goals_reached"] and a.summary["fault"] is None
     assert np.array_equal(a.table, b.table)
+    assert (a.summary["fusion_stale"], b.summary["fusion_stale"]) == (len(sent), 0)
 
 
 @pytest.mark.parametrize("kind", ["pi", "mrac"])

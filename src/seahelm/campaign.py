@@ -57,6 +57,8 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         "path_error_rms_m_median": float(np.median(values("path_error_rms_m"))),
         "fusion_position_rms_m_median": float(np.median(values("fusion_position_rms_m"))),
         "planner_failures_total": int(values("planner_failures").sum()),
+        "fusion_rejected_total": int(values("fusion_rejected").sum()),
+        "fusion_resets_total": int(values("fusion_resets").sum()),
         "sim_time_s_median": float(np.median(values("sim_time_s"))),
     }
     for key in ("final_position_error_m", "final_heading_error_deg", "final_speed_mps"):

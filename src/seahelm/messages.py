@@ -23,6 +23,7 @@ __all__ = [
     "BSplinePath",
     "CameraDetections",
     "CameraTruth",
+    "FusionStatus",
     "GeneralizedForce",
     "Header",
     "Image",
@@ -215,6 +216,21 @@ class MissionStatus:
     finished: bool
     path_error_m: float
     gamma: float
+
+
+@dataclass(frozen=True, slots=True)
+class FusionStatus:
+    """The sensor fusion's health since the start of the run, published when it changes.
+
+    ``rejected``: measurements the filter ignored (not finite, or gated out as outliers);
+    ``resets``: re-initialisations (after a run of gated fixes, or a gap in the data);
+    ``stale``: messages skipped as repeats of the last one (a frozen sensor).
+    """
+
+    stamp_s: float
+    rejected: int
+    resets: int
+    stale: int
 
 
 @dataclass(frozen=True, slots=True)

@@ -32,6 +32,7 @@ from seahelm.geometry import (
 from seahelm.graph import Graph, build_graph
 from seahelm.messages import (
     BSplinePath,
+    FusionStatus,
     GeneralizedForce,
     MissionStatus,
     Obstacle,
@@ -45,6 +46,7 @@ from seahelm.nodes import (
     CMD_SAFE,
     DETECTIONS,
     FORCE,
+    FUSION,
     GROUND_TRUTH,
     MISSION,
     OBSTACLES,
@@ -140,7 +142,9 @@ class Recorder:
 
     def taps(self) -> dict[str, Callable[[float, Any], None]]:
         """The callback of every topic the recorder reads."""
-        taps = {topic: self.keep(topic) for topic in (STATE, CMD_SAFE, FORCE, TRUE_OBSTACLES)}
+        taps = {
+            topic: self.keep(topic) for topic in (STATE, CMD_SAFE, FORCE, TRUE_OBSTACLES, FUSION)
+        }
         taps[GROUND_TRUTH] = self.on_truth
         taps[MISSION] = self.on_mission
         taps[PATH] = self.on_path
@@ -376,6 +380,10 @@ def finish(
     }
     if graph.mission.berth_yaw_rad is not None and len(table):
         summary.update(berth_errors(table, graph.mission))
+    fusion: FusionStatus = rec.latest.get(FUSION, FusionStatus(0.0, 0, 0, 0))
+    summary["fusion_rejected"] = fusion.rejected
+    summary["fusion_resets"] = fusion.resets
+    summary["fusion_stale"] = fusion.stale
     summary["safety_filter_status"] = dict(sorted(rec.statuses.items()))
     summary["fault"] = fault
     obstacles_msg: ObstacleArray | None = rec.latest.get(TRUE_OBSTACLES)

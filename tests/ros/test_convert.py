@@ -64,6 +64,7 @@ SAMPLES: dict[type, Any] = {
     M.MissionGoal: M.MissionGoal(9.0, ((100.0, 5.0), (150.25, -20.0))),
     M.MissionStatus: M.MissionStatus(10.0, 1, False, 0.33, 123.4),
     M.PlannerStatus: M.PlannerStatus(11.0, 5, 38.2, "Solve_Succeeded", True, "none", True),
+    M.FusionStatus: M.FusionStatus(11.1, 3, 1, 42),
     M.CameraTruth: M.CameraTruth(
         12.0, (0, 2), RNG.random((2, 4)), RNG.random((2, 4, 2)), RNG.random(2)
     ),

@@ -4,6 +4,8 @@ The Njord conventions end here: latitude/longitude become ENU metres about the s
 (pymap3d), the heading in degrees clockwise from north becomes yaw counter-clockwise from east.
 Messages are fused in the order of their stamps; a NaN or gated measurement is skipped by the
 filter (see seahelm.estimation.ekf), a dropout leaves the filter predicting on what remains.
+The filter's counts of ignored measurements and re-initialisations, and the node's of repeats,
+go out on ``/seahelm/fusion`` when one of them changes (``summary.json`` reports the last).
 
 A hung receiver or driver sends its last message again under new stamps. A fix whose latitude,
 longitude and heading are all exactly the previous fix's, or a twist whose three components
@@ -26,8 +28,8 @@ import numpy as np
 
 from seahelm.estimation import ekf
 from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
-from seahelm.messages import Odometry, PoseStamped, TwistStamped
-from seahelm.nodes import POSE, STATE, TWIST
+from seahelm.messages import FusionStatus, Odometry, PoseStamped, TwistStamped
+from seahelm.nodes import FUSION, POSE, STATE, TWIST
 from seahelm.runtime.node import Inputs, Node, Step
 
 __all__ = ["FusionNode", "FusionNodeState"]
@@ -50,7 +52,7 @@ class FusionNode(Node[FusionNodeState]):
         self.name = "sensor_fusion"
         self.rate_hz = rate_hz
         self.inputs = {POSE: PoseStamped, TWIST: TwistStamped}
-        self.outputs = {STATE: Odometry}
+        self.outputs = {STATE: Odometry, FUSION: FusionStatus}
         self.origin = origin
         self.params = params
 
@@ -86,5 +88,8 @@ class FusionNode(Node[FusionNodeState]):
                 f = ekf.update_body_velocity(f, *values, p)
         if f.initialised:
             f = ekf.predict(f, t_s, p)
-        state = FusionNodeState(f, last_pose, last_twist, stale)
-        return Step(state, {STATE: ekf.to_odometry(f)} if f.initialised else {})
+        out: dict[str, object] = {STATE: ekf.to_odometry(f)} if f.initialised else {}
+        counts = (f.rejected, f.resets, stale)
+        if counts != (state.filter.rejected, state.filter.resets, state.stale):
+            out[FUSION] = FusionStatus(t_s, *counts)
+        return Step(FusionNodeState(f, last_pose, last_twist, stale), out)
