@@ -191,7 +191,7 @@ def test_cli_run_writes_results(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize(
-    "name", ["paper-single-obstacle", "paper-multi-obstacle", "dock", "crossing"]
+    "name", ["paper-single-obstacle", "paper-multi-obstacle", "dock", "crossing", "head-on"]
 )
 def test_planner_does_the_avoiding(name: str, seed: int) -> None:
     """Report IV-A in the loop: the planned path goes round; the filter is the last line."""

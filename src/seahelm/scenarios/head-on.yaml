@@ -1,0 +1,18 @@
+# A boat comes straight down the vessel's track, 5 m to port of it: it crosses no line of
+# sight, so a camera sees it only by its range closing, the hardest motion for a monocular
+# camera to measure. With the camera perception the map does not publish its velocity yet, and
+# seed 1 collides (docs/perception.md, Known errors); with the oracle it is passed at 7.8 m.
+name: head-on
+description: "A boat coming head on at 1 m/s, 5 m off the track"
+seed: 0
+duration_s: 900
+vessel:
+  start: {east_m: 0.0, north_m: 0.0, heading_deg: 90.0}
+mission:
+  cruise_speed_mps: 1.0
+  goal_radius_m: 5.0
+  waypoints:
+    - {east_m: 600.0, north_m: 0.0}
+obstacles:
+  - {east_m: 500.0, north_m: 5.0, heading_deg: 270.0, length_m: 12.0, width_m: 4.0,
+     velocity: {east_mps: -1.0, north_mps: 0.0}}
