@@ -19,7 +19,11 @@ from seahelm.scenario import bundled_scenarios, parse_scenario
 @cache
 def _run(name: str, seed: int) -> dict[str, Any]:
     data = yaml.safe_load(bundled_scenarios()["paper-single-obstacle"].read_text())
-    if name == "ahead":  # the report's scenario 1 from 180 m before its boat
+    if name == "head-on":  # the bundled scenario from 150 m on: the boat met 350 m ahead
+        data = yaml.safe_load(bundled_scenarios()["head-on"].read_text())
+        data["vessel"]["start"] = {"east_m": 150.0, "north_m": 0.0, "heading_deg": 90.0}
+        data["mission"]["waypoints"] = [{"east_m": 450.0, "north_m": 0.0}]
+    elif name == "ahead":  # the report's scenario 1 from 180 m before its boat
         data["vessel"]["start"] = {"east_m": 370.0, "north_m": 0.0, "heading_deg": 90.0}
         data["mission"]["waypoints"] = [{"east_m": 700.0, "north_m": 0.0}]
     else:  # two boats of scenario 2, the second behind the first
@@ -35,7 +39,7 @@ def _run(name: str, seed: int) -> dict[str, Any]:
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-@pytest.mark.parametrize("name", ["ahead", "two-boats"])
+@pytest.mark.parametrize("name", ["ahead", "two-boats", "head-on"])
 def test_camera_perception_gets_there_without_touching(name: str, seed: int) -> None:
     s = _run(name, seed)
     assert s["fault"] is None

@@ -37,7 +37,7 @@ def _run(boats: list[Obstacle], frames: int = 30) -> list[tuple[float, float]]:
             [frame.boxes, np.ones(len(frame.boxes)), np.zeros(len(frame.boxes))]
         )
         pose = camera_pose(x, 0.0, 0.0, params)
-        result = perceive(state, frame.image, pose, boxes.reshape(-1, 6), K, pp)
+        result = perceive(state, frame.image, pose, boxes.reshape(-1, 6), K, pp, k / 3.0)
         state = result.state
         for e in result.estimates:
             ob = boats[0]
@@ -153,7 +153,7 @@ def _first_frame(
     pose = camera_pose(0.0, 0.0, 0.0, params)
     pp = CameraPipelineParams(confirm_frames=confirm_frames)
     dets = (boxes if detected else boxes[:0]) if looked else None
-    out = perceive(state, frame.image, pose, dets, intrinsics(params), pp)
+    out = perceive(state, frame.image, pose, dets, intrinsics(params), pp, 0.0)
     return out, float(np.hypot(boat.x_world_m, boat.y_world_m))
 
 
@@ -216,3 +216,32 @@ def test_a_footprint_is_as_deep_as_wide_and_as_deep_as_the_shortest_boat() -> No
         assert np.ptp(poly[:, 0]) == pytest.approx(depth)
         assert poly[:, 0].min() == pytest.approx(40.0)  # the near face stays where it was
         assert np.ptp(poly[:, 1]) == pytest.approx(across)
+
+
+def _closing(boat_xy: tuple[float, float], boat_vx: float, frames: int = 60) -> list:
+    """The closing velocities of a boat 12 x 4 m heading west at ``boat_vx`` (east), seen from
+    a vessel going east at 1 m/s, 3 frames/s, with its true boxes."""
+    rng = np.random.default_rng(3)
+    params, scene = CameraParams(), random_scene(rng)
+    K, look, pp = intrinsics(params), random_appearance(rng), CameraPipelineParams()
+    state, out = CameraPipelineState(), []
+    for k in range(frames):
+        t = k / 3.0
+        boat = Obstacle(1, boat_xy[0] + boat_vx * t, boat_xy[1], np.pi, 12.0, 4.0)
+        frame = render(VesselState(t, 0.0, 0.0, 1.0, 0.0, 0.0), [(boat, look)], params, scene, k)
+        boxes = np.column_stack(
+            [frame.boxes, np.ones(len(frame.boxes)), np.zeros(len(frame.boxes))]
+        )
+        result = perceive(state, frame.image, camera_pose(t, 0.0, 0.0, params), boxes, K, pp, t)
+        state = result.state
+        out += [e.closing_world_mps for e in result.estimates]
+    return out
+
+
+def test_a_boat_coming_head_on_is_measured_closing_and_a_static_one_is_not() -> None:
+    head_on = _closing((90.0, 5.0), -1.0)
+    measured = [v for v in head_on if v is not None]
+    assert len(measured) >= 10  # once 9 s of its estimates are in the window
+    assert all(abs(vx - -1.0) < 0.15 and abs(vy) < 0.15 for vx, vy in measured)
+    static = _closing((60.0, 8.0), 0.0)
+    assert len(static) >= 30 and all(v is None for v in static)

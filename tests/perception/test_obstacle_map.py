@@ -178,3 +178,25 @@ def test_two_boats_on_one_entry_stay_covered() -> None:
         for x, y in obstacle_corners(boat):  # every corner inside the entry's rectangle
             assert abs(x - ob.x_world_m) <= ob.length_m / 2 + 1e-9
             assert abs(y - ob.y_world_m) <= ob.width_m / 2 + 1e-9
+
+
+def test_a_measured_closing_velocity_is_published_at_once() -> None:
+    """A boat coming down the line of sight at 1 m/s (x falling, the vessel at the origin): the
+    camera's closing velocity (-1, 0) replaces the filter's component along it and is published
+    at once, young as the entry is and crossing no line of sight, while detections carry it;
+    a boat not seen again is predicted on with it."""
+    entries: dict[int, MapEntry] = {}
+    published = []
+    for k in range(90):
+        t = k / 3.0
+        closing = (-1.0, 0.0) if k < 45 else (0.0, 0.0)  # measured for 15 s, then not
+        boat = Obstacle(4, 100.0 - t, 5.0, 0.0, 10.0, 3.0, *closing)
+        entries = update_map(entries, [boat], t, 60.0, 0.3)
+        if k == 44:
+            seen = dict(entries)
+        (ob,) = predict_obstacles(entries, t, 0.0, 0.0)
+        published.append((ob.vx_world_mps, ob.vy_world_mps))
+    assert all(v == pytest.approx((-1.0, 0.0), abs=0.05) for v in published[1:45])
+    assert published[-1] == (0.0, 0.0)  # by the across-the-line rule, no velocity
+    (gone,) = predict_obstacles(seen, 60.0, 0.0, 0.0)  # not seen after 14.7 s
+    assert gone.x_world_m == pytest.approx(40.0, abs=1.0)

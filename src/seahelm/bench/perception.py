@@ -298,7 +298,7 @@ def _stage_times(
         t1 = time.perf_counter()
         track(pipeline.tracker, image.data, detections, p.tracker)
         t2 = time.perf_counter()
-        perceive(pipeline, image.data, pose, detections, node.K, p)
+        perceive(pipeline, image.data, pose, detections, node.K, p, image.header.stamp_s)
         t3 = time.perf_counter()
         detector_ms.append(1e3 * (t1 - t0))
         tracker_ms.append(1e3 * (t2 - t1))

@@ -6,13 +6,13 @@ finds the boats; `seahelm.perception.camera_pipeline` tracks, triangulates and o
 While it searches (no boat's estimate published yet, or none left in view) the detector looks at
 one frame in ``search_every`` and the tracker carries the boxes through the others; while a
 boat is ranged, at every frame.
-Each footprint goes out as the smallest rectangle around it, with the track's id, on
-``/seahelm/detections``; what the node saw in the frame (the detector's boxes, the features
-Algorithm 1 kept and rejected) goes out on ``/seahelm/camera_detections`` for the video, the log
-and the user. Both once per frame: nothing while the camera is silent, nothing for a frame
-whose camera pose is not finite (a NaN state) or whose pixels are the last frame's (a frozen
-driver: the vessel has moved, the image has not, so its boats would seem to move with it); the
-tracks wait for the next frame.
+Each footprint goes out as the smallest rectangle around it, with the track's id (and, for a
+boat measured closing, its velocity along the line of sight), on ``/seahelm/detections``; what
+the node saw in the frame (the detector's boxes, the features Algorithm 1 kept and rejected)
+goes out on ``/seahelm/camera_detections`` for the video, the log and the user. Both once per
+frame: nothing while the camera is silent, nothing for a frame whose camera pose is not finite
+(a NaN state) or whose pixels are the last frame's (a frozen driver: the vessel has moved, the
+image has not, so its boats would seem to move with it); the tracks wait for the next frame.
 """
 
 from __future__ import annotations
@@ -47,11 +47,20 @@ __all__ = ["CameraPerceptionNode", "rectangle_of"]
 
 
 def rectangle_of(estimate: BoatEstimate, obstacle_id: int) -> Obstacle:
-    """The minimum-area rectangle around a footprint polygon, as an obstacle."""
+    """The minimum-area rectangle around a footprint polygon, as an obstacle; its velocity is
+    the estimate's closing velocity along the line of sight (zero when none was measured)."""
     (cx, cy), (w, h), angle = cv2.minAreaRect(estimate.polygon_world_m.astype(np.float32))
     yaw = math.radians(angle) if w >= h else math.radians(angle + 90.0)
+    vx, vy = estimate.closing_world_mps or (0.0, 0.0)
     return Obstacle(
-        obstacle_id, float(cx), float(cy), yaw, float(max(w, h, 0.5)), float(max(min(w, h), 0.5))
+        obstacle_id,
+        float(cx),
+        float(cy),
+        yaw,
+        float(max(w, h, 0.5)),
+        float(max(min(w, h), 0.5)),
+        vx,
+        vy,
     )
 
 
@@ -128,7 +137,15 @@ class CameraPerceptionNode(Node[_State]):
                 detections = self.detector.detect_truth(boxes)
             elif looks:
                 detections = self.detector.detect(image.data)
-            out = perceive(state.pipeline, image.data, pose, detections, self.K, self.params)
+            out = perceive(
+                state.pipeline,
+                image.data,
+                pose,
+                detections,
+                self.K,
+                self.params,
+                image.header.stamp_s,
+            )
             state.pipeline = out.state
             updates = out.tracking.updates
             outputs[CAMERA_DETECTIONS] = CameraDetections(

@@ -18,7 +18,9 @@ head-on, where monocular triangulation has next to no parallax. The footprint is
 between the box's edges (the box bounds the boat's bearings), joined with the triangulated hull
 where there is one, swept away from the camera until it is ``hidden_depth_ratio`` times as deep
 as it is wide (the far side is not seen). Frame pairs without
-parallax (the vessel standing still) add no triangulated depth. The state is passed in and
+parallax (the vessel standing still) add no triangulated depth. A published boat's box heights
+over the last seconds give its speed along the line of sight when it is closing
+(`seahelm.perception.closing_speed`: the range's drift cannot). The state is passed in and
 returned, so the pipeline knows nothing of topics.
 """
 
@@ -31,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.geometry import convex_hull
+from seahelm.perception.closing_speed import Closing, ClosingParams, ScaleSample, update_closing
 from seahelm.perception.tracking import TrackerOutput, TrackerParams, TrackerState, track
 from seahelm.perception.triangulation import (
     CameraPose,
@@ -86,6 +89,7 @@ class CameraPipelineParams:
     max_range_std_fraction: float = 0.2
     confirmed_range_std_fraction: float = 0.3
     confirm_frames: int = 2
+    closing: ClosingParams = field(default_factory=ClosingParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,11 +98,15 @@ class CameraPipelineState:
     poses: dict[int, CameraPose] = field(default_factory=dict)
     published: frozenset[int] = frozenset()  # tracks with an estimate published
     passes: dict[int, int] = field(default_factory=dict)  # unpublished: frames passed in a row
+    scales: dict[int, tuple[ScaleSample, ...]] = field(default_factory=dict)  # published tracks
+    closing: dict[int, Closing] = field(default_factory=dict)  # tracks measured closing
 
 
 @dataclass(frozen=True, slots=True)
 class BoatEstimate:
-    """One boat seen in this frame: its footprint on the water (world frame)."""
+    """One boat seen in this frame: its footprint on the water (world frame) and, when its
+    image measures it closing (`seahelm.perception.closing_speed`), its world velocity along
+    the line of sight (the component across it is the map's)."""
 
     track_id: int
     polygon_world_m: FloatArray
@@ -106,6 +114,7 @@ class BoatEstimate:
     points_world_m: FloatArray
     range_m: float
     range_std_m: float
+    closing_world_mps: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -164,6 +173,20 @@ def waterline(box: FloatArray, pose: CameraPose, K: FloatArray, std_px: float) -
     return Waterline(camera + r * bearings, r, (r * r + h * h) / (h * float(K[1, 1])) * std_px)
 
 
+def _scale_sample(
+    stamp_s: float, box: FloatArray, pose: CameraPose, K: FloatArray, range_m: float
+) -> ScaleSample:
+    """The box's height times the cosine of its centre's horizontal bearing off the optical
+    axis (inversely proportional to the range), with that bearing in the world frame."""
+    r_wc, x_wc = pose
+    ray = r_wc @ np.linalg.solve(K, [0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3]), 1.0])
+    axis = r_wc[:, 2]
+    bearing = math.atan2(ray[1], ray[0])
+    off_axis = bearing - math.atan2(axis[1], axis[0])
+    scale = float(box[3] - box[1]) * math.cos(off_axis)
+    return ScaleSample(stamp_s, scale, range_m, bearing, (float(x_wc[0]), float(x_wc[1])))
+
+
 def _extrude(
     polygon: FloatArray, camera_xy: FloatArray, depth_ratio: float, min_depth_m: float
 ) -> FloatArray:
@@ -187,8 +210,10 @@ def perceive(
     detections: NDArray[np.float64] | None,
     K: FloatArray,
     params: CameraPipelineParams,
+    stamp_s: float,
 ) -> PerceptionOutput:
-    """Track, triangulate and outline the boats of one frame (see the module docstring).
+    """Track, triangulate and outline the boats of one frame (see the module docstring), taken
+    at ``stamp_s``.
 
     ``detections`` None: the detector did not look at this frame; the tracks are carried by
     their features' flow and give no estimate (their boxes are the last detection's, moved),
@@ -201,6 +226,8 @@ def perceive(
     poses = {f: p for f, p in poses.items() if f >= oldest}
     estimates = []
     passes: dict[int, int] = {}  # this frame's: a track that fails the gate starts again
+    scales = dict(state.scales)  # a live track's samples, kept while it is missed
+    closings = dict(state.closing)
     camera = pose[1][:2]
     for t, update in zip(tracked.state.tracks, tracked.updates, strict=True):
         if update.detection_index is None:
@@ -251,10 +278,26 @@ def perceive(
             passes[t.id] = state.passes.get(t.id, 0) + 1
             if passes[t.id] < params.confirm_frames:
                 continue
-        estimates.append(BoatEstimate(t.id, polygon, centre, points, r, std))
+        samples = (*state.scales.get(t.id, ()), _scale_sample(stamp_s, t.box, pose, K, r))
+        scales[t.id] = tuple(s for s in samples if stamp_s - s.stamp_s <= params.closing.window_s)
+        closing = update_closing(scales[t.id], state.closing.get(t.id), params.closing)
+        velocity = None
+        closings.pop(t.id, None)
+        if closing is not None:
+            closings[t.id] = closing
+            bearing = scales[t.id][-1].bearing_rad
+            velocity = (
+                closing.v_los_mps * math.cos(bearing),
+                closing.v_los_mps * math.sin(bearing),
+            )
+        estimates.append(BoatEstimate(t.id, polygon, centre, points, r, std, velocity))
     live_ids = {t.id for t in tracked.state.tracks}
     published = frozenset(state.published & live_ids | {e.track_id for e in estimates})
     passes = {k: n for k, n in passes.items() if k not in published}
+    scales = {k: v for k, v in scales.items() if k in live_ids}
+    closings = {k: c for k, c in closings.items() if k in live_ids}
     return PerceptionOutput(
-        CameraPipelineState(tracked.state, poses, published, passes), tuple(estimates), tracked
+        CameraPipelineState(tracked.state, poses, published, passes, scales, closings),
+        tuple(estimates),
+        tracked,
     )

@@ -33,8 +33,7 @@ __all__ = ["MapEntry", "predict_obstacles", "update_map"]
 @dataclass(frozen=True, slots=True)
 class MapEntry:
     """``obstacle`` as last corrected, with its estimated velocity; ``moving``: whether that
-    velocity is published (a detection's own velocity always is); ``first_seen_s``: when the
-    entry was made."""
+    velocity is published; ``first_seen_s``: when the entry was made."""
 
     obstacle: Obstacle
     seen_s: float
@@ -157,6 +156,13 @@ def update_map(
     camera campaigns static boats 12-18 m off got 0.25 m/s from it. The price: a boat first
     seen nearer than that (coming into the view from beside the vessel) is mapped static.
 
+    A detection with a velocity of its own carries the camera's measured closing velocity
+    along its line of sight (`seahelm.perception.closing_speed`, which needs no range): it
+    replaces the filter's velocity component in its direction (the component across it stays
+    the filter's), and the entry's velocity is published, whatever its age, range or
+    direction (a boat coming head on crosses no line of sight). An entry not seen again keeps
+    what it was, so a boat that passed out of the view is predicted on with its velocity.
+
     A detection with a field that is not finite (a perception fed a NaN pose) is ignored.
     """
     out = {k: e for k, e in entries.items() if t_s - e.seen_s <= forget_after_s}
@@ -184,19 +190,21 @@ def update_map(
         o, dt, p = old.obstacle, t_s - old.seen_s, _predicted(old, t_s)
         px, py = p.x_world_m, p.y_world_m
         rx, ry = ob.x_world_m - px, ob.y_world_m - py
-        vx, vy = ob.vx_world_mps, ob.vy_world_mps
         x, y = px + gain * rx, py + gain * ry
-        moving = True
-        if vx == 0.0 and vy == 0.0:
-            vx, vy = o.vx_world_mps, o.vy_world_mps
-            if dt > 0.0 and math.dist((ob.x_world_m, ob.y_world_m), own_xy) >= velocity_min_range_m:
-                vx += velocity_gain * rx / dt
-                vy += velocity_gain * ry / dt
-            los = math.atan2(y - own_xy[1], x - own_xy[0])
-            moving = (
-                t_s - old.first_seen_s >= moving_min_age_s
-                and abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
-            )
+        vx, vy = o.vx_world_mps, o.vy_world_mps
+        if dt > 0.0 and math.dist((ob.x_world_m, ob.y_world_m), own_xy) >= velocity_min_range_m:
+            vx += velocity_gain * rx / dt
+            vy += velocity_gain * ry / dt
+        speed = math.hypot(ob.vx_world_mps, ob.vy_world_mps)
+        if speed > 0.0:  # measured along its direction: replaces the filter's component
+            wx, wy = ob.vx_world_mps / speed, ob.vy_world_mps / speed
+            along = vx * wx + vy * wy
+            vx, vy = vx + ob.vx_world_mps - along * wx, vy + ob.vy_world_mps - along * wy
+        los = math.atan2(y - own_xy[1], x - own_xy[0])
+        moving = speed > 0.0 or (
+            t_s - old.first_seen_s >= moving_min_age_s
+            and abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
+        )
         out[key] = MapEntry(
             replace(
                 ob,
