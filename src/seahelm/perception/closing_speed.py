@@ -10,8 +10,9 @@ of H metres at depth Z spans f H / Z pixels, so the box's height times cos(beta)
 bearing off the optical axis; Z = r cos(beta)) is C / r for a constant C, and its ratio over
 time is that of the ranges, exactly, whatever the range's bias. C is taken as the median over
 the window of range x scale (a bias of b in the ranges puts the speed off by the same fraction
-b, where the bias's drift over the approach put the ranges' own rate off by 20-40 %). The boat's world positions camera + (C / scale) x bearing are fitted by a line
-over the last ``window_s``; its slope along the current line of sight is the estimate, and the
+b, where the bias's drift over the approach put the ranges' own rate off by 20-40 %). The
+boat's world positions camera + (C / scale) x bearing are fitted by a line over the last
+``window_s``; its slope along the current line of sight is the estimate, and the
 least-squares standard error of the log-scale's slope, times the range, is its deviation.
 
 A box's height is also the first thing to go wrong: a boat behind a nearer one makes their
