@@ -218,13 +218,16 @@ def test_a_footprint_is_as_deep_as_wide_and_as_deep_as_the_shortest_boat() -> No
         assert np.ptp(poly[:, 1]) == pytest.approx(across)
 
 
-def _closing(boat_xy: tuple[float, float], boat_vx: float, frames: int = 60) -> list:
+def _closing(
+    boat_xy: tuple[float, float], boat_vx: float, frames: int = 60
+) -> list[tuple[float, float] | None]:
     """The closing velocities of a boat 12 x 4 m heading west at ``boat_vx`` (east), seen from
     a vessel going east at 1 m/s, 3 frames/s, with its true boxes."""
     rng = np.random.default_rng(3)
     params, scene = CameraParams(), random_scene(rng)
     K, look, pp = intrinsics(params), random_appearance(rng), CameraPipelineParams()
-    state, out = CameraPipelineState(), []
+    state = CameraPipelineState()
+    out: list[tuple[float, float] | None] = []
     for k in range(frames):
         t = k / 3.0
         boat = Obstacle(1, boat_xy[0] + boat_vx * t, boat_xy[1], np.pi, 12.0, 4.0)
