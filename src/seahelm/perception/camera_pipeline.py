@@ -124,10 +124,17 @@ class PerceptionOutput:
     tracking: TrackerOutput
 
 
+def _world_rays(pixels: FloatArray, pose: CameraPose, K: FloatArray) -> FloatArray:
+    """The directions (m, 3), world frame, of the rays through ``pixels`` (m, 2)."""
+    return np.asarray(
+        np.column_stack([pixels, np.ones(len(pixels))]) @ np.linalg.inv(K).T @ pose[0].T
+    )
+
+
 def _ground(pixels: FloatArray, pose: CameraPose, K: FloatArray) -> FloatArray | None:
     """Where the rays through ``pixels`` (m, 2) meet the water (z = 0); None above the horizon."""
-    r_wc, x_wc = pose
-    rays = np.column_stack([pixels, np.ones(len(pixels))]) @ np.linalg.inv(K).T @ r_wc.T
+    x_wc = pose[1]
+    rays = _world_rays(pixels, pose, K)
     if np.any(rays[:, 2] >= -1e-9):
         return None
     depth = -x_wc[2] / rays[:, 2]
@@ -179,7 +186,7 @@ def _scale_sample(
     """The box's height times the cosine of its centre's horizontal bearing off the optical
     axis (inversely proportional to the range), with that bearing in the world frame."""
     r_wc, x_wc = pose
-    ray = r_wc @ np.linalg.solve(K, [0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3]), 1.0])
+    (ray,) = _world_rays(np.array([[0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3])]]), pose, K)
     axis = r_wc[:, 2]
     bearing = math.atan2(ray[1], ray[0])
     off_axis = bearing - math.atan2(axis[1], axis[0])
@@ -278,14 +285,15 @@ def perceive(
             passes[t.id] = state.passes.get(t.id, 0) + 1
             if passes[t.id] < params.confirm_frames:
                 continue
-        samples = (*state.scales.get(t.id, ()), _scale_sample(stamp_s, t.box, pose, K, r))
+        sample = _scale_sample(stamp_s, t.box, pose, K, r)
+        samples = (*state.scales.get(t.id, ()), sample)
         scales[t.id] = tuple(s for s in samples if stamp_s - s.stamp_s <= params.closing.window_s)
         closing = update_closing(scales[t.id], state.closing.get(t.id), params.closing)
         velocity = None
         closings.pop(t.id, None)
         if closing is not None:
             closings[t.id] = closing
-            bearing = scales[t.id][-1].bearing_rad
+            bearing = sample.bearing_rad
             velocity = (
                 closing.v_los_mps * math.cos(bearing),
                 closing.v_los_mps * math.sin(bearing),
