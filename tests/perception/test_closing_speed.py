@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from seahelm.perception.closing_speed import ScaleSample, update_closing
+from seahelm.perception.closing_speed import ClosingParams, ScaleSample, update_closing
 
 
 def _samples(
@@ -64,6 +64,25 @@ def test_a_boat_coming_head_on_is_measured_closing_at_its_speed() -> None:
 def test_a_static_boat_passed_by_the_vessel_is_not_closing() -> None:
     for seed in range(5):
         assert _v(_samples((60.0, 20.0), (0.0, 0.0), seed=seed)) is None
+
+
+def test_a_far_box_growing_by_two_pixels_too_many_is_not_a_boat_closing() -> None:
+    # a static boat 85-72 m out, its box 12-16 px tall and smooth from frame to frame, that
+    # grows by 1 % a second more than the boat is approached (2 px over the window, as the
+    # view changes), its ranges falling as much faster
+    samples = [
+        replace(
+            s,
+            scale_px=s.scale_px * (1.0 + 0.01 * s.stamp_s),
+            range_m=s.range_m * (1.0 - 0.01 * s.stamp_s),
+        )
+        for s in _samples((80.0, 30.0), (0.0, 0.0), scale_noise=0.005)
+    ]
+    fitted = update_closing(samples, None, ClosingParams(box_drift_px=0.0))
+    assert fitted is not None and fitted.v_los_mps < -0.5  # by least squares alone: closing
+    assert update_closing(samples, None) is None
+    # a boat coming head on from there at 1 m/s is still reported
+    assert update_closing(_samples((80.0, 30.0), (-1.0, 0.0), scale_noise=0.005), None)
 
 
 def test_a_box_that_does_not_grow_as_the_ranges_close_is_not_believed() -> None:

@@ -12,8 +12,9 @@ time is that of the ranges, exactly, whatever the range's bias. C is taken as th
 the window of range x scale (a bias of b in the ranges puts the speed off by the same fraction
 b, where the bias's drift over the approach put the ranges' own rate off by 20-40 %). The
 boat's world positions camera + (C / scale) x bearing are fitted by a line over the last
-``window_s``; its slope along the current line of sight is the estimate, and the
-least-squares standard error of the log-scale's slope, times the range, is its deviation.
+``window_s``; its slope along the current line of sight is the estimate, and its deviation
+is the least-squares standard error of the log-scale's slope, times the range, together with
+that of a drift of ``box_drift_px`` in the box's height over the window (below).
 
 A box's height is also the first thing to go wrong: a boat behind a nearer one makes their
 boxes one (seen: a box 7 px taller than the boat's, of a static boat, read as 2 m/s), and a
@@ -26,12 +27,15 @@ box and ranges disagree: inside 20-30 m the near ranges fall faster than the box
 the last measurement for ``hold_s``, so a boat coming head on is reported until it passes; a
 window that measures the boat not closing ends it at once.
 
-The deviation is a least-squares one, which takes the errors as independent from frame to
-frame; they are not (a box's extent changes with the view over seconds): over 1061 windows of
-static boats in 12 of the bench's episodes the estimate's 1st / 5th / 95th / 99th percentiles
-were -0.91 / -0.35 / +0.72 / +1.44 m/s with a median deviation of 0.03 m/s. Hence ``k_sigma``
-4: 6 of those windows were reported closing (13 with 3), while a boat coming head on at 1 m/s
-is reported from 60 m, at -1.0 to -1.2 m/s (docs/perception.md, Map).
+The least-squares deviation takes the errors as independent from frame to frame; they are
+not (a box's extent changes with the view over seconds): over 1061 windows of static boats in
+12 of the bench's episodes the estimate's 1st / 5th / 95th / 99th percentiles were -0.91 /
+-0.35 / +0.72 / +1.44 m/s with a median least-squares deviation of 0.03 m/s. Hence ``k_sigma``
+4, and the drift term: a box of h pixels whose height drifts by d pixels over a window of
+span s reads as r d / (h s) m/s, 0.24-0.27 m/s for half a pixel at 74 m (h 9-10 px, 15 s),
+where the false reports of the bench's episodes 5 and 8 left by ``k_sigma`` alone were, and
+0.09 m/s at 45 m (16 px); a boat coming head on at 1 m/s is reported from 64 m (11 px, a
+deviation of 0.26 m/s; docs/perception.md, Map).
 """
 
 from __future__ import annotations
@@ -63,7 +67,8 @@ class ClosingParams:
     """``window_s``: the samples fitted; ``min_span_s`` and ``min_samples``: the least the
     window must hold; ``k_sigma``: the consistency and significance tests' width;
     ``min_closing_mps``: the slowest closing speed reported; ``hold_s``: how long the last
-    measurement is kept while the window measures nothing."""
+    measurement is kept while the window measures nothing; ``box_drift_px``: the drift of the
+    box's height over a window that its frame-to-frame scatter does not show."""
 
     window_s: float = 15.0
     min_span_s: float = 9.0
@@ -71,6 +76,7 @@ class ClosingParams:
     k_sigma: float = 4.0
     min_closing_mps: float = 0.5
     hold_s: float = 15.0
+    box_drift_px: float = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,7 +119,10 @@ def _measure(samples: Sequence[ScaleSample], params: ClosingParams) -> tuple[flo
     tc = t - t.mean()
     velocity = tc @ (points - points.mean(axis=0)) / (tc @ tc)
     v_los = float(velocity @ np.array([math.cos(bearing[-1]), math.sin(bearing[-1])]))
-    return v_los, scale_se * c / float(np.exp(np.mean(np.log(scale))))
+    mean_scale = float(np.exp(np.mean(np.log(scale))))
+    range_m = c / mean_scale
+    drift = range_m * params.box_drift_px / (mean_scale * float(np.ptp(t)))
+    return v_los, math.hypot(scale_se * range_m, drift)
 
 
 def update_closing(
