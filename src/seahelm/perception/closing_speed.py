@@ -34,8 +34,8 @@ not (a box's extent changes with the view over seconds): over 1061 windows of st
 4, and the drift term: a box of h pixels whose height drifts by d pixels over a window of
 span s reads as r d / (h s) m/s, 0.24-0.27 m/s for half a pixel at 74 m (h 9-10 px, 15 s),
 where the false reports of the bench's episodes 5 and 8 left by ``k_sigma`` alone were, and
-0.09 m/s at 45 m (16 px); a boat coming head on at 1 m/s is reported from 64 m (11 px, a
-deviation of 0.26 m/s; docs/perception.md, Map).
+0.09 m/s at 45 m (16.5 px); a boat coming head on at 1 m/s is reported from 64 m (11.5 px,
+the drift's 0.26 m/s of a deviation of 0.29; docs/perception.md, Map).
 """
 
 from __future__ import annotations
