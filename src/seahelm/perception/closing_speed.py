@@ -108,7 +108,8 @@ def _measure(samples: Sequence[ScaleSample], params: ClosingParams) -> tuple[flo
     ranges = np.array([s.range_m for s in recent])
     if not (np.all(scale > 0.0) and np.all(ranges > 0.0)):
         return None
-    scale_slope, scale_se = _slope(t, -np.log(scale))
+    log_scale = np.log(scale)
+    scale_slope, scale_se = _slope(t, -log_scale)
     range_slope, range_se = _slope(t, np.log(ranges))
     if abs(scale_slope - range_slope) > params.k_sigma * math.hypot(scale_se, range_se):
         return None  # the box does not grow as the boat nears: a merged or cut box
@@ -119,7 +120,7 @@ def _measure(samples: Sequence[ScaleSample], params: ClosingParams) -> tuple[flo
     tc = t - t.mean()
     velocity = tc @ (points - points.mean(axis=0)) / (tc @ tc)
     v_los = float(velocity @ np.array([math.cos(bearing[-1]), math.sin(bearing[-1])]))
-    mean_scale = float(np.exp(np.mean(np.log(scale))))
+    mean_scale = float(np.exp(np.mean(log_scale)))
     range_m = c / mean_scale
     drift = range_m * params.box_drift_px / (mean_scale * float(np.ptp(t)))
     return v_los, math.hypot(scale_se * range_m, drift)
