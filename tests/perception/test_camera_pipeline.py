@@ -7,6 +7,7 @@ import pytest
 
 from seahelm.messages import Obstacle
 from seahelm.perception.camera_pipeline import (
+    BoatEstimate,
     CameraPipelineParams,
     CameraPipelineState,
     PerceptionOutput,
@@ -218,16 +219,14 @@ def test_a_footprint_is_as_deep_as_wide_and_as_deep_as_the_shortest_boat() -> No
         assert np.ptp(poly[:, 1]) == pytest.approx(across)
 
 
-def _closing(
-    boat_xy: tuple[float, float], boat_vx: float, frames: int = 60
-) -> list[tuple[float, float] | None]:
-    """The closing velocities of a boat 12 x 4 m heading west at ``boat_vx`` (east), seen from
-    a vessel going east at 1 m/s, 3 frames/s, with its true boxes."""
+def _closing(boat_xy: tuple[float, float], boat_vx: float, frames: int = 60) -> list[BoatEstimate]:
+    """The estimates of a boat 12 x 4 m heading west at ``boat_vx`` (east), seen from a vessel
+    going east at 1 m/s, 3 frames/s, with its true boxes."""
     rng = np.random.default_rng(3)
     params, scene = CameraParams(), random_scene(rng)
     K, look, pp = intrinsics(params), random_appearance(rng), CameraPipelineParams()
     state = CameraPipelineState()
-    out: list[tuple[float, float] | None] = []
+    out: list[BoatEstimate] = []
     for k in range(frames):
         t = k / 3.0
         boat = Obstacle(1, boat_xy[0] + boat_vx * t, boat_xy[1], np.pi, 12.0, 4.0)
@@ -237,14 +236,24 @@ def _closing(
         )
         result = perceive(state, frame.image, camera_pose(t, 0.0, 0.0, params), boxes, K, pp, t)
         state = result.state
-        out += [e.closing_world_mps for e in result.estimates]
+        out += result.estimates
     return out
 
 
 def test_a_boat_coming_head_on_is_measured_closing_and_a_static_one_is_not() -> None:
-    head_on = _closing((90.0, 5.0), -1.0)
+    head_on = [e.closing_world_mps for e in _closing((90.0, 5.0), -1.0)]
     measured = [v for v in head_on if v is not None]
     assert len(measured) >= 10  # once 9 s of its estimates are in the window
     assert all(abs(vx - -1.0) < 0.15 and abs(vy) < 0.15 for vx, vy in measured)
-    static = _closing((60.0, 8.0), 0.0)
+    static = [e.closing_world_mps for e in _closing((60.0, 8.0), 0.0)]
     assert len(static) >= 30 and all(v is None for v in static)
+
+
+def test_a_boat_measured_closing_is_outlined_without_triangulated_points() -> None:
+    # it passes 5 m off the bow: at the end its features have the parallax to triangulate
+    estimates = _closing((110.0, 5.0), -1.0, frames=150)
+    closing = [e for e in estimates if e.closing_world_mps is not None]
+    assert len(closing) >= 50
+    assert all(len(e.points_world_m) == 0 for e in closing)
+    static = _closing((60.0, 8.0), 0.0)
+    assert any(len(e.points_world_m) > 0 for e in static)

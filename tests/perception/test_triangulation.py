@@ -96,6 +96,25 @@ def test_noise_free_point_recovered(k: int) -> None:
     assert 0.08 < tri.parallax_rad < 0.1  # about 10 m x sin(66 deg) / 100 m
 
 
+def test_a_boat_closing_at_the_vessels_speed_triangulates_at_half_its_range() -> None:
+    """Eq. 2 holds for static points: a point coming at the camera as fast as the camera goes
+    changes its bearing as a static one at half the range would (why the camera pipeline does
+    not triangulate a boat measured closing)."""
+    ts = np.arange(24) / 3.0  # 8 s at 3 frames/s, the vessel at 1 m/s along x
+    poses = [pose_eq1(np.array([t, 0.0, 0.0]), 0.0) for t in ts]
+    for speed, expected in ((0.0, 1.0), (-1.0, 0.5)):
+        pix = [
+            pixel(np.array([35.0 + speed * (t - ts[-1]), 5.0, 1.0]), p)
+            for t, p in zip(ts, poses, strict=True)
+        ]
+        tri = triangulate(np.array(pix), poses, K)
+        assert tri.valid
+        ratio = np.hypot(*(tri.point_world_m - poses[-1][1])[:2]) / np.hypot(
+            35.0 - poses[-1][1][0], 5.0
+        )
+        assert ratio == pytest.approx(expected, rel=1e-3)
+
+
 def test_far_from_the_map_origin() -> None:
     offset = np.array([25_000.0, -40_000.0, 0.0])
     poses = [(r, x + offset) for r, x in line_poses(4, 10.0, TARGET)]

@@ -20,8 +20,10 @@ where there is one, swept away from the camera until it is ``hidden_depth_ratio`
 as it is wide (the far side is not seen). Frame pairs without
 parallax (the vessel standing still) add no triangulated depth. A published boat's box heights
 over the last seconds give its speed along the line of sight when it is closing
-(`seahelm.perception.closing_speed`: the range's drift cannot). The state is passed in and
-returned, so the pipeline knows nothing of topics.
+(`seahelm.perception.closing_speed`: the range's drift cannot); a track measured closing is
+outlined by its waterline alone, as eq. 2 holds for static points only (a boat closing as fast
+as the vessel goes triangulates at half its range). The state is passed in and returned, so
+the pipeline knows nothing of topics.
 """
 
 from __future__ import annotations
@@ -243,7 +245,13 @@ def perceive(
             continue
         wl = waterline(t.box, pose, K, params.box_bottom_std_px)
         polygon, points, std = None, np.zeros((0, 3)), math.inf
-        if len(t.frames) >= 2 and len(t.features) >= params.min_points and update.parallax:
+        static = t.id not in state.closing  # eq. 2 holds for static points only
+        if (
+            static
+            and len(t.frames) >= 2
+            and len(t.features) >= params.min_points
+            and update.parallax
+        ):
             views = [poses[f] for f in t.frames]
             tri = triangulate_batch(t.features, views, K, params.triangulation, observed=t.observed)
             near = waterline_range(t.box, pose, K, params.waterline_margin_px)
