@@ -376,7 +376,8 @@ def finish(
     summary["planner_solve_ms_max"] = float(np.max(solve_ms)) if solve_ms else None
     summary["planner_failures"] = sum(not s.usable for s in rec.planner)
     summary["planner_fallbacks"] = {
-        kind: sum(s.fallback == kind for s in rec.planner) for kind in ("shorter", "kept", "hold")
+        kind: sum(s.fallback == kind for s in rec.planner)
+        for kind in ("shorter", "kept", "static", "hold")
     }
     if graph.mission.berth_yaw_rad is not None and len(table):
         summary.update(berth_errors(table, graph.mission))

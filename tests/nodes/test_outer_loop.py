@@ -197,3 +197,24 @@ def test_clear_of_start_shrinks_only_as_much_as_needed() -> None:
     gap = float(point_polygon_distance(start, shrunk.vertices_world_m)[0])
     assert 2.0 <= gap < 2.01
     assert clear_of_start(square, np.array([0.0, 0.0]), 2.0) is None  # at its centre
+
+
+def test_a_boat_coming_too_close_to_plan_around_its_motion_is_passed_where_it_is() -> None:
+    """No path clears the predicted motion of a boat coming at the vessel (at rest, the boat
+    14 m ahead and 6.5 m to port, at 1 m/s): the node plans around where the boat is now, which
+    the safety filter guards, instead of holding in its way. A boat 10 m ahead going away at
+    0.9 m/s leaves no path either, but it never comes at a vessel that holds: the node holds."""
+    node = _node(((120.0, 0.0),))
+    cases = (
+        (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0), (0.0, -1.0), "static"),
+        (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, 0.0, 0.0), (0.0, -1.0), "none"),
+        (Obstacle(3, 10.0, 0.0, 0.0, 4.0, 4.0, 0.9, 0.0), (0.0, 0.0), "hold"),
+    )
+    for boat, (x, y), fallback in cases:
+        state = node.initial_state(np.random.default_rng(0))
+        obstacles = ObstacleArray(0.0, (boat,))
+        step = node.step(0.0, state, _inputs(_at(x, y), obstacles=obstacles))
+        status = step.outputs[PLANNER]
+        assert status.fallback == fallback
+        assert status.usable == (PATH in step.outputs) == (fallback != "hold")
+        assert step.outputs[CMD_NOMINAL].twist.linear.x >= 0.0

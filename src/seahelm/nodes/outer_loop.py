@@ -20,9 +20,14 @@ then from the visibility-graph guess), it tries once more with a goal halfway al
 collision-free route (`shorter_problem`): close to an obstacle, the horizon's long spline of
 fixed duration can be infeasible from the vessel's present velocity, which fixes its first
 control points several metres apart. If that fails too, the current
-path is kept if it is still verified safe from where the vessel is on it; otherwise the
-fallback is to hold: a zero velocity command (the inner loop brakes, the safety filter still
-acts) and a new attempt every ``retry_s``. A new path resets gamma to 0.
+path is kept if it is still verified safe from where the vessel is on it; otherwise, when
+holding where it is would not clear the boats' predicted motion either, the halfway problem is
+solved with the boats where they are now ("static"): a boat coming at the vessel can leave no
+path that clears its motion, and holding still in its way is the worst answer, while the
+safety filter, which knows its velocity, guards the path that passes it. If no path is left,
+or holding is safe, the fallback is to hold: a zero velocity command (the inner loop brakes,
+the safety filter still acts) and a new attempt every ``retry_s``. A new path resets gamma
+to 0.
 
 ``planner="waypoints"`` keeps the plain spline through the waypoints (no obstacle avoidance by
 the planner: the safety filter alone keeps the hull clear).
@@ -316,6 +321,25 @@ class OuterLoopNode(Node[_OuterState]):
             problem = shorter_problem(problem, leg.speed_mps, self.planner.params.max_accel_mps2)
             result = self.planner.solve(problem)
             fallback = "shorter"
+        kept = (
+            not result.usable
+            and state.plan is not None
+            and state.problem is not None
+            and self.planner.verify(
+                state.plan.control_points_world_m,
+                replace(state.problem, obstacles=polygons),
+                time_offset_s=state.gamma,
+            ).ok
+        )
+        standing = np.tile(x, (self.planner.B0.shape[1], 1))  # a path that stays at x
+        if not result.usable and not kept and not self.planner.verify(standing, problem).ok:
+            # no path clears the boats' predicted motion, and one would come at the vessel
+            # holding where it is: a path around where they are now, which the safety filter
+            # (it knows their velocity) guards, rather than stopping in the way
+            still = tuple(MovingPolygon(p.vertices_world_m, np.zeros(2)) for p in polygons)
+            problem = replace(problem, obstacles=still)
+            result = self.planner.solve(problem)
+            fallback = "static"
         if result.usable:
             state.path_id += 1
             msg = result.to_message(state.path_id, t_s, self.planner.params.degree)
@@ -330,15 +354,7 @@ class OuterLoopNode(Node[_OuterState]):
             state.planned_obstacles = {o.id: (o.x_world_m, o.y_world_m) for o in near.obstacles}
             state.holding = False
             out[PATH] = msg
-        elif (
-            state.plan is not None
-            and state.problem is not None
-            and self.planner.verify(
-                state.plan.control_points_world_m,
-                replace(state.problem, obstacles=polygons),
-                time_offset_s=state.gamma,
-            ).ok
-        ):
+        elif kept:
             fallback = "kept"
         else:
             fallback = "hold"
