@@ -218,3 +218,50 @@ def test_a_boat_coming_too_close_to_plan_around_its_motion_is_passed_where_it_is
         assert status.fallback == fallback
         assert status.usable == (PATH in step.outputs) == (fallback != "hold")
         assert step.outputs[CMD_NOMINAL].twist.linear.x >= 0.0
+
+
+def test_a_static_path_is_replanned_once_the_boat_has_moved_from_where_it_assumed() -> None:
+    """A "static" path assumed the boat stays put: the boat moving on as predicted is more than
+    ``moved_m`` from that within a second or two, and the node plans again."""
+    node = _node(((120.0, 0.0),))
+    boat = Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0)
+    obstacles = ObstacleArray(0.0, (boat,))
+    step = node.step(
+        0.0,
+        node.initial_state(np.random.default_rng(0)),
+        _inputs(_at(0.0, -1.0), obstacles=obstacles),
+    )
+    assert step.outputs[PLANNER].fallback == "static"
+    attempts = []
+    for k in range(1, 16):
+        t = k / 10
+        moved = ObstacleArray(t, (replace(boat, x_world_m=14.0 - t),))
+        step = node.step(t, step.state, _inputs(_at(0.0, -1.0, t), obstacles=moved))
+        attempts += [t] if PLANNER in step.outputs else []
+    assert attempts and attempts[0] <= 1.2  # moved_m 1 m at 1 m/s
+
+
+def test_a_holding_vessel_does_not_keep_the_path_it_dropped(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """While the vessel holds, the path it dropped is no "kept" path (nothing follows it): with
+    a boat coming at it and no path clearing the boat's motion, the node plans around where the
+    boat is now."""
+    node = _node(((0.0, -150.0),))
+    step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, -30.0)))
+    state = step.state
+    state.holding, state.path, state.next_attempt_s = True, None, 0.0  # it held since
+    solve = node.planner.solve
+
+    def no_path_past_moving_boats(
+        problem: PlanningProblem, warm_from: PlanResult | None = None
+    ) -> PlanResult:
+        result = solve(problem, warm_from=warm_from)
+        if any(np.any(p.velocity_world_mps != 0.0) for p in problem.obstacles):
+            return replace(result, verification=replace(result.verification, ok=False))
+        return result
+
+    monkeypatch.setattr(node.planner, "solve", no_path_past_moving_boats)
+    boat = ObstacleArray(1.0, (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0),))
+    step = node.step(1.0, state, _inputs(_at(0.0, -1.0, 1.0), obstacles=boat))
+    assert step.outputs[PLANNER].fallback == "static" and PATH in step.outputs

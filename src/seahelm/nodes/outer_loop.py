@@ -8,9 +8,9 @@ from the control point's current state to a receding-horizon goal along the miss
   ``/seahelm/goal`` (a new goal, as in the report);
 * when the obstacle set changes: an obstacle appears or disappears, or one is more than
   ``moved_m`` away from where the current path assumed it (a new obstacle message, as in the
-  report);
-* when the current path is no longer verified safe against the obstacles now known;
-* when the local path is nearly used up (``renew_fraction`` of its duration).
+  report; a "static" path, below, assumed the boats stay where they were);
+* when the local path is nearly used up (``renew_fraction`` of its duration; a path to a
+  halfway goal, below, is never the last one).
 
 A keep-out zone that contains the start (a noisy camera footprint next to the vessel, a boat
 closer than planned) is shrunk until the start is clear of it (``clear_of_start``): the planner
@@ -164,7 +164,9 @@ class _OuterState:
     problem: PlanningProblem | None = None
     leg: Leg | None = None
     planned_at_s: float = 0.0
-    planned_obstacles: dict[int, tuple[float, float]] = field(default_factory=dict)
+    # id -> position [m] of each obstacle when the current path was planned, and whether the
+    # path assumed it moves (with its estimated velocity) or stays there ("static")
+    planned_obstacles: dict[int, tuple[float, float, bool]] = field(default_factory=dict)
     holding: bool = False
     next_attempt_s: float = 0.0
 
@@ -251,13 +253,11 @@ class OuterLoopNode(Node[_OuterState]):
         if set(by_id) != set(state.planned_obstacles):
             return True
         dt = t_s - state.planned_at_s
-        for oid, (x0, y0) in state.planned_obstacles.items():
+        for oid, (x0, y0, moving) in state.planned_obstacles.items():
             o = by_id[oid]
-            if (
-                math.hypot(
-                    x0 + o.vx_world_mps * dt - o.x_world_m, y0 + o.vy_world_mps * dt - o.y_world_m
-                )
-                > self.options.moved_m
+            vx, vy = (o.vx_world_mps, o.vy_world_mps) if moving else (0.0, 0.0)
+            if math.hypot(x0 + vx * dt - o.x_world_m, y0 + vy * dt - o.y_world_m) > (
+                self.options.moved_m
             ):
                 return True
         return False
@@ -323,6 +323,7 @@ class OuterLoopNode(Node[_OuterState]):
             fallback = "shorter"
         kept = (
             not result.usable
+            and state.path is not None  # not holding
             and state.plan is not None
             and state.problem is not None
             and self.planner.verify(
@@ -347,11 +348,14 @@ class OuterLoopNode(Node[_OuterState]):
                 PathEvaluator.from_message(msg),
                 result,
                 problem,
-                leg,
+                leg if fallback == "none" else replace(leg, final=False),  # a halfway goal
             )
             state.gamma = 0.0  # a new path resets gamma
             state.planned_at_s = t_s
-            state.planned_obstacles = {o.id: (o.x_world_m, o.y_world_m) for o in near.obstacles}
+            moving = fallback != "static"
+            state.planned_obstacles = {
+                o.id: (o.x_world_m, o.y_world_m, moving) for o in near.obstacles
+            }
             state.holding = False
             out[PATH] = msg
         elif kept:

@@ -1,7 +1,7 @@
 # A boat comes straight down the vessel's track, 5 m to port of it: it crosses no line of
 # sight, so a camera sees it only by its range closing, the hardest motion for a monocular
 # camera to measure. The camera perception measures that closing from the growth of the boat's
-# box (seahelm.perception.closing_speed) and passes it at 4.3-10.7 m (seeds 0-9; where no
+# box (seahelm.perception.closing_speed) and passes it at 4.1-10.7 m (seeds 0-9; where no
 # path clears its predicted motion, the planner plans around where it is now, the safety
 # filter guarding that path: docs/perception.md, Known errors); the oracle at 7.8-10.1 m.
 name: head-on
