@@ -265,3 +265,29 @@ def test_a_holding_vessel_does_not_keep_the_path_it_dropped(
     boat = ObstacleArray(1.0, (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0),))
     step = node.step(1.0, state, _inputs(_at(0.0, -1.0, 1.0), obstacles=boat))
     assert step.outputs[PLANNER].fallback == "static" and PATH in step.outputs
+
+
+def test_a_path_to_a_halfway_goal_is_renewed_though_its_leg_is_the_last(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The waypoint is within the horizon (the last leg), but only the halfway problem solves:
+    that path ends halfway, so it is renewed like a horizon's path, not followed to its end."""
+    node = _node(((60.0, 0.0),))
+    solve = node.planner.solve
+
+    def no_path_to_the_waypoint(
+        problem: PlanningProblem, warm_from: PlanResult | None = None
+    ) -> PlanResult:
+        result = solve(problem, warm_from=warm_from)
+        if np.allclose(problem.goal_world_m, (60.0, 0.0)):
+            return replace(result, verification=replace(result.verification, ok=False))
+        return result
+
+    monkeypatch.setattr(node.planner, "solve", no_path_to_the_waypoint)
+    step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
+    assert step.outputs[PLANNER].fallback == "shorter" and PATH in step.outputs
+    state = step.state
+    assert state.problem is not None and state.problem.goal_world_m[0] < 40.0
+    state.gamma = 0.6 * state.problem.duration_s  # more than renew_fraction of it used
+    step = node.step(1.0, state, _inputs(_at(20.0, 0.0, 1.0, 1.0)))
+    assert PLANNER in step.outputs
