@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from functools import cache
 
@@ -51,6 +52,22 @@ def _at(x: float, y: float, t: float = 0.0, surge: float = 0.0) -> Odometry:
     return Odometry(t, x, y, 0.0, surge, 0.0, 0.0)
 
 
+def _fail_when(
+    monkeypatch: pytest.MonkeyPatch, unsolvable: Callable[[PlanningProblem], bool]
+) -> None:
+    """Every planner's paths for the problems ``unsolvable`` picks fail the dense check."""
+    original = SplinePlanner.solve
+
+    def solve(self: SplinePlanner, problem: PlanningProblem, **kwargs: object) -> PlanResult:
+        result = original(self, problem, **kwargs)  # type: ignore[arg-type]
+        if unsolvable(problem):
+            bad = replace(result.verification, ok=False, reason="planted")
+            return replace(result, verification=bad)
+        return result
+
+    monkeypatch.setattr(SplinePlanner, "solve", solve)
+
+
 @pytest.mark.parametrize("planner", ["spline", "waypoints"])
 def test_new_goal_replans_and_resets_gamma(planner: str) -> None:
     node = _node(((100.0, 0.0),), planner)
@@ -98,14 +115,7 @@ def test_an_unverified_path_is_never_used(monkeypatch: pytest.MonkeyPatch) -> No
     node = _node(((100.0, 0.0),))
     step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
     first_path = step.state.path
-    original = SplinePlanner.solve
-
-    def unsafe(self: SplinePlanner, *args: object, **kwargs: object) -> PlanResult:
-        result = original(self, *args, **kwargs)  # type: ignore[arg-type]
-        bad = replace(result.verification, ok=False, reason="planted")
-        return replace(result, verification=bad)
-
-    monkeypatch.setattr(SplinePlanner, "solve", unsafe)
+    _fail_when(monkeypatch, lambda problem: True)
     boat = ObstacleArray(1.0, (Obstacle(7, 50.0, 30.0, 0.3, 10.0, 4.0),))  # off the path
     step = node.step(1.0, step.state, _inputs(_at(1.0, 0.0, 1.0, 1.0), obstacles=boat))
     assert PATH not in step.outputs
@@ -251,17 +261,10 @@ def test_a_holding_vessel_does_not_keep_the_path_it_dropped(
     step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, -30.0)))
     state = step.state
     state.holding, state.path, state.next_attempt_s = True, None, 0.0  # it held since
-    solve = node.planner.solve
-
-    def no_path_past_moving_boats(
-        problem: PlanningProblem, warm_from: PlanResult | None = None
-    ) -> PlanResult:
-        result = solve(problem, warm_from=warm_from)
-        if any(np.any(p.velocity_world_mps != 0.0) for p in problem.obstacles):
-            return replace(result, verification=replace(result.verification, ok=False))
-        return result
-
-    monkeypatch.setattr(node.planner, "solve", no_path_past_moving_boats)
+    _fail_when(
+        monkeypatch,
+        lambda problem: any(np.any(p.velocity_world_mps != 0.0) for p in problem.obstacles),
+    )
     boat = ObstacleArray(1.0, (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0),))
     step = node.step(1.0, state, _inputs(_at(0.0, -1.0, 1.0), obstacles=boat))
     assert step.outputs[PLANNER].fallback == "static" and PATH in step.outputs
@@ -273,17 +276,7 @@ def test_a_path_to_a_halfway_goal_is_renewed_though_its_leg_is_the_last(
     """The waypoint is within the horizon (the last leg), but only the halfway problem solves:
     that path ends halfway, so it is renewed like a horizon's path, not followed to its end."""
     node = _node(((60.0, 0.0),))
-    solve = node.planner.solve
-
-    def no_path_to_the_waypoint(
-        problem: PlanningProblem, warm_from: PlanResult | None = None
-    ) -> PlanResult:
-        result = solve(problem, warm_from=warm_from)
-        if np.allclose(problem.goal_world_m, (60.0, 0.0)):
-            return replace(result, verification=replace(result.verification, ok=False))
-        return result
-
-    monkeypatch.setattr(node.planner, "solve", no_path_to_the_waypoint)
+    _fail_when(monkeypatch, lambda problem: bool(np.allclose(problem.goal_world_m, (60.0, 0.0))))
     step = node.step(0.0, node.initial_state(np.random.default_rng(0)), _inputs(_at(0.0, 0.0)))
     assert step.outputs[PLANNER].fallback == "shorter" and PATH in step.outputs
     state = step.state
