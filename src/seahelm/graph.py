@@ -26,6 +26,7 @@ from seahelm.control.safety_filter import SafetyFilterParams, hull_radius_about
 from seahelm.errors import UnknownNameError
 from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
+from seahelm.interface import BoundarySigns
 from seahelm.messages import Obstacle
 from seahelm.nodes import CAMERA
 from seahelm.nodes.camera_perception import CameraPerceptionNode
@@ -74,6 +75,7 @@ class Graph:
     follower: PathFollowingParams
     safety: SafetyNode
     mission: MissionPlan
+    signs: BoundarySigns
 
 
 def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
@@ -128,6 +130,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
         drop_probability=s.drop_probability,
         dropouts=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if not d.frozen),
         freezes=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if d.frozen),
+        signs=scenario.interface,
     )
     fusion = FusionParams(
         position_std_m=max(s.gnss.noise_std_m, 0.05),
@@ -221,15 +224,15 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
     )
     nodes: tuple[Node[Any], ...] = (
         TrafficNode(true_obstacles(scenario)),
-        VesselSimNode(vessel, env_params, start),
+        VesselSimNode(vessel, env_params, start, signs=scenario.interface),
         SensorsNode(sensors),
-        FusionNode(origin, fusion, pf.rate_hz),
+        FusionNode(origin, fusion, pf.rate_hz, scenario.interface),
         *seeing,
         OuterLoopNode(mission, follower, planner, options, safety.ellipses_for, pf.rate_hz),
         safety,
-        InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz),
+        InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz, scenario.interface),
     )
-    return Graph(nodes, vessel, follower, safety, mission)
+    return Graph(nodes, vessel, follower, safety, mission, scenario.interface)
 
 
 def mission_plan(scenario: Scenario) -> MissionPlan:

@@ -105,7 +105,8 @@ class TwistStamped:
     """geometry_msgs/TwistStamped.
 
     On ``/nav/twist`` the body-frame velocity over ground (linear.x surge, linear.y sway,
-    angular.z yaw rate, counter-clockwise positive). As a velocity command
+    angular.z yaw rate) with the boundary's signs (:mod:`seahelm.interface`; Njord's default:
+    SNAME, y to starboard, yaw rate positive turning to starboard). As a velocity command
     (``/seahelm/cmd_vel*``): linear.x surge speed [m/s], angular.z yaw rate [rad/s].
     """
 
@@ -118,7 +119,9 @@ class GeneralizedForce:
     """Njord's GeneralizedForce on ``/force_control``: forces x, y, z and moments k, m, n.
 
     Only x (surge force), y (sway force) and n (yaw moment) act on the vessel; the simulator
-    clamps each to +-100 as Njord does.
+    clamps each to +-100 as Njord does. The signs are the boundary's (:mod:`seahelm.interface`;
+    Njord's default: SNAME, y to starboard, a positive n turns the bow to starboard), the
+    values float32 as in Njord's message.
     """
 
     x: float = 0.0

@@ -30,6 +30,7 @@ from seahelm.geometry import (
     wrap_angle,
 )
 from seahelm.graph import Graph, build_graph
+from seahelm.interface import body_force
 from seahelm.messages import (
     BSplinePath,
     FusionStatus,
@@ -229,6 +230,7 @@ class Recorder:
         est: Odometry | None = self.latest.get(STATE)
         cmd: TwistStamped | None = self.latest.get(CMD_SAFE)
         force: GeneralizedForce = self.latest.get(FORCE, GeneralizedForce())
+        surge_force_n, _, yaw_moment_nm = body_force(force, self.graph.signs)
         mission: MissionStatus | None = self.latest.get(MISSION)
         obstacles: ObstacleArray | None = self.latest.get(TRUE_OBSTACLES)
         if truth is None or est is None or cmd is None or mission is None or obstacles is None:
@@ -258,8 +260,8 @@ class Recorder:
                 status.nominal_yaw_rate_rps,
                 cmd.twist.linear.x,
                 cmd.twist.angular.z,
-                force.x,
-                force.n,
+                surge_force_n,
+                yaw_moment_nm,
                 float(status.active),
                 h_est,
                 h_true,

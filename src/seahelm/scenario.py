@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from pydantic_core import ErrorDetails
 
 from seahelm.errors import ScenarioError, UnknownNameError
+from seahelm.interface import NJORD, BoundarySigns
 
 __all__ = [
     "Scenario",
@@ -277,6 +278,9 @@ class Scenario(_Model):
     obstacles: tuple[ObstacleSpec, ...] = ()
     perception: Perception = Perception()
     control: Control = Control()
+    #: the signs of /force_control's y, n and /nav/twist's linear.y, angular.z: "starboard"
+    #: or "port", the side a positive value points to or turns the bow to (seahelm.interface)
+    interface: BoundarySigns = NJORD
 
 
 def _scenario_dir() -> Path:
@@ -293,7 +297,7 @@ def _describe(error: ErrorDetails) -> str:
     kind = error["type"]
     if kind == "missing":
         return f"{loc}: expected a value, got nothing (field is required)"
-    if kind == "extra_forbidden":
+    if kind in ("extra_forbidden", "unexpected_keyword_argument"):
         return f"{loc}: expected no such field (unknown key), got {error['input']!r}"
     msg = str(error["msg"])
     msg = msg.removeprefix("Value error, ").removeprefix("Input should be ")

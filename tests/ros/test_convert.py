@@ -6,13 +6,14 @@ format (ROS 1 serialization or CDR), not only through the Python objects."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import io
 import math
 from typing import Any
 
 import numpy as np
 import pytest
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 import seahelm.messages as M  # noqa: N812
 from seahelm.ros.convert import (
@@ -132,17 +133,53 @@ def test_odometry_fields_follow_ros_conventions() -> None:
     assert (ros.header.stamp.sec, ros.header.stamp.nanosec) == (42, 50_000_000)
 
 
+#: Njord's ros_clients/msg/GeneralizedForce.msg, as its repository writes it
+NJORD_FORCE_MSG = "float32 x\nfloat32 y\nfloat32 z\nfloat32 k\nfloat32 m\nfloat32 n\n"
+NJORD_FORCE_MD5 = "08274a210ed890f8a1e3089a4fd962ac"
+
+
+def test_njords_force_md5sum_is_that_of_its_six_float32_lines() -> None:
+    """ROS 1's md5sum of a message of builtin fields: the md5 of its "TYPE NAME" lines."""
+    text = "\n".join(line for line in NJORD_FORCE_MSG.splitlines())
+    assert hashlib.md5(text.encode()).hexdigest() == NJORD_FORCE_MD5
+
+
 def test_generalized_force_is_njords_wire_format() -> None:
-    """Six little-endian float64 in the order x y z k m n, on ROS 1 and (as Wrench) ROS 2."""
+    """ROS 1: Njord's type, six little-endian float32 in the order x y z k m n (24 bytes);
+    ROS 2 (as Wrench): the same values as float64."""
     force = SAMPLES[M.GeneralizedForce]
-    raw = np.array([force.x, force.y, force.z, force.k, force.m, force.n], "<f8").tobytes()
+    values = [force.x, force.y, force.z, force.k, force.m, force.n]
     ros1 = get_typestore(Stores.ROS1_NOETIC)
     msg = to_ros(force, RosbagsTypes(ros1))
-    assert ros1.serialize_ros1(msg, msg.__msgtype__).tobytes() == raw
-    assert ros1.generate_msgdef(msg.__msgtype__)[1] == "385e21af7caa029dc076e2c44c0ac1d5"
+    assert msg.__msgtype__ == "ros_clients/msg/GeneralizedForce"
+    wire = ros1.serialize_ros1(msg, msg.__msgtype__).tobytes()
+    assert len(wire) == 24 and wire == np.array(values, "<f4").tobytes()
+    assert ros1.generate_msgdef(msg.__msgtype__)[1] == NJORD_FORCE_MD5
+    njord = get_typestore(Stores.ROS1_NOETIC)  # a store that knows Njord's text, not seahelm's
+    njord.register(get_types_from_msg(NJORD_FORCE_MSG, "ros_clients/msg/GeneralizedForce"))
+    assert from_ros(M.GeneralizedForce, njord.deserialize_ros1(wire, msg.__msgtype__)) == force
     ros2 = get_typestore(Stores.ROS2_KILTED)
     wrench = to_ros(force, RosbagsTypes(ros2), ros2=True)
-    assert ros2.serialize_cdr(wrench, "geometry_msgs/msg/Wrench").tobytes()[4:] == raw
+    assert ros2.serialize_cdr(wrench, "geometry_msgs/msg/Wrench").tobytes()[4:] == np.array(
+        values, "<f8"
+    ).tobytes()
+
+
+@pytest.mark.usefixtures("genpy_available")
+def test_a_class_genpy_builds_from_njords_text_reads_seahelms_force() -> None:
+    """As a subscriber built from Njord's package would: its md5sum, and seahelm's bytes."""
+    from genpy.dynamic import generate_dynamic
+
+    njord = generate_dynamic("ros_clients/GeneralizedForce", NJORD_FORCE_MSG)
+    cls = njord["ros_clients/GeneralizedForce"]
+    assert cls._md5sum == NJORD_FORCE_MD5 and cls._type == GENERALIZED_FORCE_TYPE
+    ours = to_ros(SAMPLES[M.GeneralizedForce], _GenpyTypes())
+    assert type(ours)._md5sum == NJORD_FORCE_MD5
+    buffer = io.BytesIO()
+    ours.serialize(buffer)
+    assert len(buffer.getvalue()) == 24
+    back = cls().deserialize(buffer.getvalue())
+    assert from_ros(M.GeneralizedForce, back) == SAMPLES[M.GeneralizedForce]
 
 
 def test_images_in_rgb8_and_padded_rows_read_as_bgr8() -> None:

@@ -25,6 +25,7 @@ from seahelm.ros.convert import GENERALIZED_FORCE_TYPE
 from seahelm.ros.launch import Processes, loopback_env, run_graph
 
 from .conftest import free_port
+from .test_convert import NJORD_FORCE_MD5, NJORD_FORCE_MSG
 
 SCENARIO = "paper-single-obstacle"
 TRACK_M, COMMAND, FORCE_N = 0.01, 1e-4, 1e-2
@@ -177,6 +178,25 @@ def _group(pid: int) -> int | None:
         return None
 
 
+NJORD_SUBSCRIBER = """
+import sys, time
+from seahelm.runtime.ros1 import use_debian_messages
+
+use_debian_messages()
+from genpy.dynamic import generate_dynamic
+import rospy
+
+cls = generate_dynamic("ros_clients/GeneralizedForce", sys.argv[1])["ros_clients/GeneralizedForce"]
+rospy.init_node("njord_bridge_test")
+got = []
+rospy.Subscriber("/force_control", cls, got.append)
+deadline = time.monotonic() + 90.0
+while not any(m.x != 0.0 for m in got) and time.monotonic() < deadline:
+    time.sleep(0.05)
+print(cls._md5sum, len(got), max((m.x for m in got), default=0.0))
+"""
+
+
 @pytest.mark.usefixtures("ros1")
 def test_ros1_topics_are_njords_and_rosbag_records_them(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -196,6 +216,11 @@ def test_ros1_topics_are_njords_and_rosbag_records_them(
         procs.start_master(uri)
         bag = tmp_path / "run.bag"
         procs.start("rosbag", ["rosbag", "record", "-O", str(bag), *NJORD, "/seahelm/path"])
+        # a subscriber with the class Njord's package builds from its six float32 lines
+        njord = subprocess.Popen(
+            [sys.executable, "-c", NJORD_SUBSCRIBER, NJORD_FORCE_MSG],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
         master = rosgraph.Master("/seahelm_test", master_uri=uri)
         # rosbag opens its bag at its first message: the run starts once it has subscribed (a
         # run that began before lost its messages on a loaded machine, and no bag was written)
@@ -225,8 +250,12 @@ def test_ros1_topics_are_njords_and_rosbag_records_them(
         rosbag = procs.children[-1][1]
         os.killpg(rosbag.pid, signal.SIGINT)
         rosbag.wait(20)
+        received, errors = njord.communicate(timeout=90)
     finally:
         procs.stop()
+    assert njord.returncode == 0, errors[-2000:]
+    md5sum, count, surge_force_n = received.split()
+    assert md5sum == NJORD_FORCE_MD5 and int(count) > 0 and float(surge_force_n) > 0.0, received
     assert {topic: seen.get(topic) for topic in NJORD} == NJORD
     assert listening and listening <= LOOPBACK  # rosmaster's and every node's servers
     with AnyReader([bag]) as reader:
@@ -234,7 +263,7 @@ def test_ros1_topics_are_njords_and_rosbag_records_them(
         md5 = {c.topic: c.digest for c in reader.connections}
     # /seahelm/path: the run's one path, published at t = 0, perhaps before rosbag subscribed
     assert set(counts) == {*NJORD, "/seahelm/path"} and min(counts.values()) > 0, counts
-    assert md5["/force_control"] == "385e21af7caa029dc076e2c44c0ac1d5"  # Njord's fields
+    assert md5["/force_control"] == NJORD_FORCE_MD5  # Njord's six float32
     assert counts["/nav/pose"] >= 5 * 4  # 5 Hz for most of the 8 s
 
 

@@ -60,7 +60,9 @@ def test_bias_walk_rate_and_seed() -> None:
     assert np.std(finals) == pytest.approx(0.1 * math.sqrt(1000), rel=0.15)
 
 
-def test_twist_is_body_frame() -> None:
+def test_twist_is_body_frame_on_snames_axes() -> None:
+    """Drifting to port and turning counter-clockwise: negative y and r on SNAME's axes (y to
+    starboard, r about the downward axis), Njord's default."""
     truth = VesselState(0.0, 0.0, 1.0, 1.2, 0.1, 0.05)
     tw = measure_twist(0.0, truth, 0.0, 0.0, np.random.default_rng(0))
-    assert (tw.twist.linear.x, tw.twist.linear.y, tw.twist.angular.z) == (1.2, 0.1, 0.05)
+    assert (tw.twist.linear.x, tw.twist.linear.y, tw.twist.angular.z) == (1.2, -0.1, -0.05)

@@ -15,6 +15,7 @@ from seahelm.control.safety_filter import (
     ellipse_for_obstacle,
     filter_command,
 )
+from seahelm.interface import NJORD, BoundarySigns, force_message
 from seahelm.messages import (
     GeneralizedForce,
     Header,
@@ -95,8 +96,14 @@ class SafetyNode(Node[_SafetyState]):
 class InnerLoopNode(Node[Any]):
     """Velocity command -> generalized force on ``/force_control`` (MRAC or PI, eq. 16-17)."""
 
-    def __init__(self, controller: InnerLoopController[Any], rate_hz: float = 20.0) -> None:
+    def __init__(
+        self,
+        controller: InnerLoopController[Any],
+        rate_hz: float = 20.0,
+        signs: BoundarySigns = NJORD,
+    ) -> None:
         self.name = "inner_loop"
+        self.signs = signs
         self.rate_hz = rate_hz
         self.inputs = {CMD_SAFE: TwistStamped, STATE: Odometry}
         self.outputs = {FORCE: GeneralizedForce}
@@ -118,4 +125,5 @@ class InnerLoopNode(Node[Any]):
             est.yaw_rate_rps,
             1.0 / self.rate_hz,
         )
-        return Step(out.state, {FORCE: GeneralizedForce(x=out.surge_force_n, n=out.yaw_moment_nm)})
+        force = force_message(out.surge_force_n, 0.0, out.yaw_moment_nm, self.signs)
+        return Step(out.state, {FORCE: force})

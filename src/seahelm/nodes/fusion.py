@@ -1,7 +1,8 @@
 """Sensor fusion node (report II): Njord's ``/nav/pose`` and ``/nav/twist`` in, state out.
 
 The Njord conventions end here: latitude/longitude become ENU metres about the scenario origin
-(pymap3d), the heading in degrees clockwise from north becomes yaw counter-clockwise from east.
+(pymap3d), the heading in degrees clockwise from north becomes yaw counter-clockwise from east,
+and the twist's sway and yaw rate take seahelm's signs (:mod:`seahelm.interface`).
 Messages are fused in the order of their stamps; a NaN or gated measurement is skipped by the
 filter (see seahelm.estimation.ekf), a dropout leaves the filter predicting on what remains.
 The filter's counts of ignored measurements and re-initialisations, and the node's of repeats,
@@ -28,6 +29,7 @@ import numpy as np
 
 from seahelm.estimation import ekf
 from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
+from seahelm.interface import NJORD, BoundarySigns, body_velocity
 from seahelm.messages import FusionStatus, Odometry, PoseStamped, TwistStamped
 from seahelm.nodes import FUSION, POSE, STATE, TWIST
 from seahelm.runtime.node import Inputs, Node, Step
@@ -47,7 +49,11 @@ class FusionNodeState:
 
 class FusionNode(Node[FusionNodeState]):
     def __init__(
-        self, origin: GeodeticOrigin, params: ekf.FusionParams, rate_hz: float = 10.0
+        self,
+        origin: GeodeticOrigin,
+        params: ekf.FusionParams,
+        rate_hz: float = 10.0,
+        signs: BoundarySigns = NJORD,
     ) -> None:
         self.name = "sensor_fusion"
         self.rate_hz = rate_hz
@@ -55,6 +61,7 @@ class FusionNode(Node[FusionNodeState]):
         self.outputs = {STATE: Odometry, FUSION: FusionStatus}
         self.origin = origin
         self.params = params
+        self.signs = signs
 
     def initial_state(self, rng: np.random.Generator) -> FusionNodeState:
         return FusionNodeState(ekf.initial_state())
@@ -70,7 +77,7 @@ class FusionNode(Node[FusionNodeState]):
                 values = (msg.position.x, msg.position.y, msg.position.z)
                 repeat, last_pose = values == last_pose, values
             else:
-                values = (msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z)
+                values = body_velocity(msg, self.signs)
                 repeat, last_twist = values == last_twist, values
             if repeat:
                 stale += 1

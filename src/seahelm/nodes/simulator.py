@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from seahelm.geometry import GeodeticOrigin
+from seahelm.interface import NJORD, BoundarySigns, body_force
 from seahelm.messages import (
     CameraTruth,
     GeneralizedForce,
@@ -65,8 +66,10 @@ class VesselSimNode(Node[_VesselSimState]):
         env: EnvironmentParams,
         start: VesselState,
         rate_hz: float = 20.0,
+        signs: BoundarySigns = NJORD,
     ) -> None:
         self.name = "vessel_sim"
+        self.signs = signs
         self.rate_hz = rate_hz
         self.inputs = {FORCE: GeneralizedForce}
         self.optional_inputs = frozenset({FORCE})
@@ -82,9 +85,8 @@ class VesselSimNode(Node[_VesselSimState]):
             return Step(state, {GROUND_TRUTH: _odometry(t_s, state.vessel)})
         cmd: GeneralizedForce | None = inputs.last(FORCE)
         limit = self.params.force_limit
-        fx = clamp_force(cmd.x, limit) if cmd else 0.0
-        fy = clamp_force(cmd.y, limit) if cmd else 0.0
-        fn = clamp_force(cmd.n, limit) if cmd else 0.0
+        surge, sway, yaw = body_force(cmd, self.signs) if cmd else (0.0, 0.0, 0.0)
+        fx, fy, fn = (clamp_force(f, limit) for f in (surge, sway, yaw))
         s = state.vessel
         c, sn = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
         g = state.gust
@@ -127,6 +129,7 @@ class SensorParams:
     drop_probability: float = 0.0
     dropouts: tuple[tuple[str, float, float], ...] = ()  # (topic, start_s, end_s)
     freezes: tuple[tuple[str, float, float], ...] = ()  # the last message again, new stamps
+    signs: BoundarySigns = NJORD  # of /nav/twist
 
 
 def _within(windows: tuple[tuple[str, float, float], ...], topic: str, t_s: float) -> bool:
@@ -203,7 +206,7 @@ class SensorsNode(Node[_SensorsState]):
         if t_s + eps >= state.next_twist_s:
             state.next_twist_s += 1.0 / p.twist_rate_hz
             twist = measure_twist(
-                t_s, truth, p.velocity_noise_std_mps, p.yaw_rate_noise_std_rps, rng
+                t_s, truth, p.velocity_noise_std_mps, p.yaw_rate_noise_std_rps, rng, p.signs
             )
             if (sent := self._publish(TWIST, twist, t_s, state)) is not None:
                 out[TWIST] = sent

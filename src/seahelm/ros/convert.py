@@ -15,11 +15,14 @@ Which ROS type carries which seahelm message (:func:`ros_type`):
   twist, and the position variance ``position_std_m**2`` in pose.covariance[0] and [7]. The
   world acceleration has no place in nav_msgs/Odometry and is not carried (reads back as 0; no
   node reads it from a topic).
-- ``GeneralizedForce`` (``/force_control``): on ROS 1 a message with exactly Njord's fields
-  ``float64 x, y, z, k, m, n`` (:data:`GENERALIZED_FORCE_MSG`, generated at run time, so its
-  md5sum and wire format are those of Njord's); on ROS 2, where rclpy loads no type without a
-  rosidl build, geometry_msgs/Wrench (force x y z = x y z, torque x y z = k m n: the same six
-  float64 in the same order).
+- ``GeneralizedForce`` (``/force_control``): on ROS 1 Njord's ``ros_clients/GeneralizedForce``
+  exactly as its package defines it, six ``float32 x, y, z, k, m, n``
+  (:data:`GENERALIZED_FORCE_MSG`, generated at run time under Njord's type name, so its md5sum
+  and its 24-byte wire format are those of Njord's); on ROS 2, where rclpy loads no type
+  without a rosidl build, geometry_msgs/Wrench (force x y z = x y z, torque x y z = k m n,
+  float64). The values are rounded to float32 on ROS 1, as Njord's bridge and Gemini take
+  them. Their signs are those of the boundary (:mod:`seahelm.interface`), not seahelm's
+  internal frame.
 - seahelm's own messages (``ObstacleArray``, ``BSplinePath``, ``SafetyStatus``,
   ``MissionStatus``, ``PlannerStatus``, ``CameraTruth``, ``MissionGoal``, ... every other
   dataclass), which no standard type fits and rclpy could not load as custom types without a
@@ -71,10 +74,10 @@ __all__ = [
 
 T = TypeVar("T")
 
-#: Njord's GeneralizedForce, field for field (ROS 1 md5sum 385e21af7caa029dc076e2c44c0ac1d5)
-GENERALIZED_FORCE_MSG = "float64 x\nfloat64 y\nfloat64 z\nfloat64 k\nfloat64 m\nfloat64 n\n"
-#: the ROS 1 type name seahelm gives it (the md5sum, not the name, decides who connects)
-GENERALIZED_FORCE_TYPE = "seahelm_msgs/GeneralizedForce"
+#: Njord's ``ros_clients/msg/GeneralizedForce.msg``, field for field
+GENERALIZED_FORCE_MSG = "float32 x\nfloat32 y\nfloat32 z\nfloat32 k\nfloat32 m\nfloat32 n\n"
+#: Njord's ROS 1 type name (the md5sum decides who connects; the name is what tools show)
+GENERALIZED_FORCE_TYPE = "ros_clients/GeneralizedForce"
 _STANDARD = {
     PoseStamped: "geometry_msgs/PoseStamped",
     TwistStamped: "geometry_msgs/TwistStamped",

@@ -11,9 +11,11 @@ rospy and the ROS 1 messages come from Debian's packages (``/usr/lib/python3/dis
 seen by the venv through a ``.pth`` file after pip's site-packages). The ROS 2 wheels install
 packages of the same names (std_msgs, geometry_msgs, ...) into site-packages, which would win;
 :func:`use_debian_messages` makes the ROS 1 message packages that lie beside rospy win in this
-process. ``/force_control``'s class is generated at run time from
+process. ``/force_control``'s class is ``SEAHELM_FORCE_TYPE`` when that names an installed
+type, else Njord's ``ros_clients/GeneralizedForce`` when its package is installed (a sourced
+catkin workspace), else generated at run time under that name from
 :data:`~seahelm.ros.convert.GENERALIZED_FORCE_MSG` (genpy's dynamic generation, as rosbag
-does), unless ``SEAHELM_FORCE_TYPE`` names an installed one, e.g. Njord's own package.
+does): the same md5sum and bytes.
 """
 
 from __future__ import annotations
@@ -117,6 +119,10 @@ class Ros1Types:
             own = os.environ.get(FORCE_TYPE_ENV)
             if own:
                 return self.get(own)
+            try:
+                return message_class(name, "ROS 1")  # Njord's package, where it is installed
+            except SeahelmError:
+                pass
             from genpy.dynamic import generate_dynamic
 
             return generate_dynamic(GENERALIZED_FORCE_TYPE, GENERALIZED_FORCE_MSG)[

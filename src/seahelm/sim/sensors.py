@@ -5,7 +5,8 @@ The own vessel's true ENU position plus a slow GNSS bias (a random walk of
 latitude/longitude about the scenario origin with pymap3d, and published as Njord does on
 ``/nav/pose``: position.x latitude [deg], position.y longitude [deg], position.z heading
 [deg clockwise from north] with white noise. ``/nav/twist`` carries the body-frame velocity
-over ground with white noise. Every draw comes from the generator passed in.
+over ground with white noise, in the sign convention of the boundary (Njord's SNAME axes by
+default, see :mod:`seahelm.interface`). Every draw comes from the generator passed in.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from seahelm.geometry import GeodeticOrigin, heading_deg_from_yaw
-from seahelm.messages import Header, Point, PoseStamped, Twist, TwistStamped, Vector3
+from seahelm.interface import NJORD, BoundarySigns, twist_message
+from seahelm.messages import Header, Point, PoseStamped, TwistStamped
 from seahelm.sim.vessel import VesselState
 
 __all__ = ["GnssBias", "measure_pose", "measure_twist", "walk_bias"]
@@ -63,17 +65,15 @@ def measure_twist(
     noise_std_mps: float,
     yaw_rate_noise_std_rps: float,
     rng: np.random.Generator,
+    signs: BoundarySigns = NJORD,
 ) -> TwistStamped:
-    """A noisy ``/nav/twist``: body-frame velocity over ground and yaw rate."""
+    """A noisy ``/nav/twist``: body-frame velocity over ground and yaw rate, with the
+    boundary's ``signs`` (see seahelm.interface)."""
     nu, nv, nr = rng.normal(0.0, 1.0, 3)
-    return TwistStamped(
+    return twist_message(
         Header(t_s, "base_link"),
-        Twist(
-            Vector3(
-                truth.surge_mps + noise_std_mps * float(nu),
-                truth.sway_mps + noise_std_mps * float(nv),
-                0.0,
-            ),
-            Vector3(0.0, 0.0, truth.yaw_rate_rps + yaw_rate_noise_std_rps * float(nr)),
-        ),
+        truth.surge_mps + noise_std_mps * float(nu),
+        truth.sway_mps + noise_std_mps * float(nv),
+        truth.yaw_rate_rps + yaw_rate_noise_std_rps * float(nr),
+        signs,
     )
