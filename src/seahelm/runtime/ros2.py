@@ -7,9 +7,15 @@ of theirs re-executes the venv's Python with LD_LIBRARY_PATH set to their librar
 ``seahelm graph`` keeps everything on the loopback (see
 :func:`seahelm.ros.launch.loopback_env` and ``fastdds_loopback.xml``) and sets
 RMW_IMPLEMENTATION=rmw_fastrtps_cpp; ROS_DOMAIN_ID is left to the caller.
-Every topic is reliable and transient-local, keeping the last 100 messages (10 images): DDS
-matches a reader and a writer independently on each side, so a subscription that sees its
-publisher may still miss that publisher's first message; transient-local hands it over.
+QoS: every publisher is reliable and transient-local, keeping the last 100 messages (10
+images), which any subscriber matches. Subscriptions are the same in lock step (DDS matches a
+reader and a writer independently on each side, so a subscription that sees its publisher may
+still miss that publisher's first message; transient-local hands it over, and the lock step
+counts every message). Running free, against another simulator or a vessel, the sensor inputs
+(``/nav/pose``, ``/nav/twist``, the cameras) subscribe best-effort and volatile instead, the
+QoS that matches every publisher: a driver's sensor-data QoS (best effort) and the default
+(reliable, volatile) alike; the other subscriptions (paths, missions, obstacles: seahelm's own
+publishers) stay reliable and transient-local, so a late joiner gets the last one.
 ``/force_control`` is geometry_msgs/Wrench (see :mod:`seahelm.ros.convert`). Vessel-side
 nodes run with use_sim_time (``/clock``, rosgraph_msgs/Clock).
 """
@@ -25,9 +31,13 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from seahelm.messages import Image
+from seahelm.nodes import CAMERA, POSE, TWIST
 from seahelm.ros.convert import from_ros, message_class, ros_type, to_ros
 
-__all__ = ["Ros2Transport", "Ros2Types", "available", "main"]
+__all__ = ["SENSOR_TOPICS", "Ros2Transport", "Ros2Types", "available", "main"]
+
+#: the topics a vessel's drivers publish: subscribed to with any publisher's QoS when free
+SENSOR_TOPICS = frozenset({POSE, TWIST, CAMERA})
 
 
 def available() -> str | None:
@@ -61,7 +71,7 @@ class Ros2Types:
 class Ros2Transport:
     """seahelm messages over rclpy; spins its node in a background thread."""
 
-    def __init__(self, node_name: str, use_sim_time: bool = False) -> None:
+    def __init__(self, node_name: str, use_sim_time: bool = False, free: bool = False) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
@@ -82,6 +92,16 @@ class Ros2Transport:
                 durability=DurabilityPolicy.TRANSIENT_LOCAL,
             )
             for depth in (100, 10)
+        )
+        self.sensor_qos = (
+            QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=10,
+                reliability=ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.VOLATILE,
+            )
+            if free
+            else None
         )
         self.types = Ros2Types()
         self._subs: dict[str, list[Any]] = {}
@@ -110,7 +130,7 @@ class Ros2Transport:
                 self.types.get(ros_type(kind, ros2=True)),
                 topic,
                 lambda m: callback(from_ros(kind, m)),
-                self._qos(kind),
+                self.sensor_qos if self.sensor_qos and topic in SENSOR_TOPICS else self._qos(kind),
             )
         )
 
@@ -156,7 +176,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     args: argparse.Namespace = parse_node_args(list(argv or sys.argv)[1:])
     simulator = args.node == "simulator"
     transport = Ros2Transport(
-        "seahelm_simulator" if simulator else args.node, use_sim_time=not simulator
+        "seahelm_simulator" if simulator else args.node,
+        use_sim_time=not simulator,
+        free=bool(args.free),
     )
     try:
         node_main(args, transport)
