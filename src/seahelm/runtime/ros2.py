@@ -11,10 +11,11 @@ QoS: every publisher is reliable and transient-local, keeping the last 100 messa
 images), which any subscriber matches. Subscriptions are the same in lock step (DDS matches a
 reader and a writer independently on each side, so a subscription that sees its publisher may
 still miss that publisher's first message; transient-local hands it over, and the lock step
-counts every message). Running free, against another simulator or a vessel, the sensor inputs
-(``/nav/pose``, ``/nav/twist``, the cameras) subscribe best-effort and volatile instead, the
-QoS that matches every publisher: a driver's sensor-data QoS (best effort) and the default
-(reliable, volatile) alike; the other subscriptions (paths, missions, obstacles: seahelm's own
+counts every message). Running free, against another simulator or a vessel, the inputs that
+Njord's side publishes (``/nav/pose``, ``/nav/twist``, the cameras, and for a simulator hosted
+free, ``/force_control``) subscribe best-effort and volatile instead, the QoS that matches
+every publisher: a driver's sensor-data QoS (best effort) and the default (reliable, volatile)
+alike; the other subscriptions (paths, missions, obstacles: seahelm's own
 publishers) stay reliable and transient-local, so a late joiner gets the last one.
 ``/force_control`` is geometry_msgs/Wrench (see :mod:`seahelm.ros.convert`). Vessel-side
 nodes run with use_sim_time (``/clock``, rosgraph_msgs/Clock).
@@ -31,13 +32,14 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from seahelm.messages import Image
-from seahelm.nodes import CAMERA, POSE, TWIST
+from seahelm.nodes import CAMERA, FORCE, POSE, TWIST
 from seahelm.ros.convert import from_ros, message_class, ros_type, to_ros
 
-__all__ = ["SENSOR_TOPICS", "Ros2Transport", "Ros2Types", "available", "main"]
+__all__ = ["NJORD_TOPICS", "Ros2Transport", "Ros2Types", "available", "main"]
 
-#: the topics a vessel's drivers publish: subscribed to with any publisher's QoS when free
-SENSOR_TOPICS = frozenset({POSE, TWIST, CAMERA})
+#: the topics that Njord's side (its drivers, bridge, simulator) publishes: subscribed to with
+#: any publisher's QoS when free
+NJORD_TOPICS = frozenset({POSE, TWIST, CAMERA, FORCE})
 
 
 def available() -> str | None:
@@ -130,7 +132,7 @@ class Ros2Transport:
                 self.types.get(ros_type(kind, ros2=True)),
                 topic,
                 lambda m: callback(from_ros(kind, m)),
-                self.sensor_qos if self.sensor_qos and topic in SENSOR_TOPICS else self._qos(kind),
+                self.sensor_qos if self.sensor_qos and topic in NJORD_TOPICS else self._qos(kind),
             )
         )
 
