@@ -49,7 +49,10 @@ BAD = {
         GOOD + "vessel: {length_m: -3}\n",
         "vessel.length_m: expected greater than 0, got -3",
     ),
-    "unknown-key": (GOOD + "vesel: {}\n", "vesel: expected no such field (unknown key)"),
+    "unknown-key": (
+        GOOD + "vesel: {}\n",
+        "vesel: expected no such field (unknown key 'vesel', did you mean vessel",
+    ),
     "frozen-backwards": (
         GOOD + "sensors: {dropouts: [{topic: /nav/pose, start_s: 2, end_s: 1, frozen: true}]}\n",
         "sensors.dropouts.0: expected end_s >= start_s, got 1.0 < 2.0",
