@@ -6,6 +6,10 @@ published by one node is visible to the nodes after it in the same tick (so list
 first, then the pipeline in data-flow order). Every check of the graph happens at construction:
 each input needs exactly one publisher of the same type, each topic at most one publisher, and
 every period must be a whole number of ticks.
+
+A topic can be routed through the world outside the graph (:meth:`Executor.bridge`, e.g.
+``/force_control`` through Gemini's gRPC force service): its publisher's messages then go to the
+taps only, and its subscribers get what the outside delivered, at the start of the next tick.
 """
 
 from __future__ import annotations
@@ -83,6 +87,7 @@ class Executor:
             for topic in node.inputs:
                 self.subscribers.setdefault(topic, []).append(i)
         self.taps: dict[str, list[Callable[[float, Any], None]]] = {}
+        self._bridged: dict[str, Callable[[], Sequence[Any]]] = {}
         self.reset(seed)
 
     def reset(self, seed: int) -> None:
@@ -108,9 +113,36 @@ class Executor:
         """Call ``callback(t_s, message)`` for every message published on ``topic``."""
         self.taps.setdefault(topic, []).append(callback)
 
+    def bridge(self, topic: str, inbox: Callable[[], Sequence[Any]]) -> None:
+        """Route ``topic`` outside the graph: what a node publishes on it reaches only the taps
+        (one of which sends it out), and what ``inbox()`` returns at the start of each tick is
+        delivered to the topic's subscribers instead, oldest first, unseen by the taps.
+
+        ``inbox`` is called on the executor's thread; whatever fills it from another thread
+        must hand its messages over safely (seahelm.gemini.loop does).
+        """
+        if topic not in self.subscribers:
+            raise GraphError(f"bridge {topic}: no node reads it")
+        self._bridged[topic] = inbox
+
+    def _deliver(self, topic: str, msg: Any) -> None:
+        for j in self.subscribers.get(topic, ()):
+            self._pending[j][topic].append(msg)
+            self._latest[j][topic] = msg
+
     def spin_once(self) -> None:
         """Run one tick: step every node that is due, deliver what it publishes."""
         t = self.tick * self.tick_s
+        for topic, inbox in self._bridged.items():
+            for msg in inbox():
+                for j in self.subscribers[topic]:
+                    kind = self.nodes[j].inputs[topic]
+                    if not isinstance(msg, kind):
+                        raise GraphError(
+                            f"bridge {topic}: delivered {type(msg).__name__} but "
+                            f"{self.nodes[j].name} reads it as {kind.__name__}"
+                        )
+                self._deliver(topic, msg)
         for i in self._schedule[self.tick % len(self._schedule)]:
             node = self.nodes[i]
             pending = self._pending[i]
@@ -120,9 +152,8 @@ class Executor:
             result = node.step(t, self.states[i], Inputs(new, self._latest[i]))
             self.states[i] = result.state
             for topic, msg in result.outputs.items():
-                for j in self.subscribers.get(topic, ()):
-                    self._pending[j][topic].append(msg)
-                    self._latest[j][topic] = msg
+                if topic not in self._bridged:
+                    self._deliver(topic, msg)
                 for callback in self.taps.get(topic, ()):
                     callback(t, msg)
         self.tick += 1
