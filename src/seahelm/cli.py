@@ -50,8 +50,18 @@ def run(
     live_rate: Annotated[
         float, typer.Option(help="--live: simulated seconds per wall-clock second")
     ] = 1.0,
+    gemini_port: Annotated[
+        int | None,
+        typer.Option(
+            min=0,
+            max=65535,
+            help="send /force_control through Gemini's gRPC ApplyForce, served by the "
+            "simulator on 127.0.0.1:PORT (0: a free port)",
+        ),
+    ] = None,
 ) -> None:
     """Run the closed loop headless and write summary.json, timeseries.csv, plots and run.mcap."""
+    from seahelm.gemini.loop import GeminiLoop
     from seahelm.graph import PERCEPTION_MODES, Graph
     from seahelm.logs.mcap_log import RunLog
     from seahelm.nodes.simulator import CameraNode
@@ -85,9 +95,13 @@ def run(
                 bar.update(task, completed=t_s, t=f"{t_s:.0f}/{total_s:.0f} s")
 
         recorders: list[VideoRecorder] = []
+        gemini: list[GeminiLoop] = []
 
         def observe(graph: Graph, executor: Executor) -> None:
             log.attach(graph, executor)
+            if gemini_port is not None:
+                gemini.append(GeminiLoop(executor, gemini_port))
+                console.print(f"gemini: ApplyForce served on {gemini[-1].server.address}")
             if video:
                 camera = next((n for n in graph.nodes if isinstance(n, CameraNode)), None)
                 if camera is None:
@@ -102,6 +116,8 @@ def run(
             log.close()
             for recorder in recorders:
                 recorder.close()
+            for loop in gemini:
+                loop.close()
         bar.update(task, completed=sc.duration_s)
     write_results(result, out, sc.vessel.force_limit)
     s = result.summary

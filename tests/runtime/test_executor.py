@@ -70,3 +70,34 @@ def test_rate_must_divide_tick() -> None:
     with pytest.raises(GraphError, match="not a whole number"):
         Executor([Source(10.0), Sink(3.0)], seed=0, tick_s=0.1)
     assert common_tick([20.0, 10.0, 3.0]) == pytest.approx(1.0 / 60.0)
+
+
+def test_a_bridged_topic_reaches_subscribers_only_through_the_inbox() -> None:
+    """The publisher's messages go to the taps only; the sink gets what the inbox delivers,
+    at the start of the next tick, oldest first."""
+    ex = Executor([Source(10.0), Sink(10.0)], seed=0)
+    outside: list[Ping] = []
+    tapped: list[float] = []
+    ex.tap("/ping", lambda t, msg: tapped.append(msg.value))
+    # the outside world echoes each message back, scaled, so it can be told apart
+    ex.tap("/ping", lambda t, msg: outside.append(Ping(100.0 + msg.value)))
+
+    def inbox() -> list[Ping]:
+        out = list(outside)
+        outside.clear()
+        return out
+
+    ex.bridge("/ping", inbox)
+    ex.run(0.5)
+    assert tapped == [0.0, 1.0, 2.0, 3.0, 4.0]
+    # tick k's message arrives at tick k + 1: the last one is still outside
+    assert ex.states[1] == [100.0, 101.0, 102.0, 103.0]
+
+
+def test_a_bridge_checks_what_it_delivers() -> None:
+    ex = Executor([Source(10.0), Sink(10.0)], seed=0)
+    ex.bridge("/ping", lambda: [Pong(1.0)])
+    with pytest.raises(GraphError, match="bridge /ping: delivered Pong but sink reads it as Ping"):
+        ex.spin_once()
+    with pytest.raises(GraphError, match="bridge /nowhere: no node reads it"):
+        ex.bridge("/nowhere", list)
