@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -17,6 +17,9 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from seahelm.errors import SeahelmError, UnknownNameError
 from seahelm.scenario import bundled_scenarios, load_scenario
+
+if TYPE_CHECKING:
+    from seahelm.gemini.loop import GeminiLoop
 
 app = typer.Typer(
     add_completion=False,
@@ -61,7 +64,6 @@ def run(
     ] = None,
 ) -> None:
     """Run the closed loop headless and write summary.json, timeseries.csv, plots and run.mcap."""
-    from seahelm.gemini.loop import GeminiLoop
     from seahelm.graph import PERCEPTION_MODES, Graph
     from seahelm.logs.mcap_log import RunLog
     from seahelm.nodes.simulator import CameraNode
@@ -95,11 +97,13 @@ def run(
                 bar.update(task, completed=t_s, t=f"{t_s:.0f}/{total_s:.0f} s")
 
         recorders: list[VideoRecorder] = []
-        gemini: list[GeminiLoop] = []
+        gemini: list[GeminiLoop] = []  # grpc is imported only with --gemini-port
 
         def observe(graph: Graph, executor: Executor) -> None:
             log.attach(graph, executor)
             if gemini_port is not None:
+                from seahelm.gemini.loop import GeminiLoop
+
                 gemini.append(GeminiLoop(executor, gemini_port))
                 console.print(f"gemini: ApplyForce served on {gemini[-1].server.address}")
             if video:
