@@ -157,7 +157,8 @@ class ForceClient:
         self._stub = _pb2_grpc.ForceControlStub(self._channel)
 
     def apply_force(self, force: GeneralizedForce) -> bool:
-        """Send ``force`` (fields unchanged, as 32-bit floats); whether the server accepted it."""
+        """Send ``force`` (fields unchanged, as 32-bit floats: beyond their range a value
+        goes as infinite, which a seahelm server refuses); whether the server accepted it."""
         request = _pb2.ForceRequest(
             vesselId=self.vessel_id,
             generalizedForce=_pb2.GeneralizedForce(**{f: getattr(force, f) for f in _FIELDS}),
