@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -17,6 +17,9 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from seahelm.errors import SeahelmError, UnknownNameError
 from seahelm.scenario import bundled_scenarios, load_scenario
+
+if TYPE_CHECKING:
+    from seahelm.gemini.loop import GeminiLoop
 
 app = typer.Typer(
     add_completion=False,
@@ -50,6 +53,15 @@ def run(
     live_rate: Annotated[
         float, typer.Option(help="--live: simulated seconds per wall-clock second")
     ] = 1.0,
+    gemini_port: Annotated[
+        int | None,
+        typer.Option(
+            min=0,
+            max=65535,
+            help="send /force_control through Gemini's gRPC ApplyForce, served by the "
+            "simulator on 127.0.0.1:PORT (0: a free port)",
+        ),
+    ] = None,
 ) -> None:
     """Run the closed loop headless and write summary.json, timeseries.csv, plots and run.mcap."""
     from seahelm.graph import PERCEPTION_MODES, Graph
@@ -85,9 +97,15 @@ def run(
                 bar.update(task, completed=t_s, t=f"{t_s:.0f}/{total_s:.0f} s")
 
         recorders: list[VideoRecorder] = []
+        gemini: list[GeminiLoop] = []  # grpc is imported only with --gemini-port
 
         def observe(graph: Graph, executor: Executor) -> None:
             log.attach(graph, executor)
+            if gemini_port is not None:
+                from seahelm.gemini.loop import GeminiLoop
+
+                gemini.append(GeminiLoop(executor, gemini_port))
+                console.print(f"gemini: ApplyForce served on {gemini[-1].server.address}")
             if video:
                 camera = next((n for n in graph.nodes if isinstance(n, CameraNode)), None)
                 if camera is None:
@@ -102,6 +120,8 @@ def run(
             log.close()
             for recorder in recorders:
                 recorder.close()
+            for loop in gemini:
+                loop.close()
         bar.update(task, completed=sc.duration_s)
     write_results(result, out, sc.vessel.force_limit)
     s = result.summary
