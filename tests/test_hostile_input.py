@@ -83,6 +83,7 @@ def test_nan_in_a_waypoint_cruise_speed_and_duration_is_refused(tmp_path: Path) 
         ("vessel: {length_m: 1.0e+308}\n", "vessel.length_m"),
         ("vessel: {mass_kg: 1.0e+300}\n", "vessel.mass_kg"),
     ],
+    ids=["gnss-rate", "control-rate", "inner-loop-rate", "length", "mass"],
 )
 def test_values_that_make_a_run_meaningless_are_refused(
     extra: str, field: str, tmp_path: Path
@@ -157,6 +158,7 @@ def test_what_an_error_echoes_is_short(tmp_path: Path) -> None:
         (GOOD.replace("duration_s:", "duraton_s:"), "duraton_s", "duration_s"),
         (GOOD.replace("north_m: 0.0", "nort_m: 0.0"), "nort_m", "north_m"),
     ],
+    ids=["duration", "north"],
 )
 def test_a_typo_in_a_required_key_names_both_keys(
     text: str, unknown: str, suggested: str, tmp_path: Path

@@ -150,10 +150,9 @@ def test_conversions_invert_each_other(signs: BoundarySigns) -> None:
     assert body_velocity(twist, signs) == (1.5, 0.25, -0.125)
 
 
-def test_njords_force_is_sname_and_float32() -> None:
+def test_njords_force_is_sname() -> None:
     msg = force_message(0.1, 1.0, 2.0, NJORD)  # to port, counter-clockwise
-    assert msg.y == -1.0 and msg.n == -2.0  # SNAME: y to starboard, n clockwise from above
-    assert msg.x == float(np.float32(0.1)) != 0.1
+    assert (msg.x, msg.y, msg.n) == (0.1, -1.0, -2.0)  # SNAME: y to starboard, n clockwise
 
 
 def test_the_scenario_sets_the_signs_and_refuses_a_third_side() -> None:

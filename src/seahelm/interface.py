@@ -21,9 +21,9 @@ ros_clients/GeneralizedForce '{n: 50.0}' -r 10``): with ``force_n: starboard`` t
 to starboard, the heading in ``/nav/pose`` increasing, and with ``twist_yaw_rate: starboard``
 ``/nav/twist``'s angular.z must be positive meanwhile.
 
-The force is rounded to float32 here, the precision of Njord's message and of Gemini's gRPC
-``float`` fields, so that every runtime (in-process, ROS 1's float32, ROS 2's float64
-Wrench) carries the same values and a ROS run stays equal to the in-process one.
+Njord's message and Gemini's gRPC carry the force as float32: ROS 1 and gRPC round it on the
+wire, an in-process run keeps float64 (rounding it there changed the bundled campaigns'
+figures by the chaos of the closed loop, not by anything the rounding means).
 """
 
 from __future__ import annotations
@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
-import numpy as np
 from pydantic import ConfigDict
 
 from seahelm.messages import GeneralizedForce, Header, Twist, TwistStamped, Vector3
@@ -72,19 +71,13 @@ def _sign(side: Side) -> float:
     return 1.0 if side == "port" else -1.0
 
 
-def _f32(value: float) -> float:
-    return float(np.float32(value))
-
-
 def force_message(
     surge_n: float, sway_port_n: float, yaw_ccw_nm: float, signs: BoundarySigns
 ) -> GeneralizedForce:
     """``/force_control`` for a force in seahelm's body frame (sway to port, yaw moment
-    counter-clockwise), in float32 precision."""
+    counter-clockwise)."""
     return GeneralizedForce(
-        x=_f32(surge_n),
-        y=_f32(_sign(signs.force_y) * sway_port_n),
-        n=_f32(_sign(signs.force_n) * yaw_ccw_nm),
+        x=surge_n, y=_sign(signs.force_y) * sway_port_n, n=_sign(signs.force_n) * yaw_ccw_nm
     )
 
 

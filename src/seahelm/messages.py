@@ -120,8 +120,8 @@ class GeneralizedForce:
 
     Only x (surge force), y (sway force) and n (yaw moment) act on the vessel; the simulator
     clamps each to +-100 as Njord does. The signs are the boundary's (:mod:`seahelm.interface`;
-    Njord's default: SNAME, y to starboard, a positive n turns the bow to starboard), the
-    values float32 as in Njord's message.
+    Njord's default: SNAME, y to starboard, a positive n turns the bow to starboard); Njord's
+    message is float32, to which ROS 1 and gRPC round the values.
     """
 
     x: float = 0.0

@@ -21,8 +21,8 @@ Which ROS type carries which seahelm message (:func:`ros_type`):
   and its 24-byte wire format are those of Njord's); on ROS 2, where rclpy loads no type
   without a rosidl build, geometry_msgs/Wrench (force x y z = x y z, torque x y z = k m n,
   float64). The values are rounded to float32 on ROS 1, as Njord's bridge and Gemini take
-  them. Their signs are those of the boundary (:mod:`seahelm.interface`), not seahelm's
-  internal frame.
+  them (an in-process run keeps float64). Their signs are those of the boundary
+  (:mod:`seahelm.interface`), not seahelm's internal frame.
 - seahelm's own messages (``ObstacleArray``, ``BSplinePath``, ``SafetyStatus``,
   ``MissionStatus``, ``PlannerStatus``, ``CameraTruth``, ``MissionGoal``, ... every other
   dataclass), which no standard type fits and rclpy could not load as custom types without a
