@@ -9,6 +9,10 @@ WebSocket server on 127.0.0.1. Two kinds of channels (docs/architecture.md lists
   replays them through the recorder. They are also the Foxglove plots of the commands, forces
   and barrier values (``/seahelm/cmd_vel``, ``/force_control``, ``/seahelm/safety``). JSON has
   no NaN nor infinity: such floats are written as null and read back as NaN.
+* Njord's topics that the vessel side reads, as ROS 2 messages under their own names
+  (:mod:`seahelm.logs.ros_channels`), for ``ros2 bag play`` into a team's own nodes:
+  ``/nav/pose`` and ``/nav/twist`` as published, the camera's raw frames (sensor_msgs/Image)
+  at ``CAMERA_VIEW_HZ``, the frames of the Foxglove view.
 * views in Foxglove's own schemas under ``/viz/...``: true and estimated pose, the GNSS fix,
   the planned path, the obstacles (true, estimated, safety ellipses), decimated in simulated
   time, and with a camera its frames as JPEG at ``CAMERA_VIEW_HZ``, half size, with the true
@@ -65,6 +69,7 @@ from foxglove.websocket import WebSocketServer
 from seahelm.errors import SeahelmError
 from seahelm.geometry import obstacle_corners
 from seahelm.graph import Graph
+from seahelm.logs.ros_channels import Ros2Channels
 from seahelm.messages import (
     BSplinePath,
     CameraDetections,
@@ -84,6 +89,7 @@ from seahelm.nodes import (
     POSE,
     STATE,
     TRUE_OBSTACLES,
+    TWIST,
 )
 from seahelm.nodes.simulator import CameraNode
 from seahelm.planning.path import PathEvaluator
@@ -282,12 +288,17 @@ class RunLog:
             if topic in types:
                 executor.tap(topic, self._lossless(topic, types[topic], *views.get(topic, ())))
         executor.tap(POSE, self._batched(self._on_fix))
+        ros = Ros2Channels(self.context)
+        for topic in (POSE, TWIST):
+            if topic in types:
+                executor.tap(topic, self._batched(ros.channel(topic, types[topic])))
         if self.server is not None:
             executor.tap(GROUND_TRUTH, self._pace)
         cameras = [n for n in graph.nodes if isinstance(n, CameraNode)]
         if cameras:
             self._image = CompressedImageChannel("/viz/camera/image", context=self.context)
             self._boxes = ImageAnnotationsChannel("/viz/camera/annotations", context=self.context)
+            self._raw_image = ros.channel(CAMERA, Image)
             executor.tap(CAMERA, self._on_image)
             executor.tap(CAMERA_TRUTH, self._keep(CAMERA_TRUTH))
             executor.tap(CAMERA_DETECTIONS, self._on_detections)
@@ -431,6 +442,7 @@ class RunLog:
     def _on_image(self, t_s: float, msg: Image) -> None:
         if not self._due(CAMERA, t_s, CAMERA_VIEW_HZ):
             return
+        self._raw_image(t_s, msg)
         small = cv2.resize(
             msg.data, None, fx=CAMERA_VIEW_SCALE, fy=CAMERA_VIEW_SCALE, interpolation=cv2.INTER_AREA
         )

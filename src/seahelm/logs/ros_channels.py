@@ -1,0 +1,60 @@
+"""Njord's topics in ``run.mcap`` as ROS 2 messages, so that ROS tools can replay a run.
+
+The topics the vessel side reads from a simulator or a vessel (``/nav/pose``, ``/nav/twist``
+and, with a camera, ``/optical/Front/image_raw``) are logged under their own names as ROS 2
+messages: CDR-serialised (``message_encoding`` ``cdr``) with the ``ros2msg`` schema that
+rosbag2 writes (name ``pkg/msg/Type``, the definition text of the message and every type it
+uses), the same types and conversions as the ROS 2 runtime (:mod:`seahelm.ros.convert`).
+
+Why ROS 2's CDR and not ROS 1's encoding: ``ros2 bag play`` reads an MCAP file directly
+(``-s mcap``), as Foxglove does, and plays the channels whose types it knows; ROS 1 has no
+MCAP player (rosbag plays ``.bag`` files only), so ROS 1 users replay through a bridge or
+convert either way. The serialisation is rosbags' (its ``ROS2_KILTED`` typestore: the
+kilted wheels' definitions), so no ROS installation is needed to write the log.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import foxglove
+
+from seahelm.ros.convert import RosbagsTypes, ros_type, to_ros
+
+__all__ = ["SCHEMA_ENCODING", "Ros2Channels", "ros2_type_name"]
+
+SCHEMA_ENCODING = "ros2msg"
+MESSAGE_ENCODING = "cdr"
+
+
+def ros2_type_name(kind: type) -> str:
+    """The rosbag2 name (``pkg/msg/Type``) of the ROS 2 type that carries ``kind``."""
+    pkg, _, base = ros_type(kind, ros2=True).partition("/")
+    return f"{pkg}/msg/{base}"
+
+
+class Ros2Channels:
+    """Makes loggers of seahelm messages as ROS 2 messages on channels of ``context``."""
+
+    def __init__(self, context: foxglove.Context) -> None:
+        from rosbags.typesys import Stores, get_typestore
+
+        self.context = context
+        self.types = RosbagsTypes(get_typestore(Stores.ROS2_KILTED))
+
+    def channel(self, topic: str, kind: type) -> Callable[[float, Any], None]:
+        """``log(t_s, msg)``: ``msg`` (of class ``kind``) on ``topic`` at log time ``t_s``."""
+        store, types = self.types.store, self.types
+        name = ros2_type_name(kind)
+        definition, _ = store.generate_msgdef(name, ros_version=2)
+        schema = foxglove.Schema(name=name, encoding=SCHEMA_ENCODING, data=definition.encode())
+        log = foxglove.Channel(
+            topic, schema=schema, message_encoding=MESSAGE_ENCODING, context=self.context
+        ).base.log
+        serialize = store.serialize_cdr
+
+        def write(t_s: float, msg: Any) -> None:
+            log(bytes(serialize(to_ros(msg, types, ros2=True), name)), round(t_s * 1e9), None)
+
+        return write
