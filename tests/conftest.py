@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -27,3 +28,38 @@ def fusion_fails_at(monkeypatch: pytest.MonkeyPatch) -> Callable[[float], None]:
         monkeypatch.setattr(FusionNode, "step", crashing)
 
     return patch
+
+
+#: (t_s, topic, seahelm message): what a run published, in publication order
+Published = list[tuple[float, str, Any]]
+
+
+@pytest.fixture
+def write_ros2_bag() -> Callable[[Path, Published, str], Path]:
+    """``write_ros2_bag(path, published, storage)``: the rosbag2 folder (storage "mcap" or
+    "sqlite3") that ``ros2 bag record`` of a ``--runtime ros2`` run holds: each message as
+    the ROS 2 runtime puts it on the wire, at a wall-clock record time in publication order."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from seahelm.ros.convert import RosbagsTypes, to_ros
+
+    def write(path: Path, published: Published, storage: str) -> Path:
+        types = RosbagsTypes(get_typestore(Stores.ROS2_KILTED))
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        with Writer(path, version=9, storage_plugin=plugin) as writer:
+            connections: dict[str, Any] = {}
+            for i, (t_s, topic, msg) in enumerate(published):
+                ros = to_ros(msg, types, ros2=True)
+                if topic not in connections:
+                    connections[topic] = writer.add_connection(
+                        topic, ros.__msgtype__, typestore=types.store
+                    )
+                raw = types.store.serialize_cdr(ros, ros.__msgtype__)
+                writer.write(connections[topic], WALL_NS + round(t_s * 1e9) + i, raw)
+        return path
+
+    return write
+
+
+WALL_NS = 1_765_000_000 * 10**9  # a wall-clock time in 2025, as a bag's record time

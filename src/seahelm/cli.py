@@ -122,7 +122,9 @@ def run(
 
 @app.command()
 def report(
-    log: Annotated[Path, typer.Argument(help="a run.mcap, or a ROS 1 bag of a ROS run")],
+    log: Annotated[
+        Path, typer.Argument(help="a run.mcap, or a ROS 1 or ROS 2 bag (folder, .mcap, .db3)")
+    ],
     out: Annotated[Path | None, typer.Option(help="output folder (default: LOG's /report)")] = None,
     scenario: Annotated[
         str | None, typer.Option(help="a bag's scenario (a run.mcap holds its own)")

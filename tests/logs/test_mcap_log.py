@@ -244,3 +244,33 @@ def test_report_reads_a_ros1_bag_of_the_same_messages(tmp_path: Path) -> None:
             assert again.summary[key] == value, key
     assert again.summary["control_steps"] == len(again.table) > 100
     assert again.table[-1, COLUMNS.index("t_s")] == pytest.approx(scenario.duration_s - 0.1)
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_report_reads_a_ros2_bag_of_the_same_messages(
+    tmp_path: Path, storage: str, write_ros2_bag: Callable[[Path, Any, str], Path]
+) -> None:
+    """A rosbag2 as `ros2 bag record` writes it, read as its folder and as its storage file."""
+    scenario = load_scenario("paper-single-obstacle").model_copy(update={"duration_s": 20.0})
+    published: list[tuple[float, str, Any]] = []
+
+    def observe(graph: Graph, executor: Executor) -> None:
+        for topic in Recorder(graph).taps():
+            executor.tap(topic, lambda t, m, topic=topic: published.append((t, topic, m)))
+
+    result = run_scenario(scenario, 0, observe=observe)
+    bag = write_ros2_bag(tmp_path / "bag", published, storage)
+    (file,) = (p for p in bag.iterdir() if p.suffix in (".mcap", ".db3"))
+    for log in (bag, file):
+        again = replay(read_log(log, scenario))
+        np.testing.assert_allclose(again.table, result.table, rtol=1e-9, atol=1e-5)
+        for key, value in result.summary.items():
+            if key in WALL_CLOCK:
+                continue
+            if isinstance(value, float):
+                assert again.summary[key] == pytest.approx(value, rel=1e-9, abs=1e-5), key
+            else:
+                assert again.summary[key] == value, key
+        assert again.summary["control_steps"] == len(again.table) > 100
+    with pytest.raises(SeahelmError, match="holds no scenario"):
+        read_log(file)

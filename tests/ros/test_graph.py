@@ -8,18 +8,22 @@ only by header stamps rounded to nanoseconds and yaw through a quaternion: 1 cm 
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
+from seahelm.cli import app
 from seahelm.logs.report import read_log, replay
 from seahelm.ros.convert import GENERALIZED_FORCE_TYPE
 from seahelm.ros.launch import Processes, loopback_env, run_graph
@@ -92,7 +96,11 @@ def test_ros1_nodes_run_free_on_ros_time(tmp_path: Path, monkeypatch: pytest.Mon
 
 
 @pytest.mark.usefixtures("ros2")
-def test_ros2_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    write_ros2_bag: Callable[[Path, Any, str], Path],
+) -> None:
     domain = f"ROS_DOMAIN_ID={100 + os.getpid() % 100}"
     monkeypatch.setenv(*domain.split("="))
     out = tmp_path / "ros2"
@@ -112,6 +120,21 @@ def test_ros2_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.Mon
     assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(29.9)
     _assert_like_inprocess(out, 30.0, tmp_path)
     _assert_no_children_left(domain)
+    # seahelm report of a ROS 2 bag of the run: the topics as they crossed ROS 2 (the simulator
+    # logged what it received), in the storage ros2 bag record writes by default
+    bag = write_ros2_bag(tmp_path / "bag", read_log(out / "run.mcap").messages, "mcap")
+    args = ["report", str(bag), "--scenario", SCENARIO, "--out", str(tmp_path / "report")]
+    done = CliRunner().invoke(app, args)
+    assert done.exit_code == 0, done.output
+    again = json.loads((tmp_path / "report" / "summary.json").read_text())
+    assert again["control_steps"] == summary["control_steps"] > 0
+    for key, value in summary.items():
+        if key in ("wall_time_s", "real_time_factor"):
+            continue  # the run's wall clock: not in a bag
+        if isinstance(value, float):
+            assert again[key] == pytest.approx(value, rel=1e-9, abs=1e-6), key
+        else:
+            assert again[key] == value, key
 
 
 def _assert_no_children_left(variable: str) -> None:

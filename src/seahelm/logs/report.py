@@ -1,12 +1,16 @@
 """`seahelm report`: the summary and plots of a run, re-created from its log.
 
-The log is a ``run.mcap`` of `seahelm run` (seahelm.logs.mcap_log) or a ROS 1 bag recorded with
-``rosbag record`` on a ROS run. The messages of every topic that `seahelm.runner.Recorder`
-reads are replayed through it in publication order (MCAP: the file's order; a bag: its record
-order, at the messages' stamps), and `seahelm.runner.finish` computes the figures as the run
-itself did. From a run.mcap every figure is the run's (``wall_time_s`` and
-``real_time_factor`` are read back from the log; ``planner_solve_ms_*`` are the logged solve
-times of that run). A bag holds no scenario: name it (``scenario``, with the run's seed).
+The log is a ``run.mcap`` of `seahelm run` (seahelm.logs.mcap_log), or a bag recorded on a ROS
+run: a ROS 1 bag (``rosbag record``) or a ROS 2 bag (``ros2 bag record``: a rosbag2 folder, or
+its ``.mcap`` or ``.db3`` file), both read with rosbags' AnyReader. The messages of every topic
+that `seahelm.runner.Recorder` reads are replayed through it in publication order (MCAP: the
+file's order; a bag: its record order, at the messages' stamps), and `seahelm.runner.finish`
+computes the figures as the run itself did. From a run.mcap every figure is the run's
+(``wall_time_s`` and ``real_time_factor`` are read back from the log; ``planner_solve_ms_*``
+are the logged solve times of that run). A bag holds no scenario: name it (``scenario``, with
+the run's seed). A bag's types are the ROS runtime's (:mod:`seahelm.ros.convert`: on ROS 2
+``/force_control`` is geometry_msgs/Wrench); a bag without message definitions is read with
+rosbags' noetic or kilted types.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ __all__ = ["LoggedRun", "read_bag", "read_log", "read_mcap", "replay"]
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _BAG_MAGIC = b"#ROSBAG V2.0\n"
+_SQLITE_MAGIC = b"SQLite format 3\x00"
 
 
 @dataclass(frozen=True)
@@ -107,17 +112,20 @@ def _stamp_s(msg: Any, previous_s: float) -> float:
 
 
 def read_bag(path: Path, scenario: Scenario, seed: int, perception: str | None = None) -> LoggedRun:
-    """A ROS 1 bag of a ROS run of ``scenario``: its topics in record order, each message at
-    its own stamp (simulated time, whether rosbag recorded by sim or wall time)."""
+    """A ROS 1 bag (``.bag``) or a ROS 2 bag (a rosbag2 folder, ``.mcap`` or ``.db3``) of a
+    ROS run of ``scenario``: its topics in record order, each message at its own stamp
+    (simulated time, whether the recorder ran on sim or wall time)."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
     from seahelm.ros.convert import RosbagsTypes, from_ros
 
+    ros1 = path.suffix == ".bag"  # as AnyReader tells them apart
+    flavour = "ROS 1 bag" if ros1 else "ROS 2 bag"
     graph = build_graph(scenario, perception)
     kinds = {topic: kind for node in graph.nodes for topic, kind in node.outputs.items()}
     wanted = {topic: kinds[topic] for topic in Recorder(graph).taps() if topic in kinds}
-    store = RosbagsTypes(get_typestore(Stores.ROS1_NOETIC)).store
+    store = RosbagsTypes(get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_KILTED)).store
     logged: list[tuple[float, str, Any]] = []
     t_s = 0.0
     try:
@@ -132,27 +140,46 @@ def read_bag(path: Path, scenario: Scenario, seed: int, perception: str | None =
         raise SeahelmError(f"{path}: {exc}") from None
     except Exception as exc:  # rosbags raises its own error types for broken bags
         detail = " ".join(str(exc).split())
-        raise SeahelmError(f"{path}: not a readable ROS 1 bag: {detail}") from None
+        raise SeahelmError(f"{path}: not a readable {flavour}: {detail}") from None
     return LoggedRun(scenario, seed, perception, logged)
 
 
-def read_log(path: Path, scenario: Scenario | None = None, seed: int | None = None) -> LoggedRun:
-    """A run.mcap or a ROS 1 bag (by its first bytes). A bag needs ``scenario`` (and the run's
-    ``seed``, by default the scenario's); a run.mcap holds both."""
+def _is_run_log(path: Path) -> bool:
+    """Whether the MCAP file ``path`` is a seahelm run.mcap (else: a rosbag2 MCAP file)."""
+    from mcap.reader import make_reader
+
     try:
         with path.open("rb") as f:
-            head = f.read(len(_BAG_MAGIC))
-    except OSError as exc:
-        raise SeahelmError(f"{path}: cannot read the log: {exc.strerror}") from None
-    if head.startswith(_MCAP_MAGIC):
+            return any(m.name == RUN_METADATA for m in make_reader(f).iter_metadata())
+    except Exception:  # a broken file: read_mcap says what is wrong with it
+        return True
+
+
+def read_log(path: Path, scenario: Scenario | None = None, seed: int | None = None) -> LoggedRun:
+    """A run.mcap, a ROS 1 bag or a ROS 2 bag (by its first bytes; a folder: a rosbag2 bag).
+    A bag needs ``scenario`` (and the run's ``seed``, by default the scenario's); a run.mcap
+    holds both."""
+    if path.is_dir():
+        kind = "bag"
+    else:
+        try:
+            with path.open("rb") as f:
+                head = f.read(len(_SQLITE_MAGIC))
+        except OSError as exc:
+            raise SeahelmError(f"{path}: cannot read the log: {exc.strerror}") from None
+        if head.startswith(_MCAP_MAGIC):
+            kind = "run" if _is_run_log(path) else "bag"
+        elif head.startswith(_BAG_MAGIC) or head == _SQLITE_MAGIC:
+            kind = "bag"
+        else:
+            raise SeahelmError(f"{path}: expected an MCAP file or a ROS bag, got neither")
+    if kind == "run":
         if scenario is not None or seed is not None:
             raise SeahelmError(f"{path}: a run.mcap holds its scenario and seed: drop them")
         return read_mcap(path)
-    if head == _BAG_MAGIC:
-        if scenario is None:
-            raise SeahelmError(f"{path}: a ROS bag holds no scenario: pass --scenario")
-        return read_bag(path, scenario, scenario.seed if seed is None else seed)
-    raise SeahelmError(f"{path}: expected an MCAP file or a ROS 1 bag, got neither")
+    if scenario is None:
+        raise SeahelmError(f"{path}: a ROS bag holds no scenario: pass --scenario")
+    return read_bag(path, scenario, scenario.seed if seed is None else seed)
 
 
 def replay(run: LoggedRun) -> RunResult:
