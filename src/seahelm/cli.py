@@ -155,13 +155,34 @@ def graph(
     perception: Annotated[
         str | None, typer.Option(help="camera or oracle (default: the scenario's)")
     ] = None,
+    simulator: Annotated[
+        bool,
+        typer.Option(
+            help="start seahelm's simulator; --no-simulator: only the vessel-side nodes, free, "
+            "against another simulator or a vessel, until Ctrl-C"
+        ),
+    ] = True,
+    sim_time: Annotated[
+        bool,
+        typer.Option(
+            "--sim-time/--wall-time",
+            help="--no-simulator: step on ROS time (/clock) or on the wall clock",
+        ),
+    ] = True,
 ) -> None:
     """Run the node graph, one process per node on ROS 1 or ROS 2; write summary.json."""
-    from seahelm.ros.launch import run_graph
+    from seahelm.ros.launch import run_graph, run_vessel_side
 
     sc = load_scenario(scenario)
     seed = sc.seed if seed is None else seed
     out = out or Path("runs") / f"{sc.name}-seed{seed}-{runtime}"
+    if not simulator:
+        if duration is not None:
+            raise SeahelmError("--duration: the other simulator decides, drop it")
+        run_vessel_side(scenario, runtime, out, seed, perception, sim_time, console.print)
+        return
+    if not sim_time:
+        raise SeahelmError("--wall-time: only with --no-simulator (ours drives /clock)")
     s = run_graph(scenario, runtime, out, seed, duration, perception, console.print)
     console.print(
         f"goals {s['goals_reached']}/{s['goals_total']}, collision {s['collision']}, "

@@ -8,6 +8,12 @@ plots and ``run.mcap`` (the same as ``seahelm run``). Everything is bound to the
 ROS 1 with ROS_IP=ROS_HOSTNAME=127.0.0.1 and the master on 127.0.0.1 (a rosmaster, not
 roscore: roscore's rosout is roscpp, which binds every interface), ROS 2 with the Fast DDS
 profile ``fastdds_loopback.xml``. Each process's output goes to ``OUT/logs/NAME.log``.
+
+Without seahelm's simulator (:func:`run_vessel_side`, ``seahelm graph --no-simulator``, as
+``simulator:=false`` of the launch files) only the vessel-side nodes start, free: each steps
+at its rate on ROS time (``/clock`` from the other simulator) or on the wall clock (a vessel),
+until stopped. :func:`graph_commands` gives the processes of either, for ``seahelm graph`` and
+the ROS 2 launch file (``ros2_launch/seahelm.launch.py``) alike.
 """
 
 from __future__ import annotations
@@ -42,22 +48,27 @@ from seahelm.runner import Recorder, run_scenario, write_results
 from seahelm.scenario import Scenario, load_scenario
 
 __all__ = [
+    "ROS2_LAUNCH_FILE",
     "RUNTIMES",
     "Processes",
     "check_runtime",
     "exit_on_error",
+    "graph_commands",
     "loopback_env",
     "master_online",
     "missing_runtime",
     "node_main",
     "parse_node_args",
     "run_graph",
+    "run_vessel_side",
 ]
 
 RUNTIMES = ("inprocess", "ros1", "ros2")
 DEFAULT_MASTER = "http://127.0.0.1:11311"
 STEP_TIMEOUT_S = 60.0
 FASTDDS_PROFILE = Path(__file__).with_name("fastdds_loopback.xml")
+#: the ROS 2 launch file of the graph (``ros2 launch FILE``), beside the ROS 1 package
+ROS2_LAUNCH_FILE = Path(__file__).with_name("ros2_launch") / "seahelm.launch.py"
 
 
 def parse_node_args(argv: Sequence[str]) -> argparse.Namespace:
@@ -67,6 +78,11 @@ def parse_node_args(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--perception", default=None)
     p.add_argument("--free", action="store_true", help="step on ROS time, not in lock step")
+    p.add_argument(
+        "--wall-time",
+        action="store_true",
+        help="ROS 2, with --free: step on the wall clock, not /clock (ROS 1: /use_sim_time)",
+    )
     p.add_argument("--out", type=Path, default=None, help="simulator: where to write results")
     p.add_argument("--duration", type=float, default=None, help="simulator: sim seconds")
     p.add_argument(
@@ -230,10 +246,51 @@ def master_online(uri: str) -> bool:
     return bool(answer[0] == 1)
 
 
-def _set_sim_time(uri: str) -> None:
+def _set_sim_time(uri: str, use_sim_time: bool = True) -> None:
     from xmlrpc.client import ServerProxy
 
-    ServerProxy(uri).setParam("/seahelm_graph", "/use_sim_time", True)
+    ServerProxy(uri).setParam("/seahelm_graph", "/use_sim_time", use_sim_time)
+
+
+def graph_commands(
+    runtime: str,
+    scenario: str,
+    out: Path,
+    seed: int | None = None,
+    duration_s: float | None = None,
+    perception: str | None = None,
+    free_pace: float | None = None,
+    simulator: bool = True,
+    use_sim_time: bool = True,
+    python: str = sys.executable,
+) -> list[tuple[str, list[str]]]:
+    """(name, argv) of each process of the graph on ``runtime`` ("ros1", "ros2"): the
+    vessel-side nodes and, with ``simulator``, seahelm's simulator last.
+
+    Without the simulator, or with ``free_pace``, the nodes run free; ``use_sim_time=False``
+    (ROS 2; without the simulator only) has them step on the wall clock instead of /clock.
+    """
+    if not (simulator or free_pace is None):
+        raise SeahelmError("--pace: paces seahelm's simulator, which is left out")
+    if not (use_sim_time or not simulator):
+        raise SeahelmError("wall time: only without seahelm's simulator, which drives /clock")
+    module = f"seahelm.runtime.{runtime}"
+    common = [] if seed is None else ["--seed", str(seed)]
+    common += ["--perception", perception] if perception else []
+    free = [] if simulator and free_pace is None else ["--free"]
+    free += [] if use_sim_time or runtime != "ros2" else ["--wall-time"]
+    graph = build_graph(_scenario(scenario, duration_s), perception)
+    commands = [
+        (node.name, [python, "-m", module, node.name, scenario, *common, *free])
+        for node in graph.nodes
+        if node.name not in SIMULATOR_NODES
+    ]
+    if simulator:
+        extra = [] if duration_s is None else ["--duration", repr(duration_s)]
+        extra += [] if free_pace is None else ["--pace", repr(free_pace)]
+        argv = [python, "-m", module, "simulator", scenario, *common, "--out", str(out), *extra]
+        commands.append(("simulator", argv))
+    return commands
 
 
 def run_graph(
@@ -265,10 +322,7 @@ def run_graph(
     check_runtime(runtime)
     env = loopback_env(runtime)
     procs = Processes(out / "logs", env)
-    module = f"seahelm.runtime.{runtime}"
-    common = ["--seed", str(seed)] + (["--perception", perception] if perception else [])
-    free = [] if free_pace is None else ["--free"]
-    graph = build_graph(sc, perception)
+    commands = graph_commands(runtime, scenario, out, seed, duration_s, perception, free_pace)
     (out / "summary.json").unlink(missing_ok=True)
     if threading.current_thread() is threading.main_thread():  # SIGTERM stops children too
         signal.signal(signal.SIGTERM, _interrupt)
@@ -278,26 +332,9 @@ def run_graph(
             if not master_online(uri):
                 procs.start_master(uri)
             _set_sim_time(uri)
-        for node in graph.nodes:
-            if node.name not in SIMULATOR_NODES:
-                argv = [sys.executable, "-m", module, node.name, scenario, *common, *free]
-                procs.start(node.name, argv)
-        extra = [] if duration_s is None else ["--duration", repr(duration_s)]
-        extra += [] if free_pace is None else ["--pace", repr(free_pace)]
-        sim = procs.start(
-            "simulator",
-            [
-                sys.executable,
-                "-m",
-                module,
-                "simulator",
-                scenario,
-                *common,
-                "--out",
-                str(out),
-                *extra,
-            ],
-        )
+        for name, argv in commands[:-1]:
+            procs.start(name, argv)
+        sim = procs.start(*commands[-1])
         if progress is not None:
             progress(f"{runtime}: {len(procs.children)} processes, logs in {out / 'logs'}/")
         while sim.poll() is None:
@@ -310,6 +347,59 @@ def run_graph(
         procs.stop()
     summary: dict[str, Any] = json.loads((out / "summary.json").read_text())
     return summary
+
+
+def run_vessel_side(
+    scenario: str,
+    runtime: str,
+    out: Path,
+    seed: int | None = None,
+    perception: str | None = None,
+    use_sim_time: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> None:
+    """The vessel-side nodes on ``runtime``, free, against another simulator or a vessel,
+    until interrupted (Ctrl-C, SIGTERM) or one of them fails; then stops them all.
+
+    They read Njord's topics (``/nav/pose``, ``/nav/twist``, the camera) and publish
+    ``/force_control``; ``use_sim_time``: on ROS time (``/clock``), else the wall clock (ROS 1:
+    the master's ``/use_sim_time``, set here). ROS 1 starts a master only on the loopback.
+    """
+    if runtime not in ("ros1", "ros2"):
+        raise UnknownNameError(
+            f"--runtime: without the simulator expected ros1 or ros2, got {runtime!r}"
+        )
+    sc = _scenario(scenario, None)
+    seed = sc.seed if seed is None else seed
+    commands = graph_commands(
+        runtime, scenario, out, seed, perception=perception, simulator=False,
+        use_sim_time=use_sim_time,
+    )  # fmt: skip
+    check_runtime(runtime)
+    env = loopback_env(runtime)
+    procs = Processes(out / "logs", env)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        if runtime == "ros1":
+            uri = env["ROS_MASTER_URI"]
+            if not master_online(uri):
+                procs.start_master(uri)
+            _set_sim_time(uri, use_sim_time)
+        for name, argv in commands:
+            procs.start(name, argv)
+        if progress is not None:
+            clock = "ROS time (/clock)" if use_sim_time else "the wall clock"
+            progress(f"{runtime}: {len(commands)} vessel-side nodes on {clock}, logs in "
+                     f"{out / 'logs'}/; Ctrl-C stops them")  # fmt: skip
+        while any(proc.poll() is None for _, proc in procs.children):
+            if (why := procs.failed()) is not None:
+                raise SeahelmError(f"{runtime}: {why}")
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        procs.stop()
 
 
 def _interrupt(signum: int, frame: object) -> None:

@@ -156,7 +156,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     args: argparse.Namespace = parse_node_args(list(argv or sys.argv)[1:])
     simulator = args.node == "simulator"
     transport = Ros2Transport(
-        "seahelm_simulator" if simulator else args.node, use_sim_time=not simulator
+        "seahelm_simulator" if simulator else args.node,
+        use_sim_time=not (simulator or args.wall_time),
     )
     try:
         node_main(args, transport)
