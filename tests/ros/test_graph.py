@@ -319,3 +319,89 @@ def test_ros1_publishers_latch_for_late_subscribers(tmp_path: Path) -> None:
         procs.stop()
     assert done.returncode == 0, done.stderr[-2000:]
     assert float(done.stdout.strip().splitlines()[-1]) == 0.7
+
+
+def _vessel_side(procs: Processes, out: Path, *clock: str) -> subprocess.Popen[bytes]:
+    """`seahelm graph --runtime ros2 --no-simulator`, as a user starts it."""
+    argv = [sys.executable, "-m", "seahelm", "graph", SCENARIO, "--runtime", "ros2"]
+    argv += ["--no-simulator", *clock, "--perception", "oracle", "--out", str(out)]
+    return procs.start("vessel", argv)
+
+
+def _interrupt_and_wait(proc: subprocess.Popen[bytes]) -> int:
+    """Ctrl-C, as a user stops it (the command's own process group: its children are not)."""
+    assert proc.poll() is None  # it serves until stopped
+    os.killpg(proc.pid, signal.SIGINT)
+    return proc.wait(30)
+
+
+@pytest.mark.usefixtures("ros2")
+def test_ros2_vessel_side_runs_free_against_another_simulator(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As against Njord's simulator: only the vessel-side nodes, on ROS time; the other
+    simulator (seahelm's, started on its own) publishes /clock in real time and Njord's
+    topics. The loop closes through ROS 2."""
+    domain = f"ROS_DOMAIN_ID={100 + (os.getpid() + 33) % 100}"
+    monkeypatch.setenv(*domain.split("="))
+    procs = Processes(tmp_path / "test-logs", loopback_env("ros2"))
+    try:
+        vessel = _vessel_side(procs, tmp_path / "vessel")
+        sim = procs.start(
+            "other-simulator",
+            [sys.executable, "-m", "seahelm.runtime.ros2", "simulator", SCENARIO,
+             "--perception", "oracle", "--duration", "10", "--pace", "1.0",
+             "--out", str(tmp_path / "sim")],
+        )  # fmt: skip
+        assert sim.wait(180) == 0, procs.tail("other-simulator")
+        assert _interrupt_and_wait(vessel) == 0, procs.tail("vessel")
+    finally:
+        procs.stop()
+    b = _table(tmp_path / "sim")
+    assert b["surge_cmd_mps"].max() > 0.1 and b["surge_force_n"].max() > 1.0
+    logs = {p.name for p in (tmp_path / "vessel" / "logs").iterdir()}
+    assert logs >= {"sensor_fusion.log", "outer_loop.log", "inner_loop.log"}
+    assert "simulator.log" not in logs
+    _assert_no_children_left(domain)
+
+
+COUNT_FORCES = """
+import time
+from seahelm.messages import GeneralizedForce
+from seahelm.nodes import FORCE
+from seahelm.runtime.ros2 import Ros2Transport
+
+transport = Ros2Transport("force_counter")
+got = []
+transport.subscribe(FORCE, GeneralizedForce, got.append)
+deadline = time.monotonic() + 60.0
+while len(got) < 40 and time.monotonic() < deadline:
+    time.sleep(0.05)
+print(len(got))
+transport.close()
+"""
+
+
+@pytest.mark.usefixtures("ros2")
+def test_ros2_vessel_side_on_the_wall_clock_steps_without_clock(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As on a vessel: nobody publishes /clock, and with --wall-time the nodes step all the
+    same (inner_loop publishes its zero force at each step until it has a command; on ROS
+    time without /clock it would step once)."""
+    domain = f"ROS_DOMAIN_ID={100 + (os.getpid() + 66) % 100}"
+    monkeypatch.setenv(*domain.split("="))
+    env = loopback_env("ros2")
+    procs = Processes(tmp_path / "test-logs", env)
+    try:
+        vessel = _vessel_side(procs, tmp_path / "vessel", "--wall-time")
+        counted = subprocess.run(
+            [sys.executable, "-c", COUNT_FORCES], env=env, capture_output=True, text=True,
+            timeout=120,
+        )  # fmt: skip
+        assert _interrupt_and_wait(vessel) == 0, procs.tail("vessel")
+    finally:
+        procs.stop()
+    assert counted.returncode == 0, counted.stderr[-2000:]
+    assert int(counted.stdout.strip().splitlines()[-1]) >= 40
+    _assert_no_children_left(domain)
