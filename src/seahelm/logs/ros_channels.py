@@ -7,10 +7,14 @@ rosbag2 writes (name ``pkg/msg/Type``, the definition text of the message and ev
 uses), the same types and conversions as the ROS 2 runtime (:mod:`seahelm.ros.convert`).
 
 Why ROS 2's CDR and not ROS 1's encoding: ``ros2 bag play`` reads an MCAP file directly
-(``-s mcap``), as Foxglove does, and plays the channels whose types it knows; ROS 1 has no
-MCAP player (rosbag plays ``.bag`` files only), so ROS 1 users replay through a bridge or
-convert either way. The serialisation is rosbags' (its ``ROS2_KILTED`` typestore: the
-kilted wheels' definitions), so no ROS installation is needed to write the log.
+(``ros2 bag play -s mcap run.mcap --topics /nav/pose /nav/twist /optical/Front/image_raw``:
+the file's other channels are JSON and protobuf, which a ROS 2 player cannot publish), as
+Foxglove does; ROS 1 has no MCAP player (rosbag plays ``.bag`` files only), so ROS 1 users
+would go through a bridge or a conversion either way. The serialisation is rosbags' (its
+``ROS2_KILTED`` typestore: the kilted wheels' definitions), so writing the log needs no ROS.
+rosbags' AnyReader does not open run.mcap as a whole (the header's profile is not ``ros2``
+and the other channels are not ROS 2 ones); these channels decode with the definitions they
+carry.
 """
 
 from __future__ import annotations
