@@ -267,8 +267,9 @@ def graph_commands(
     """(name, argv) of each process of the graph on ``runtime`` ("ros1", "ros2"): the
     vessel-side nodes and, with ``simulator``, seahelm's simulator last.
 
-    Without the simulator, or with ``free_pace``, the nodes run free; ``use_sim_time=False``
-    (ROS 2; without the simulator only) has them step on the wall clock instead of /clock.
+    Without the simulator, or with ``free_pace``, the nodes run free. ``use_sim_time=False``
+    (without the simulator only) has them step on the wall clock instead of /clock: on ROS 2
+    a flag of each node's, on ROS 1 the master's ``/use_sim_time``, which the caller sets.
     """
     if not (simulator or free_pace is None):
         raise SeahelmError("--pace: paces seahelm's simulator, which is left out")
