@@ -340,7 +340,7 @@ def test_ros2_vessel_side_runs_free_against_another_simulator(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """As against Njord's simulator: only the vessel-side nodes, on ROS time; the other
-    simulator (seahelm's, started on its own) publishes /clock in real time and Njord's
+    simulator (seahelm's, started on its own) publishes /clock at twice real time and Njord's
     topics. The loop closes through ROS 2."""
     domain = f"ROS_DOMAIN_ID={100 + (os.getpid() + 33) % 100}"
     monkeypatch.setenv(*domain.split("="))
@@ -350,7 +350,7 @@ def test_ros2_vessel_side_runs_free_against_another_simulator(
         sim = procs.start(
             "other-simulator",
             [sys.executable, "-m", "seahelm.runtime.ros2", "simulator", SCENARIO,
-             "--perception", "oracle", "--duration", "10", "--pace", "1.0",
+             "--perception", "oracle", "--duration", "10", "--pace", "2.0",
              "--out", str(tmp_path / "sim")],
         )  # fmt: skip
         assert sim.wait(180) == 0, procs.tail("other-simulator")
