@@ -8,18 +8,22 @@ only by header stamps rounded to nanoseconds and yaw through a quaternion: 1 cm 
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
+from seahelm.cli import app
 from seahelm.logs.report import read_log, replay
 from seahelm.ros.convert import GENERALIZED_FORCE_TYPE
 from seahelm.ros.launch import Processes, loopback_env, run_graph
@@ -93,7 +97,11 @@ def test_ros1_nodes_run_free_on_ros_time(tmp_path: Path, monkeypatch: pytest.Mon
 
 
 @pytest.mark.usefixtures("ros2")
-def test_ros2_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    write_ros2_bag: Callable[[Path, Any, str], Path],
+) -> None:
     domain = f"ROS_DOMAIN_ID={100 + os.getpid() % 100}"
     monkeypatch.setenv(*domain.split("="))
     out = tmp_path / "ros2"
@@ -113,6 +121,21 @@ def test_ros2_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.Mon
     assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(29.9)
     _assert_like_inprocess(out, 30.0, tmp_path)
     _assert_no_children_left(domain)
+    # seahelm report of a ROS 2 bag of the run: the topics as they crossed ROS 2 (the simulator
+    # logged what it received), in the storage ros2 bag record writes by default
+    bag = write_ros2_bag(tmp_path / "bag", read_log(out / "run.mcap").messages, "mcap")
+    args = ["report", str(bag), "--scenario", SCENARIO, "--out", str(tmp_path / "report")]
+    done = CliRunner().invoke(app, args)
+    assert done.exit_code == 0, done.output
+    again = json.loads((tmp_path / "report" / "summary.json").read_text())
+    assert again["control_steps"] == summary["control_steps"] > 0
+    for key, value in summary.items():
+        if key in ("wall_time_s", "real_time_factor"):
+            continue  # the run's wall clock: not in a bag
+        if isinstance(value, float):
+            assert again[key] == pytest.approx(value, rel=1e-9, abs=1e-6), key
+        else:
+            assert again[key] == value, key
 
 
 def _assert_no_children_left(variable: str) -> None:
@@ -325,3 +348,89 @@ def test_ros1_publishers_latch_for_late_subscribers(tmp_path: Path) -> None:
         procs.stop()
     assert done.returncode == 0, done.stderr[-2000:]
     assert float(done.stdout.strip().splitlines()[-1]) == 0.7
+
+
+def _vessel_side(procs: Processes, out: Path, *clock: str) -> subprocess.Popen[bytes]:
+    """`seahelm graph --runtime ros2 --no-simulator`, as a user starts it."""
+    argv = [sys.executable, "-m", "seahelm", "graph", SCENARIO, "--runtime", "ros2"]
+    argv += ["--no-simulator", *clock, "--perception", "oracle", "--out", str(out)]
+    return procs.start("vessel", argv)
+
+
+def _interrupt_and_wait(proc: subprocess.Popen[bytes]) -> int:
+    """Ctrl-C, as a user stops it (the command's own process group: its children are not)."""
+    assert proc.poll() is None  # it serves until stopped
+    os.killpg(proc.pid, signal.SIGINT)
+    return proc.wait(30)
+
+
+@pytest.mark.usefixtures("ros2")
+def test_ros2_vessel_side_runs_free_against_another_simulator(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As against Njord's simulator: only the vessel-side nodes, on ROS time; the other
+    simulator (seahelm's, started on its own) publishes /clock at twice real time and Njord's
+    topics. The loop closes through ROS 2."""
+    domain = f"ROS_DOMAIN_ID={100 + (os.getpid() + 33) % 100}"
+    monkeypatch.setenv(*domain.split("="))
+    procs = Processes(tmp_path / "test-logs", loopback_env("ros2"))
+    try:
+        vessel = _vessel_side(procs, tmp_path / "vessel")
+        sim = procs.start(
+            "other-simulator",
+            [sys.executable, "-m", "seahelm.runtime.ros2", "simulator", SCENARIO,
+             "--perception", "oracle", "--duration", "10", "--pace", "2.0",
+             "--out", str(tmp_path / "sim")],
+        )  # fmt: skip
+        assert sim.wait(180) == 0, procs.tail("other-simulator")
+        assert _interrupt_and_wait(vessel) == 0, procs.tail("vessel")
+    finally:
+        procs.stop()
+    b = _table(tmp_path / "sim")
+    assert b["surge_cmd_mps"].max() > 0.1 and b["surge_force_n"].max() > 1.0
+    logs = {p.name for p in (tmp_path / "vessel" / "logs").iterdir()}
+    assert logs >= {"sensor_fusion.log", "outer_loop.log", "inner_loop.log"}
+    assert "simulator.log" not in logs
+    _assert_no_children_left(domain)
+
+
+COUNT_FORCES = """
+import time
+from seahelm.messages import GeneralizedForce
+from seahelm.nodes import FORCE
+from seahelm.runtime.ros2 import Ros2Transport
+
+transport = Ros2Transport("force_counter")
+got = []
+transport.subscribe(FORCE, GeneralizedForce, got.append)
+deadline = time.monotonic() + 60.0
+while len(got) < 40 and time.monotonic() < deadline:
+    time.sleep(0.05)
+print(len(got))
+transport.close()
+"""
+
+
+@pytest.mark.usefixtures("ros2")
+def test_ros2_vessel_side_on_the_wall_clock_steps_without_clock(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As on a vessel: nobody publishes /clock, and with --wall-time the nodes step all the
+    same (inner_loop publishes its zero force at each step until it has a command; on ROS
+    time without /clock it would step once)."""
+    domain = f"ROS_DOMAIN_ID={100 + (os.getpid() + 66) % 100}"
+    monkeypatch.setenv(*domain.split("="))
+    env = loopback_env("ros2")
+    procs = Processes(tmp_path / "test-logs", env)
+    try:
+        vessel = _vessel_side(procs, tmp_path / "vessel", "--wall-time")
+        counted = subprocess.run(
+            [sys.executable, "-c", COUNT_FORCES], env=env, capture_output=True, text=True,
+            timeout=120,
+        )  # fmt: skip
+        assert _interrupt_and_wait(vessel) == 0, procs.tail("vessel")
+    finally:
+        procs.stop()
+    assert counted.returncode == 0, counted.stderr[-2000:]
+    assert int(counted.stdout.strip().splitlines()[-1]) >= 40
+    _assert_no_children_left(domain)

@@ -179,7 +179,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     simulator = args.node == "simulator"
     transport = Ros2Transport(
         "seahelm_simulator" if simulator else args.node,
-        use_sim_time=not simulator,
+        use_sim_time=not (simulator or args.wall_time),
         free=bool(args.free),
     )
     try:
