@@ -138,6 +138,14 @@ class Recorder:
     footprint_iou: list[float] = field(default_factory=list)
     range_error_pct: list[float] = field(default_factory=list)
     mapped: set[int] = field(default_factory=set)
+    #: control steps at which the vessel side filtered no command (no state estimate yet, or
+    #: none any more): scored from the simulator's truth alone, so a vessel that never
+    #: localises is still scored (and its run failed)
+    blind_steps: int = 0
+    blind_clearance_m: float = math.inf
+    blind_until_s: float = 0.0
+    _due: Odometry | None = None  # the truth at the last control instant, until scored
+    _row_s: float = -math.inf
     _ellipse_key: object = None
     _ellipses: tuple[SafetyEllipse, ...] = ()
 
@@ -162,6 +170,10 @@ class Recorder:
         return callback
 
     def on_truth(self, t_s: float, msg: Odometry) -> None:
+        self.score_blind()
+        steps = t_s * self.graph.safety.rate_hz
+        if abs(steps - round(steps)) < 1e-6:  # a control instant: a row is due by its end
+            self._due = msg
         self.latest[GROUND_TRUTH] = msg
         mission = self.graph.mission
         if self.true_reached < len(mission.waypoints_world_m):
@@ -169,6 +181,18 @@ class Recorder:
             radius = mission.radii_m[self.true_reached]
             if math.hypot(msg.x_world_m - wx, msg.y_world_m - wy) <= radius:
                 self.true_reached += 1
+
+    def score_blind(self) -> None:
+        """Score the last control instant from the truth if no row was recorded at it."""
+        due, self._due = self._due, None
+        if due is None or self._row_s == due.stamp_s:
+            return
+        self.blind_steps += 1
+        self.blind_until_s = due.stamp_s
+        obstacles: ObstacleArray | None = self.latest.get(TRUE_OBSTACLES)
+        if obstacles is not None:
+            clearance = self.clearance(due, obstacles.obstacles)
+            self.blind_clearance_m = min(self.blind_clearance_m, clearance)
 
     def on_planner(self, t_s: float, msg: PlannerStatus) -> None:
         self.planner.append(msg)
@@ -242,6 +266,7 @@ class Recorder:
         self.statuses[status.solver_status] = self.statuses.get(status.solver_status, 0) + 1
         h_est = min(status.barrier_values, default=math.inf)
         clearance = self.clearance(truth, obstacles.obstacles)
+        self._row_s = truth.stamp_s
         self.rows.append(
             (
                 t_s,
@@ -362,10 +387,25 @@ def finish(
 ) -> RunResult:
     """The result of a run from what its recorder saw."""
     graph = rec.graph
+    rec.score_blind()
     table = np.array(rec.rows, dtype=float).reshape(-1, len(COLUMNS))
     summary = summarize(
         scenario, graph.mission, seed, table, rec.true_reached, wall, len(rec.paths)
     )
+    # the truth of the steps without a row: the simulated clock and the hull's clearance
+    summary["blind_steps"] = rec.blind_steps
+    if rec.blind_until_s > summary["sim_time_s"]:
+        summary["sim_time_s"] = round(rec.blind_until_s, 6)
+        summary["real_time_factor"] = (
+            round(rec.blind_until_s / wall, 1) if wall > 0 else None
+        )
+    recorded = summary["min_clearance_m"]
+    least = min(math.inf if recorded is None else recorded, rec.blind_clearance_m)
+    if least < math.inf:
+        summary["min_clearance_m"] = least
+        summary["collision"] = bool(least <= 0.0)
+    if not len(table) and rec.blind_steps and fault is None:
+        fault = "never localised: no state estimate (/seahelm/state) in the whole run"
     solve_ms = [s.solve_ms for s in rec.planner]
     summary["detections"] = rec.detections
     summary["obstacles_mapped"] = len(rec.mapped)
@@ -389,12 +429,32 @@ def finish(
     summary["fusion_stale"] = fusion.stale
     summary["safety_filter_status"] = dict(sorted(rec.statuses.items()))
     summary["fault"] = fault
+    summary = finite_figures(summary)
     obstacles_msg: ObstacleArray | None = rec.latest.get(TRUE_OBSTACLES)
     obstacles = obstacles_msg.obstacles if obstacles_msg is not None else ()
     ellipses = rec.true_ellipses(obstacles_msg) if obstacles_msg is not None else ()
     return RunResult(
         summary, table, rec.paths, obstacles, ellipses, graph.mission.waypoints_world_m
     )
+
+
+def finite_figures(summary: dict[str, Any]) -> dict[str, Any]:
+    """``summary`` with every non-finite figure (not JSON) as ``null``, and why in
+    ``not_computed`` (figure -> reason)."""
+    reasons: dict[str, str] = {}
+
+    def clean(key: str, value: Any) -> Any:
+        if isinstance(value, dict):
+            return {k: clean(f"{key}.{k}", v) for k, v in value.items()}
+        if isinstance(value, float) and not math.isfinite(value):
+            reasons[key] = f"not a finite number ({value})"
+            return None
+        return value
+
+    out = {k: clean(k, v) for k, v in summary.items()}
+    if reasons:
+        out["not_computed"] = reasons
+    return out
 
 
 def berth_errors(table: np.ndarray, mission: MissionPlan) -> dict[str, float]:
@@ -423,7 +483,7 @@ def write_results(result: RunResult, out: Path, force_limit: float) -> None:
     from seahelm.plots import plot_control, plot_trajectory
 
     out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+    (out / "summary.json").write_text(json.dumps(result.summary, indent=2, allow_nan=False) + "\n")
     np.savetxt(
         out / "timeseries.csv",
         result.table,

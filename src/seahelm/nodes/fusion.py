@@ -85,9 +85,12 @@ class FusionNode(Node[FusionNodeState]):
             f = ekf.predict(f, msg.header.stamp_s, p)
             if isinstance(msg, PoseStamped):
                 lat, lon, heading = values
-                if math.isfinite(lat) and math.isfinite(lon):
-                    x, y = self.origin.to_enu(lat, lon)
-                    f = ekf.update_position(f, x, y, p)
+                x, y = (
+                    self.origin.to_enu(lat, lon)
+                    if math.isfinite(lat) and math.isfinite(lon)
+                    else (math.nan, math.nan)  # the filter refuses and counts it
+                )
+                f = ekf.update_position(f, x, y, p)
                 f = ekf.update_heading(
                     f, yaw_from_heading_deg(heading) if math.isfinite(heading) else math.nan, p
                 )
