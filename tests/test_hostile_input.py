@@ -4,6 +4,7 @@ meaningless numbers."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -191,3 +192,66 @@ def test_the_cli_exits_2_with_one_line(raw: bytes, tmp_path: Path) -> None:
     assert done.returncode == 2, done.stderr
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and "Traceback" not in done.stderr
+
+
+TINY = "name: {name}\nduration_s: 1\nmission: {{waypoints: [{{east_m: 10, north_m: 0}}]}}\n"
+
+
+def _seahelm(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "seahelm", *args], capture_output=True, text=True, timeout=120,
+        cwd=cwd,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["run", "open-water", "--seed", "-1"], "--seed: expected an integer from 0"),
+        (["run", "open-water", "--out", "afile"], "--out: expected a folder, got the file"),
+        (["run", "open-water", "--out", "/proc/seahelm"], "--out: expected a writable folder"),
+        (["run", "open-water", "--live", "--live-rate", "nan"], "--live-rate: expected a positive"),
+        (["campaign", "open-water", "--seeds", "0-1000000000000"], "--seeds: expected at most"),
+        (["campaign", "open-water", "--seeds", "0,0,0"], "--seeds: expected each seed once"),
+        (["campaign", "open-water", "--seeds", "0", "--jobs", "0"], "--jobs: expected at least 1"),
+    ],
+    ids=["seed", "out-file", "out-proc", "live-rate", "seeds-huge", "seeds-repeated", "jobs"],
+)
+def test_bad_cli_arguments_exit_2_with_one_line(
+    args: list[str], expected: str, tmp_path: Path
+) -> None:
+    (tmp_path / "afile").write_text("")
+    done = _seahelm(*args, cwd=tmp_path)
+    assert done.returncode == 2, done.stderr[-2000:]
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"seahelm: error: {expected}"), lines
+    assert not (tmp_path / "runs").exists()  # nothing written
+
+
+@pytest.mark.parametrize(
+    ("name", "folder"),
+    [("../../escaped", "escaped"), ("/tmp/abs", "tmp-abs"), ("x" * 5000, "x" * 80)],
+    ids=["dotdot", "absolute", "long"],
+)
+def test_the_scenario_name_becomes_one_folder_under_runs(
+    name: str, folder: str, tmp_path: Path
+) -> None:
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    (work / "s.yaml").write_text(TINY.format(name=f"'{name}'"))
+    done = _seahelm("run", "s.yaml", "--perception", "oracle", "--quiet", cwd=work)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert [p.name for p in (work / "runs").iterdir()] == [f"{folder}-seed0"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]  # nothing escaped
+
+
+def test_a_new_run_leaves_no_earlier_summary_beside_it(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text('{"old": true}')
+    (tmp_path / "bad.yaml").write_text(TINY.format(name="bad") + "vessel: {mass_kg: .nan}\n")
+    assert _seahelm("run", "bad.yaml", "--out", str(out), cwd=tmp_path).returncode == 2
+    assert (out / "summary.json").exists() and not (out / "run.mcap").exists()  # untouched
+    (tmp_path / "s.yaml").write_text(TINY.format(name="s"))
+    done = _seahelm("run", "s.yaml", "--out", str(out), "--perception", "oracle", cwd=tmp_path)
+    assert done.returncode == 0 and "old" not in json.loads((out / "summary.json").read_text())

@@ -7,6 +7,8 @@ exits with code 2, never a traceback.
 from __future__ import annotations
 
 import json
+import math
+import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -20,6 +22,7 @@ from seahelm.scenario import bundled_scenarios, load_scenario
 
 if TYPE_CHECKING:
     from seahelm.gemini.loop import GeminiLoop
+    from seahelm.scenario import Scenario
 
 app = typer.Typer(
     add_completion=False,
@@ -76,9 +79,13 @@ def run(
             f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
         )
     sc = load_scenario(scenario)
-    seed = sc.seed if seed is None else seed
-    out = out or Path("runs") / f"{sc.name}-seed{seed}"
-    out.mkdir(parents=True, exist_ok=True)
+    seed = _seed(sc.seed if seed is None else seed)
+    if live and not (math.isfinite(live_rate) and live_rate > 0.0):
+        raise SeahelmError(f"--live-rate: expected a positive number, got {live_rate}")
+    if not 0 < live_port < 65536:
+        raise SeahelmError(f"--live-port: expected a port from 1 to 65535, got {live_port}")
+    _check_graph(sc, scenario, perception)  # nothing is written for a scenario that fails
+    out = _output_folder(out or Path("runs") / f"{sc.slug}-seed{seed}")
     log = RunLog(out / "run.mcap", sc, seed, perception, live_port if live else None, live_rate)
     if log.live_port is not None:
         console.print(f"live: Foxglove WebSocket on ws://127.0.0.1:{log.live_port}, {live_rate}x")
@@ -194,8 +201,8 @@ def graph(
     from seahelm.ros.launch import run_graph, run_vessel_side
 
     sc = load_scenario(scenario)
-    seed = sc.seed if seed is None else seed
-    out = out or Path("runs") / f"{sc.name}-seed{seed}-{runtime}"
+    seed = _seed(sc.seed if seed is None else seed)
+    out = _output_folder(out or Path("runs") / f"{sc.slug}-seed{seed}-{runtime}")
     if not simulator:
         if duration is not None:
             raise SeahelmError("--duration: the other simulator decides, drop it")
@@ -214,21 +221,69 @@ def graph(
         raise typer.Exit(1)
 
 
+#: the most runs one campaign takes
+MAX_SEEDS = 1_000_000
+#: results of an earlier run that a new run in the same folder must not leave beside its own
+RUN_FILES = ("summary.json", "timeseries.csv", "trajectory.png", "control.png", "camera.mp4")
+
+
+def _seed(seed: int) -> int:
+    if not 0 <= seed < 2**63:
+        raise SeahelmError(f"--seed: expected an integer from 0 to 2**63 - 1, got {seed}")
+    return seed
+
+
 def _seeds(text: str) -> list[int]:
-    """``0-9`` or ``0,3,7`` or ``4``."""
+    """``0-9`` or ``0,3,7`` or ``4``: each seed once, at most :data:`MAX_SEEDS`."""
+    shape = f"expected a range like 0-9 or a list like 0,3,7 of non-negative seeds, got {text!r}"
     try:
-        if "-" in text:
+        if "-" in text.strip("-"):
             lo, hi = (int(v) for v in text.split("-", 1))
+            if hi - lo + 1 > MAX_SEEDS:
+                raise SeahelmError(f"--seeds: expected at most {MAX_SEEDS} seeds, got {text!r}")
             seeds = list(range(lo, hi + 1))
         else:
             seeds = [int(v) for v in text.split(",")]
     except ValueError:
-        raise SeahelmError(
-            f"--seeds: expected a range like 0-9 or a list like 0,3,7, got {text!r}"
-        ) from None
+        raise SeahelmError(f"--seeds: {shape}") from None
     if not seeds or min(seeds) < 0:
-        raise SeahelmError(f"--seeds: expected non-negative seeds, got {text!r}")
+        raise SeahelmError(f"--seeds: {shape}")
+    if len(set(seeds)) != len(seeds):
+        raise SeahelmError(f"--seeds: expected each seed once, got {text!r}")
+    if len(seeds) > MAX_SEEDS:
+        raise SeahelmError(f"--seeds: expected at most {MAX_SEEDS} seeds, got {len(seeds)}")
+    for seed in seeds:
+        _seed(seed)
     return seeds
+
+
+def _output_folder(out: Path) -> Path:
+    """``out``, created and writable, without an earlier run's results; or a one-line error."""
+    if out.exists() and not out.is_dir():
+        raise SeahelmError(f"--out: expected a folder, got the file {out}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".seahelm-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+        for name in RUN_FILES:
+            (out / name).unlink(missing_ok=True)
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise SeahelmError(f"--out: expected a writable folder, got {out} ({why})") from None
+    return out
+
+
+def _check_graph(sc: Scenario, source: str, perception: str | None) -> None:
+    """Build the scenario's graph once (every parameter checked) before anything is written."""
+    from seahelm.graph import build_graph
+
+    try:
+        build_graph(sc, perception)
+    except UnknownNameError:
+        raise
+    except SeahelmError as exc:
+        raise SeahelmError(f"{source}: {exc}") from None
 
 
 @app.command()
@@ -249,7 +304,13 @@ def campaign(
         raise UnknownNameError(
             f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
         )
-    summaries = run_campaign(scenario, _seeds(seeds), jobs, perception)
+    chosen = _seeds(seeds)
+    if jobs < 1:
+        raise SeahelmError(f"--jobs: expected at least 1, got {jobs}")
+    jobs = min(jobs, len(chosen), os.cpu_count() or 1)
+    if out is not None:
+        out = _output_folder(out)
+    summaries = run_campaign(scenario, chosen, jobs, perception)
     if out is not None:
         write_summaries(summaries, out)
     print(json.dumps(aggregate(summaries), indent=2))

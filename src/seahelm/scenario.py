@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import re
 import reprlib
 import typing
 from importlib import resources
@@ -313,6 +314,13 @@ class Scenario(_Model):
     #: the signs of /force_control's y, n and /nav/twist's linear.y, angular.z: "starboard"
     #: or "port", the side a positive value points to or turns the bow to (seahelm.interface)
     interface: BoundarySigns = NJORD
+
+    @property
+    def slug(self) -> str:
+        """``name`` as one safe path component (the default run folder's name): letters,
+        digits, ``.``, ``_`` and ``-``, at most 80 characters."""
+        slug = re.sub(r"[^A-Za-z0-9._-]+", "-", self.name).strip(".-")[:80]
+        return slug or "scenario"
 
 
 def _scenario_dir() -> Path:

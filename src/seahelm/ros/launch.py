@@ -118,7 +118,7 @@ def node_main(args: argparse.Namespace, transport: Transport) -> None:
     names = [n.name for n in graph.nodes]
     if args.node == "simulator":
         remote = [n for n in names if n not in SIMULATOR_NODES]
-        out = args.out or Path("runs") / f"{sc.name}-seed{seed}"
+        out = args.out or Path("runs") / f"{sc.slug}-seed{seed}"
         out.mkdir(parents=True, exist_ok=True)
         coordinator = Coordinator(graph.nodes, seed, transport, remote, args.timeout, args.pace)
         with RunLog(out / "run.mcap", sc, seed, args.perception) as log:
