@@ -340,12 +340,29 @@ def detector_eval(
     ] = "model",
     images: Annotated[int, typer.Option(help="held-out frames")] = 500,
     json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    camera_height: Annotated[
+        float, typer.Option(min=0.1, help="camera mount height above the water [m]")
+    ] = 1.5,
+    camera_pitch: Annotated[float, typer.Option(help="camera pitch, down positive [deg]")] = 0.0,
+    width: Annotated[int, typer.Option(min=64, help="image width [px]")] = 640,
+    height: Annotated[int, typer.Option(min=48, help="image height [px]")] = 360,
 ) -> None:
-    """COCO mAP (pycocotools), precision, recall and latency on held-out rendered frames."""
+    """COCO mAP (pycocotools), precision, recall and latency on held-out rendered frames, from
+    a camera at that height and pitch, the detector searching the rows the graph gives it."""
     from seahelm.perception.detector import make_detector
     from seahelm.perception.detector_eval import evaluate
+    from seahelm.sim.camera import CameraParams
 
-    figures = evaluate(make_detector(model), n_images=images)
+    base = CameraParams()
+    camera = CameraParams(
+        width,
+        height,
+        base.hfov_deg,
+        base.rate_hz,
+        (base.x_body_m[0], base.x_body_m[1], camera_height),
+        camera_pitch,
+    )
+    figures = evaluate(make_detector(model, camera=camera), n_images=images, camera=camera)
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 

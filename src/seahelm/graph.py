@@ -45,7 +45,7 @@ from seahelm.perception.oracle import OracleParams
 from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
 from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
-from seahelm.sim.camera import CameraParams, sea_row
+from seahelm.sim.camera import CameraParams
 from seahelm.sim.environment import EnvironmentParams
 from seahelm.sim.vessel import VesselParams, VesselState
 
@@ -61,8 +61,6 @@ CAMERA_MAP_GATE = 0.3
 CAMERA_MAP_FORGET_S = 60.0
 CAMERA_MAP_SHRINK_GAIN = 0.05
 CAMERA_MAP_VELOCITY_MIN_RANGE_M = 30.0
-# the detector need not search the image rows of the sea nearer than this ahead of the camera
-DETECTOR_MIN_FORWARD_M = 6.0
 
 
 @dataclass(frozen=True)
@@ -175,9 +173,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
         detector = (
             OracleDetector(noise_px=0.0)
             if p.detector == "oracle-boxes"
-            else make_detector(
-                p.detector, min_rows=math.ceil(sea_row(camera, DETECTOR_MIN_FORWARD_M) + 0.5)
-            )
+            else make_detector(p.detector, camera=camera)
         )
         seeing = (
             CameraNode(

@@ -17,6 +17,8 @@ from __future__ import annotations
 import abc
 import ast
 import importlib.resources
+import math
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -24,10 +26,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.sim.camera import CameraParams, sea_row
 
 __all__ = [
     "INPUT_H",
     "INPUT_W",
+    "SEARCH_FORWARD_M",
     "Detector",
     "DetectorFileError",
     "OnnxDetector",
@@ -36,11 +40,13 @@ __all__ = [
     "letterbox",
     "make_detector",
     "nms",
+    "search_rows",
     "searched_rows",
 ]
 
 INPUT_W, INPUT_H = 480, 192  # network input: the top 256 rows of a 640x360 frame, scaled by 0.75
 PAD_VALUE = 114
+SEARCH_FORWARD_M = 6.0  # the rows of the sea nearer than this ahead of the camera are not searched
 BOAT = 0
 FloatArray = NDArray[np.float64]
 
@@ -77,6 +83,21 @@ def searched_rows(frame_w: int, frame_h: int, input_w: int, input_h: int, min_ro
     nearer than 5.3 m ahead of the camera).
     """
     return min(frame_h, max(int(min_rows), (input_h * frame_w) // input_w))
+
+
+def search_rows(
+    camera: CameraParams, width_px: int, height_px: int, forward_m: float = SEARCH_FORWARD_M
+) -> int:
+    """The rows a detector for ``camera`` must search in a ``width_px x height_px`` image from
+    it: those down to the flat sea ``forward_m`` ahead (:func:`seahelm.sim.camera.sea_row`),
+    with the camera's field of view, mount height and pitch and the image's own size (an image
+    of another size than the configured one has its own focal length and principal point).
+
+    The one place the graph (:func:`seahelm.graph.build_graph`) and ``seahelm detector eval``
+    take the detector's search from: give :class:`OnnxDetector` the ``camera``.
+    """
+    sized = replace(camera, width_px=int(width_px), height_px=int(height_px))
+    return max(0, math.ceil(sea_row(sized, forward_m) + 0.5))
 
 
 def nms(boxes: FloatArray, scores: FloatArray, iou_threshold: float) -> NDArray[np.int64]:
@@ -164,6 +185,7 @@ class OnnxDetector(Detector):
         iou_threshold: float = 0.5,
         threads: int = 1,
         min_rows: int = 0,
+        camera: CameraParams | None = None,
     ) -> None:
         import onnxruntime as ort
 
@@ -206,12 +228,21 @@ class OnnxDetector(Detector):
         self.conf_threshold = float(conf_threshold)
         self.iou_threshold = float(iou_threshold)
         self.min_rows = int(min_rows)
+        self.camera = camera
         self.name = f"onnx:{self.path.name}"
+
+    def rows_for(self, width_px: int, height_px: int) -> int:
+        """The top rows searched in a ``width_px x height_px`` frame: :func:`searched_rows` with
+        ``min_rows``, or, with a ``camera``, the more of it and :func:`search_rows`."""
+        need = self.min_rows
+        if self.camera is not None:
+            need = max(need, search_rows(self.camera, width_px, height_px))
+        return searched_rows(width_px, height_px, self.input_w, self.input_h, need)
 
     def raw(self, image_bgr: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float, int]:
         """The model's (N, 5) output for ``image_bgr``, the letterbox scale, the rows searched."""
         h, w = image_bgr.shape[:2]
-        rows = searched_rows(w, h, self.input_w, self.input_h, self.min_rows)
+        rows = self.rows_for(w, h)
         img, s = letterbox(image_bgr[:rows], self.input_w, self.input_h)
         x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
         out = self._session.run(None, {self._input: x})[0][0]
@@ -281,19 +312,23 @@ class OracleDetector(Detector):
 DETECTORS = ("model",)
 
 
-def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
+def make_detector(
+    name_or_path: str | Path, camera: CameraParams | None = None, **kwargs: float
+) -> Detector:
     """``"model"``: the committed ONNX model; a path to an ``.onnx`` file: that model (this
     project's format or an Ultralytics export, see :class:`OnnxDetector`).
 
     Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
     :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.
 
-    Keyword arguments go to :class:`OnnxDetector` (conf_threshold, iou_threshold, threads,
-    min_rows).
+    ``camera``: the camera whose frames it will see; it then searches the rows down to the sea
+    :data:`SEARCH_FORWARD_M` ahead of it in each frame (:func:`search_rows`), as the graph
+    configures it. Keyword arguments go to :class:`OnnxDetector` (conf_threshold,
+    iou_threshold, threads, min_rows).
     """
     name = str(name_or_path)
     if name == "model":
-        return OnnxDetector(default_model_path(), **kwargs)  # type: ignore[arg-type]
+        return OnnxDetector(default_model_path(), camera=camera, **kwargs)  # type: ignore[arg-type]
     if name.endswith(".onnx") or Path(name).suffix:
         path = Path(name)
         if not path.is_file():
@@ -305,7 +340,7 @@ def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
             )
         if path.suffix != ".onnx":
             raise DetectorFileError(f"not an ONNX model (expected a .onnx file): {path}")
-        return OnnxDetector(path, **kwargs)  # type: ignore[arg-type]
+        return OnnxDetector(path, camera=camera, **kwargs)  # type: ignore[arg-type]
     raise UnknownNameError(
         f"unknown detector {name!r}: use one of {', '.join(DETECTORS)} or a path to an .onnx file"
     )

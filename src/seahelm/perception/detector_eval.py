@@ -6,8 +6,13 @@ boxes of a sample (drawn boats below the labelling criteria) are COCO crowd regi
 detection on them is neither a true nor a false positive. For the mAP the detector runs with a
 low score threshold (``map_conf_threshold``), as usual for COCO; precision and recall are counted
 at the detector's own operating threshold (greedy matching by score, IoU >= 0.5, detections on
-ignore boxes discarded). Latency: median wall time of ``detect`` per 640x360 image (including
-pre- and post-processing) at the operating threshold, with the detector's thread setting.
+ignore boxes discarded). Latency: median wall time of ``detect`` per image (including pre- and
+post-processing) at the operating threshold, with the detector's thread setting.
+
+The frames are those of :func:`~seahelm.perception.detector_data.make_sample` from a camera
+(default: the 640x360 camera 1.5 m above the water); give the detector the same camera
+(``make_detector(name, camera=camera)``) to evaluate it as the graph runs it, searching the
+rows down to the sea 6 m ahead of that camera (``seahelm detector eval --camera-height 3``).
 
 Box bottoms: on a flat sea the bottom of a box is the boat's waterline, and the camera pipeline
 turns it into a range (a pixel is 25 m at 100 m with the default camera), so a detector whose
@@ -35,6 +40,7 @@ from numpy.typing import NDArray
 from seahelm.perception.detector import Detector
 from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample
 from seahelm.perception.tracking import box_iou
+from seahelm.sim.camera import CameraParams
 
 __all__ = ["bottom_errors", "evaluate", "overlapping", "precision_recall"]
 
@@ -168,16 +174,19 @@ def evaluate(
     map_conf_threshold: float = 0.01,
     latency_images: int = 200,
     warmup: int = 5,
+    camera: CameraParams | None = None,
 ) -> dict[str, Any]:
-    """Figures of ``detector`` on held-out seeds (default: the first ``n_images`` ones).
+    """Figures of ``detector`` on held-out seeds (default: the first ``n_images`` ones) rendered
+    by ``camera`` (default ``CameraParams()``).
 
     Returns map50, map50_95 (COCOeval), precision, recall (at the operating threshold, IoU 0.5),
     tp, fp, fn, recall_overlapping and overlapping (its number of labels, see the module
     docstring), bottom_error_px (median), detector_ms (median ms per image of ``detect``),
-    images, boxes.
+    images, boxes, and the camera (size, mount height, pitch).
     """
+    camera = camera or CameraParams()
     seeds = list(heldout_seeds(n_images) if seeds is None else seeds)
-    samples = [make_sample(s) for s in seeds]
+    samples = [make_sample(s, camera) for s in seeds]
     low: list[FloatArray] = []
     op: list[FloatArray] = []
     thr = float(getattr(detector, "conf_threshold", 0.0))
@@ -216,4 +225,10 @@ def evaluate(
         "conf_threshold": thr,
         "bottom_error_px": float(np.median(bottoms)) if len(bottoms) else float("nan"),
         "detector_ms": float(np.median(times) * 1000.0),
+        "camera": {
+            "width_px": camera.width_px,
+            "height_px": camera.height_px,
+            "mount_height_m": camera.x_body_m[2],
+            "pitch_deg": camera.pitch_deg,
+        },
     }
