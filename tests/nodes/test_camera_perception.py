@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from seahelm.messages import CameraTruth, Header, Image, Obstacle, Odometry
 from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, STATE
@@ -96,3 +97,53 @@ def test_searching_the_detector_looks_at_one_frame_in_n_then_at_all_once_ranging
     assert boxes == [1, 0, 0, 1, 1, 1, 1, 1] and detector.calls == 6
     assert published == [0, 0, 0, 1, 1, 1, 1, 1]
     assert len(drive.state.pipeline.tracker.tracks) == 1
+
+
+NJORD = CameraParams(width_px=1920, height_px=1080)  # Njord's cameras: 1920x1080, 100 deg
+
+
+def _ranges(
+    configured: CameraParams, rendered: CameraParams, boat: Obstacle, frames: int
+) -> list[tuple[float, float]]:
+    """(estimated, true) range of the boat's centre from the camera, one per published frame,
+    of a node configured with ``configured`` that sees frames rendered by ``rendered`` from a
+    vessel moving east at 1 m/s (true boxes)."""
+    rng = np.random.default_rng(1)
+    scene, looks = random_scene(rng), [(boat, random_appearance(rng))]
+    node = CameraPerceptionNode(OracleDetector(noise_px=0.0), configured)
+    state, out = node.initial_state(rng), []
+    for k in range(frames):
+        t = k / rendered.rate_hz
+        frame = render(VesselState(t, 0.0, 0.0, 1.0, 0.0, 0.0), looks, rendered, scene, k)
+        h, w = frame.image.shape[:2]
+        image = Image(Header(t, "camera_front"), h, w, "bgr8", frame.image)
+        truth = CameraTruth(t, (boat.id,), frame.boxes, frame.footprints_world_m, frame.distance_m)
+        est = Odometry(t, t, 0.0, 0.0, 1.0, 0.0, 0.0)  # the true pose
+        latest = {CAMERA: image, STATE: est, CAMERA_TRUTH: truth}
+        result = node.step(t, state, Inputs({CAMERA: (image,)}, latest))
+        state = result.state
+        for ob in result.outputs[DETECTIONS].obstacles:  # type: ignore[attr-defined]
+            x_c = frame.x_WC[:2]
+            est = float(np.hypot(ob.x_world_m - x_c[0], ob.y_world_m - x_c[1]))
+            out.append((est, float(np.hypot(boat.x_world_m - x_c[0], boat.y_world_m - x_c[1]))))
+    return out
+
+
+@pytest.mark.parametrize("configured", [NJORD, CameraParams()], ids=["1920x1080", "640x360"])
+def test_a_1920x1080_frame_is_ranged_by_its_own_camera_matrix(configured: CameraParams) -> None:
+    """A boat dead ahead, 60 m off, in Njord's 1920x1080 frames: ranged by its waterline within
+    the tolerance of the 640x360 pipeline test (tests/perception/test_camera_pipeline.py), both
+    by a node configured for that size and by one configured for 640x360 (the image's size, not
+    the configured one, gives K)."""
+    ranges = _ranges(configured, NJORD, Obstacle(2, 60.0, 0.0, 0.5 * math.pi, 10.0, 3.0), 12)
+    assert len(ranges) >= 10  # one footprint per frame once the track is confirmed
+    assert max(abs(r - t) / t for r, t in ranges) < 0.08
+
+
+def test_a_boat_off_the_bow_in_frames_larger_than_configured_is_ranged() -> None:
+    """Triangulation across frames (off the bow, parallax) with the image's K: the tolerance of
+    the 640x360 pipeline test, for 1920x1080 frames into a node configured for 640x360."""
+    boat = Obstacle(3, 50.0 * math.cos(0.3), 50.0 * math.sin(0.3), 0.8, 12.0, 4.0)
+    ranges = _ranges(CameraParams(), NJORD, boat, 30)
+    assert len(ranges) >= 15
+    assert float(np.median([abs(r - t) / t for r, t in ranges[-10:]])) < 0.10

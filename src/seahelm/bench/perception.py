@@ -47,7 +47,7 @@ from seahelm.geometry import obstacle_corners, polygon_iou, rectangle_corners
 from seahelm.graph import build_graph
 from seahelm.messages import Image, Obstacle, ObstacleArray, Odometry
 from seahelm.nodes import CAMERA, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
-from seahelm.nodes.camera_perception import CameraPerceptionNode
+from seahelm.nodes.camera_perception import CameraPerceptionNode, camera_matrix
 from seahelm.nodes.simulator import CameraNode
 from seahelm.perception.camera_pipeline import CameraPipelineState, perceive
 from seahelm.perception.detector_eval import evaluate
@@ -298,7 +298,8 @@ def _stage_times(
         t1 = time.perf_counter()
         track(pipeline.tracker, image.data, detections, p.tracker)
         t2 = time.perf_counter()
-        perceive(pipeline, image.data, pose, detections, node.K, p, image.header.stamp_s)
+        K = camera_matrix(node.camera, image)
+        perceive(pipeline, image.data, pose, detections, K, p, image.header.stamp_s)
         t3 = time.perf_counter()
         detector_ms.append(1e3 * (t1 - t0))
         tracker_ms.append(1e3 * (t2 - t1))

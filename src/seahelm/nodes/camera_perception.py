@@ -1,9 +1,12 @@
 """Camera perception node (report III): Njord's front camera in, obstacle footprints out.
 
 The camera pose of each frame comes from the fused state (eq. 1), extrapolated to the image's
-stamp; the detector (a `seahelm.perception.detector.Detector`, or ground-truth boxes for tests)
-finds the boats; `seahelm.perception.camera_pipeline` tracks, triangulates and outlines them.
-While it searches (no boat's estimate published yet, or none left in view) the detector looks at
+stamp, and its calibration matrix from the image's own width and height with the configured
+field of view (`camera_matrix`: a 1920x1080 frame from a camera configured at 640x360 is
+ranged with its own focal length and principal point, not the configured ones); the detector
+(a `seahelm.perception.detector.Detector`, or ground-truth boxes for tests) finds the boats;
+`seahelm.perception.camera_pipeline` tracks, triangulates and outlines them. While it searches
+(no boat's estimate published yet, or none left in view) the detector looks at
 one frame in ``search_every`` and the tracker carries the boxes through the others; while a
 boat is ranged, at every frame.
 Each footprint goes out as the smallest rectangle around it, with the track's id (and, for a
@@ -18,7 +21,7 @@ image has not, so its boats would seem to move with it); the tracks wait for the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -43,7 +46,13 @@ from seahelm.perception.triangulation import CameraPose
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.sim.camera import CameraParams, camera_pose, intrinsics
 
-__all__ = ["CameraPerceptionNode", "rectangle_of"]
+__all__ = ["CameraPerceptionNode", "camera_matrix", "rectangle_of"]
+
+
+def camera_matrix(camera: CameraParams, image: Image) -> np.ndarray:
+    """K of eq. 1 for ``image``: the pixels' width and height, the camera's field of view."""
+    height_px, width_px = image.data.shape[:2]
+    return intrinsics(replace(camera, width_px=int(width_px), height_px=int(height_px)))
 
 
 def rectangle_of(estimate: BoatEstimate, obstacle_id: int) -> Obstacle:
@@ -100,7 +109,6 @@ class CameraPerceptionNode(Node[_State]):
         self.outputs = {DETECTIONS: ObstacleArray, CAMERA_DETECTIONS: CameraDetections}
         self.detector = detector
         self.camera = camera
-        self.K = intrinsics(camera)
         self.params = params or CameraPipelineParams()
         self.search_every = int(search_every)
 
@@ -142,7 +150,7 @@ class CameraPerceptionNode(Node[_State]):
                 image.data,
                 pose,
                 detections,
-                self.K,
+                camera_matrix(self.camera, image),
                 self.params,
                 image.header.stamp_s,
             )
