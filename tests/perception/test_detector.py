@@ -61,7 +61,7 @@ def test_rows_of_a_model_that_are_not_finite_are_dropped(monkeypatch: pytest.Mon
     detector = OnnxDetector()
     rows = np.array([[10, 20, 30, 40, 0.9], [np.nan, 20, 30, 40, 0.8], [10, 20, np.inf, 40, 0.7],
                      [12, 22, 32, 42, np.nan]], np.float32)  # fmt: skip
-    monkeypatch.setattr(detector, "raw", lambda image: (rows, 1.0, 360))
+    monkeypatch.setattr(detector, "_infer", lambda crop: (rows, 1.0))
     (box,) = detector.detect(np.zeros((360, 640, 3), np.uint8))
     assert box.tolist() == [10, 20, 30, 40, pytest.approx(0.9), 0]
 

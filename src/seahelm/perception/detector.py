@@ -173,9 +173,15 @@ class OnnxDetector(Detector):
       boat class's rows (the only name, or the one named "boat"), without NMS (the model's
       one-to-one head has made each boat one row; NMS would drop boats it kept side by side).
 
-    Pre-processing: the frame's top :func:`searched_rows` rows (at least ``min_rows``),
-    letterboxed (scale, pad right/bottom with grey 114), BGR -> RGB, /255. Post-processing:
-    score threshold, back to image pixels, clip to the searched rows, NMS (but end to end).
+    Pre-processing: the frame's top :meth:`rows_for` rows (at least ``min_rows``; with a
+    ``camera``, those down to the sea :data:`SEARCH_FORWARD_M` ahead in that frame), cut into
+    :meth:`windows` of as many rows as the input holds at the scale that fits the frame's width
+    (one window for the default camera; a camera mounted higher or pitched down needs more),
+    each letterboxed (scale, pad right/bottom with grey 114: nothing is padded at that scale but
+    a row or two below), BGR -> RGB, /255. Post-processing: score threshold, back to image
+    pixels, clip to the window; with several windows a box that the window above holds whole
+    is left to it and a box cut by a window's inner edge gives way to the whole one of the
+    next; NMS (but end to end in one window).
     """
 
     def __init__(
@@ -239,11 +245,26 @@ class OnnxDetector(Detector):
             need = max(need, search_rows(self.camera, width_px, height_px))
         return searched_rows(width_px, height_px, self.input_w, self.input_h, need)
 
-    def raw(self, image_bgr: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float, int]:
-        """The model's (N, 5) output for ``image_bgr``, the letterbox scale, the rows searched."""
-        h, w = image_bgr.shape[:2]
-        rows = self.rows_for(w, h)
-        img, s = letterbox(image_bgr[:rows], self.input_w, self.input_h)
+    def windows(self, width_px: int, height_px: int) -> tuple[tuple[int, int], ...]:
+        """The row ranges [r0, r1) of a ``width_px x height_px`` frame the model looks at.
+
+        One, the top :meth:`rows_for` rows, when they fit the input at the scale that fits the
+        frame's width (the default camera). More rows than that are tiled: windows of as many
+        rows as the input holds at that scale, from the top to the bottom of the searched rows,
+        each overlapping the next by at least half its height, so that boats keep the size in
+        input pixels that the model was trained on and no window is padded.
+        """
+        rows = self.rows_for(width_px, height_px)
+        fit = max(1, (self.input_h * width_px) // self.input_w)
+        if rows <= fit:
+            return ((0, rows),)
+        n = 1 + math.ceil((rows - fit) / (fit - fit // 2))
+        starts = np.rint(np.linspace(0.0, rows - fit, n)).astype(int)
+        return tuple((int(a), int(a) + fit) for a in starts)
+
+    def _infer(self, crop: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float]:
+        """The model's (N, 5) output for one window (input pixels) and its letterbox scale."""
+        img, s = letterbox(crop, self.input_w, self.input_h)
         x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
         out = self._session.run(None, {self._input: x})[0][0]
         if self._end_to_end:  # (N, 6) [x1, y1, x2, y2, score, class]
@@ -251,26 +272,67 @@ class OnnxDetector(Detector):
         elif self._boat_class is not None:  # Ultralytics: (4 + C, N) centre, size, class scores
             c, half = out[:2], out[2:4] / 2
             out = np.column_stack([(c - half).T, (c + half).T, out[4 + self._boat_class]])
-        return out, s, rows
+        return out, s
 
     def detect(
         self, image_bgr: NDArray[np.uint8], conf_threshold: float | None = None
     ) -> FloatArray:
         """Detections (n, 6); ``conf_threshold`` overrides the detector's threshold."""
-        out, s, rows = self.raw(image_bgr)
+        h, w = image_bgr.shape[:2]
         thr = self.conf_threshold if conf_threshold is None else conf_threshold
-        sel = out[out[:, 4] >= thr].astype(np.float64)
-        sel = sel[np.isfinite(sel).all(axis=1)]  # a model's NaN or inf rows are no boats
-        if not len(sel):
+        windows = self.windows(w, h)
+        found: list[FloatArray] = []
+        cut: list[NDArray[np.bool_]] = []
+        for k, (r0, r1) in enumerate(windows):
+            out, s = self._infer(image_bgr[r0:r1])
+            sel = out[out[:, 4] >= thr].astype(np.float64)
+            sel = sel[np.isfinite(sel).all(axis=1)]  # a model's NaN or inf rows are no boats
+            boxes = (sel[:, :4] + 0.5) / s - 0.5
+            boxes[:, [1, 3]] += r0
+            boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, w - 1)
+            boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(float(r0), r1 - 1.0)
+            edge = 1.0 / s  # an input pixel
+            if k > 0:  # a box the window above holds whole is that window's: it is framed as
+                p0, p1 = windows[k - 1]  # in training (the horizon where the frame puts it)
+                above = (boxes[:, 3] < p1 - 1 - edge) & ((boxes[:, 1] > p0 + edge) | (p0 == 0))
+                boxes, sel = boxes[~above], sel[~above]
+            found.append(np.column_stack([boxes, sel[:, 4]]))
+            # touching a window's edge that another window looks beyond: the boat goes on there
+            top = boxes[:, 1] <= r0 + edge if r0 > 0 else np.zeros(len(boxes), bool)
+            bottom = boxes[:, 3] >= r1 - 1 - edge
+            cut.append(top | (bottom & (k < len(windows) - 1)))
+        det = np.concatenate([np.zeros((0, 5)), *found])
+        if not len(det):
             return np.zeros((0, 6))
-        boxes = (sel[:, :4] + 0.5) / s - 0.5
-        boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, image_bgr.shape[1] - 1)
-        boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(0.0, rows - 1)
-        if self._end_to_end:  # the model's one-to-one head has no duplicates to suppress
-            keep = np.argsort(-sel[:, 4], kind="stable")
+        if self._end_to_end and len(windows) == 1:  # the one-to-one head has no duplicates
+            keep = np.argsort(-det[:, 4], kind="stable")
         else:
-            keep = nms(boxes, sel[:, 4], self.iou_threshold)
-        return np.column_stack([boxes[keep], sel[keep, 4], np.full(len(keep), float(BOAT))])
+            keep = _merge(det[:, :4], det[:, 4], np.concatenate(cut), self.iou_threshold)
+        return np.column_stack([det[keep], np.full(len(keep), float(BOAT))])
+
+
+def _merge(
+    boxes: FloatArray, scores: FloatArray, cut: NDArray[np.bool_], iou_threshold: float
+) -> NDArray[np.int64]:
+    """NMS over the boxes of all windows: the whole boxes (by decreasing score) before those
+    cut by a window's inner edge, and a cut box is dropped when half of it lies inside a box
+    kept before it (the same boat, whole in the next window)."""
+    if not cut.any():
+        return nms(boxes, scores, iou_threshold)
+    whole, parts = np.where(~cut)[0], np.where(cut)[0]
+    keep = list(whole[nms(boxes[whole], scores[whole], iou_threshold)]) if len(whole) else []
+    for i in parts[nms(boxes[parts], scores[parts], iou_threshold)]:
+        if keep:
+            k = boxes[keep]
+            iw = np.minimum(boxes[i, 2], k[:, 2]) - np.maximum(boxes[i, 0], k[:, 0])
+            ih = np.minimum(boxes[i, 3], k[:, 3]) - np.maximum(boxes[i, 1], k[:, 1])
+            inter = np.maximum(iw, 0) * np.maximum(ih, 0)
+            area = max((boxes[i, 2] - boxes[i, 0]) * (boxes[i, 3] - boxes[i, 1]), 1e-9)
+            if np.any(inter >= 0.5 * area):
+                continue
+        keep.append(int(i))
+    order = np.argsort(-scores[keep], kind="stable")
+    return np.asarray(keep, dtype=np.int64)[order]
 
 
 class OracleDetector(Detector):
