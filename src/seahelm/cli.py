@@ -280,13 +280,18 @@ def bench_perception(
     search_every: Annotated[
         int, typer.Option(min=1, max=30, help="no boat ranged: the detector on 1 frame in N")
     ] = 2,
+    width: Annotated[int, typer.Option(min=64, max=4096, help="camera image width [px]")] = 640,
+    height: Annotated[int, typer.Option(min=48, max=4096, help="camera image height [px]")] = 360,
 ) -> None:
-    """Camera perception on one core: stage times, detector mAP, range and footprint errors."""
+    """Camera perception on one core: stage times, real-time factor, detector mAP, range and
+    footprint errors (Njord's cameras: --width 1920 --height 1080)."""
     from seahelm.bench.perception import one_core
     from seahelm.bench.perception import run as run_bench
 
     one_core()
-    figures = run_bench(seed, episodes, duration, heldout, search_every=search_every)
+    figures = run_bench(
+        seed, episodes, duration, heldout, search_every=search_every, camera_px=(width, height)
+    )
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 

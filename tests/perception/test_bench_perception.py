@@ -23,6 +23,15 @@ def test_bench_reports_every_figure_from_scored_episodes() -> None:
     assert 0.0 <= figures["footprint_iou"] <= 1.0
     assert 0.0 < figures["footprint_iou_bound"] < 1.0
     assert 0.0 <= figures["footprint_iou_range_bound"] <= 1.0
+    assert figures["real_time_factor"] > 0.0 and figures["camera"] == "640x360"
+
+
+def test_bench_at_njords_camera_size_maps_the_boat_from_1920x1080_frames() -> None:
+    figures = run(seed=0, episodes=1, duration_s=10.0, heldout_images=10, start_m=50.0,
+                  camera_px=(1920, 1080))  # fmt: skip
+    assert figures["camera"] == "1920x1080"
+    assert figures["scored_outputs"]["50"] > 0 and figures["range_error_pct"]["50"] is not None
+    assert 0.0 < figures["map50"] <= 1.0
 
 
 def test_range_bound_keeps_only_the_estimates_near_edge_and_bearing() -> None:

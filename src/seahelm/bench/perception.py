@@ -21,8 +21,12 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
   episode's frames with a boat being tracked); ``perception_step_p95_ms``, the 95th percentile
   of the whole step, is that of the frames the detector looks at. The process is pinned to one
   core (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
+- ``real_time_factor``: simulated seconds per wall second of the whole closed loop (every node,
+  the camera's rendering included) over all episodes, on the one core;
+- ``camera``: the frames' size (``width_px x height_px``, default the scenario's 640x360; Njord's
+  cameras publish 1920x1080);
 - ``map50``, ``map50_95``: :func:`seahelm.perception.detector_eval.evaluate` on the first
-  ``heldout_images`` held-out frames (``seahelm detector eval`` uses 500);
+  ``heldout_images`` held-out frames at the camera's size (``seahelm detector eval`` uses 500);
 - ``footprint_iou_bound``: what a footprint without the boat's heading can reach: the mean IoU,
   over the episodes' boat shapes at uniform headings, of the rectangle aligned with the line of
   sight that has the true boat's exact extents along and across it (:func:`iou_bound`);
@@ -57,6 +61,7 @@ from seahelm.runner import footprint_scores
 from seahelm.runtime.executor import Executor
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.scenario import Scenario, load_scenario
+from seahelm.sim.camera import CameraParams
 
 __all__ = ["BINS", "iou_bound", "one_core", "run", "true_shape_at_estimate"]
 
@@ -101,7 +106,11 @@ def one_core() -> None:
 
 
 def _episode_scenario(
-    base: Scenario, start_m: float, rng: np.random.Generator, search_every: int = 2
+    base: Scenario,
+    start_m: float,
+    rng: np.random.Generator,
+    search_every: int = 2,
+    camera_px: tuple[int, int] | None = None,
 ) -> Scenario:
     offset = rng.uniform(15.0, 40.0) * rng.choice([-1.0, 1.0])
     length = rng.uniform(*LENGTH_M)
@@ -118,6 +127,8 @@ def _episode_scenario(
     data["vessel"]["start"] = {"east_m": 0.0, "north_m": 0.0, "heading_deg": 90.0}
     data["mission"]["waypoints"] = [{"east_m": 1500.0, "north_m": 0.0}]
     data["perception"].update(kind="camera", search_every=search_every)
+    if camera_px is not None:
+        data["perception"]["camera"].update(width_px=camera_px[0], height_px=camera_px[1])
     return Scenario.model_validate(data)
 
 
@@ -151,9 +162,10 @@ def run(
     start_m: float = 330.0,
     progress: Callable[[str], None] | None = None,
     search_every: int = 2,
+    camera_px: tuple[int, int] | None = None,
 ) -> dict[str, Any]:
     """The figures of the module docstring, as a JSON-ready dict; ``search_every`` is the
-    scenario's ``perception.search_every``."""
+    scenario's ``perception.search_every``, ``camera_px`` its camera's (width, height)."""
     base = load_scenario("paper-single-obstacle")
     rng = np.random.default_rng(seed)
     render_ms: list[float] = []
@@ -165,19 +177,26 @@ def run(
     ious: dict[str, list[float]] = {k: [] for k in BINS}
     bounds: dict[str, list[float]] = {k: [] for k in BINS}
     detector = None
+    loop_s = 0.0  # wall time of the closed loops
+    camera = CameraParams()
     for e in range(episodes):
-        scenario = _episode_scenario(base, start_m, rng, search_every)
+        scenario = _episode_scenario(base, start_m, rng, search_every, camera_px)
+        c = scenario.perception.camera
+        camera = CameraParams(c.width_px, c.height_px, c.hfov_deg, c.rate_hz, c.mount_m,
+                              c.pitch_deg)  # fmt: skip
         frames: list[_Frame] | None = [] if e == 0 else None  # stage timings: the first's
+        t0 = time.perf_counter()
         seeing = _episode(
             scenario, seed * 1000 + e, duration_s, render_ms, step_ms, errors, ious, bounds, frames
         )
+        loop_s += time.perf_counter() - t0
         detector = seeing.detector
         if frames is not None:  # replay the first episode's frames stage by stage
             _stage_times(seeing, frames, detector_ms, tracker_ms, estimation_ms)
         if progress is not None:
             progress(f"episode {e + 1}/{episodes}")
     assert detector is not None
-    heldout = evaluate(detector, n_images=heldout_images, latency_images=0)
+    heldout = evaluate(detector, n_images=heldout_images, latency_images=0, camera=camera)
     all_ious = [v for vs in ious.values() for v in vs]
     return {
         "render_ms": _median(render_ms),
@@ -186,6 +205,8 @@ def run(
         "estimation_ms": _median(estimation_ms),
         "perception_step_ms": _median(step_ms),
         "perception_step_p95_ms": round(float(np.percentile(step_ms, 95)), 3) if step_ms else None,
+        "real_time_factor": round(episodes * duration_s / max(loop_s, 1e-9), 2),
+        "camera": f"{camera.width_px}x{camera.height_px}",
         "map50": round(float(heldout["map50"]), 4),
         "map50_95": round(float(heldout["map50_95"]), 4),
         "range_error_pct": {k: _mean(v) for k, v in errors.items()},
