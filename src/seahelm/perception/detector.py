@@ -17,6 +17,8 @@ from __future__ import annotations
 import abc
 import ast
 import importlib.resources
+import math
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -24,10 +26,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.sim.camera import CameraParams, sea_row
 
 __all__ = [
     "INPUT_H",
     "INPUT_W",
+    "SEARCH_FORWARD_M",
     "Detector",
     "DetectorFileError",
     "OnnxDetector",
@@ -36,11 +40,13 @@ __all__ = [
     "letterbox",
     "make_detector",
     "nms",
+    "search_rows",
     "searched_rows",
 ]
 
 INPUT_W, INPUT_H = 480, 192  # network input: the top 256 rows of a 640x360 frame, scaled by 0.75
 PAD_VALUE = 114
+SEARCH_FORWARD_M = 6.0  # the rows of the sea nearer than this ahead of the camera are not searched
 BOAT = 0
 FloatArray = NDArray[np.float64]
 
@@ -77,6 +83,21 @@ def searched_rows(frame_w: int, frame_h: int, input_w: int, input_h: int, min_ro
     nearer than 5.3 m ahead of the camera).
     """
     return min(frame_h, max(int(min_rows), (input_h * frame_w) // input_w))
+
+
+def search_rows(
+    camera: CameraParams, width_px: int, height_px: int, forward_m: float = SEARCH_FORWARD_M
+) -> int:
+    """The rows a detector for ``camera`` must search in a ``width_px x height_px`` image from
+    it: those down to the flat sea ``forward_m`` ahead (:func:`seahelm.sim.camera.sea_row`),
+    with the camera's field of view, mount height and pitch and the image's own size (an image
+    of another size than the configured one has its own focal length and principal point).
+
+    The one place the graph (:func:`seahelm.graph.build_graph`) and ``seahelm detector eval``
+    take the detector's search from: give :class:`OnnxDetector` the ``camera``.
+    """
+    sized = replace(camera, width_px=int(width_px), height_px=int(height_px))
+    return max(0, math.ceil(sea_row(sized, forward_m) + 0.5))
 
 
 def nms(boxes: FloatArray, scores: FloatArray, iou_threshold: float) -> NDArray[np.int64]:
@@ -152,9 +173,15 @@ class OnnxDetector(Detector):
       boat class's rows (the only name, or the one named "boat"), without NMS (the model's
       one-to-one head has made each boat one row; NMS would drop boats it kept side by side).
 
-    Pre-processing: the frame's top :func:`searched_rows` rows (at least ``min_rows``),
-    letterboxed (scale, pad right/bottom with grey 114), BGR -> RGB, /255. Post-processing:
-    score threshold, back to image pixels, clip to the searched rows, NMS (but end to end).
+    Pre-processing: the frame's top :meth:`rows_for` rows (at least ``min_rows``; with a
+    ``camera``, those down to the sea :data:`SEARCH_FORWARD_M` ahead in that frame), cut into
+    :meth:`windows` of as many rows as the input holds at the scale that fits the frame's width
+    (one window for the default camera; a camera mounted higher or pitched down needs more),
+    each letterboxed (scale, pad right/bottom with grey 114: nothing is padded at that scale but
+    a row or two below), BGR -> RGB, /255. Post-processing: score threshold, back to image
+    pixels, clip to the window; with several windows a box that the window above holds whole
+    is left to it and a box cut by a window's inner edge gives way to the whole one of the
+    next; NMS (but end to end in one window).
     """
 
     def __init__(
@@ -164,6 +191,7 @@ class OnnxDetector(Detector):
         iou_threshold: float = 0.5,
         threads: int = 1,
         min_rows: int = 0,
+        camera: CameraParams | None = None,
     ) -> None:
         import onnxruntime as ort
 
@@ -206,13 +234,37 @@ class OnnxDetector(Detector):
         self.conf_threshold = float(conf_threshold)
         self.iou_threshold = float(iou_threshold)
         self.min_rows = int(min_rows)
+        self.camera = camera
         self.name = f"onnx:{self.path.name}"
 
-    def raw(self, image_bgr: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float, int]:
-        """The model's (N, 5) output for ``image_bgr``, the letterbox scale, the rows searched."""
-        h, w = image_bgr.shape[:2]
-        rows = searched_rows(w, h, self.input_w, self.input_h, self.min_rows)
-        img, s = letterbox(image_bgr[:rows], self.input_w, self.input_h)
+    def rows_for(self, width_px: int, height_px: int) -> int:
+        """The top rows searched in a ``width_px x height_px`` frame: :func:`searched_rows` with
+        ``min_rows``, or, with a ``camera``, the more of it and :func:`search_rows`."""
+        need = self.min_rows
+        if self.camera is not None:
+            need = max(need, search_rows(self.camera, width_px, height_px))
+        return searched_rows(width_px, height_px, self.input_w, self.input_h, need)
+
+    def windows(self, width_px: int, height_px: int) -> tuple[tuple[int, int], ...]:
+        """The row ranges [r0, r1) of a ``width_px x height_px`` frame the model looks at.
+
+        One, the top :meth:`rows_for` rows, when they fit the input at the scale that fits the
+        frame's width (the default camera). More rows than that are tiled: windows of as many
+        rows as the input holds at that scale, from the top to the bottom of the searched rows,
+        each overlapping the next by at least half its height, so that boats keep the size in
+        input pixels that the model was trained on and no window is padded.
+        """
+        rows = self.rows_for(width_px, height_px)
+        fit = max(1, (self.input_h * width_px) // self.input_w)
+        if rows <= fit:
+            return ((0, rows),)
+        n = 1 + math.ceil((rows - fit) / (fit - fit // 2))
+        starts = np.rint(np.linspace(0.0, rows - fit, n)).astype(int)
+        return tuple((int(a), int(a) + fit) for a in starts)
+
+    def _infer(self, crop: NDArray[np.uint8]) -> tuple[NDArray[np.float32], float]:
+        """The model's (N, 5) output for one window (input pixels) and its letterbox scale."""
+        img, s = letterbox(crop, self.input_w, self.input_h)
         x = cv2.dnn.blobFromImage(img, 1.0 / 255.0, swapRB=True)  # (1, 3, H, W) float32
         out = self._session.run(None, {self._input: x})[0][0]
         if self._end_to_end:  # (N, 6) [x1, y1, x2, y2, score, class]
@@ -220,26 +272,67 @@ class OnnxDetector(Detector):
         elif self._boat_class is not None:  # Ultralytics: (4 + C, N) centre, size, class scores
             c, half = out[:2], out[2:4] / 2
             out = np.column_stack([(c - half).T, (c + half).T, out[4 + self._boat_class]])
-        return out, s, rows
+        return out, s
 
     def detect(
         self, image_bgr: NDArray[np.uint8], conf_threshold: float | None = None
     ) -> FloatArray:
         """Detections (n, 6); ``conf_threshold`` overrides the detector's threshold."""
-        out, s, rows = self.raw(image_bgr)
+        h, w = image_bgr.shape[:2]
         thr = self.conf_threshold if conf_threshold is None else conf_threshold
-        sel = out[out[:, 4] >= thr].astype(np.float64)
-        sel = sel[np.isfinite(sel).all(axis=1)]  # a model's NaN or inf rows are no boats
-        if not len(sel):
+        windows = self.windows(w, h)
+        found: list[FloatArray] = []
+        cut: list[NDArray[np.bool_]] = []
+        for k, (r0, r1) in enumerate(windows):
+            out, s = self._infer(image_bgr[r0:r1])
+            sel = out[out[:, 4] >= thr].astype(np.float64)
+            sel = sel[np.isfinite(sel).all(axis=1)]  # a model's NaN or inf rows are no boats
+            boxes = (sel[:, :4] + 0.5) / s - 0.5
+            boxes[:, [1, 3]] += r0
+            boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, w - 1)
+            boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(float(r0), r1 - 1.0)
+            edge = 1.0 / s  # an input pixel
+            if k > 0:  # a box the window above holds whole is that window's: it is framed as
+                p0, p1 = windows[k - 1]  # in training (the horizon where the frame puts it)
+                above = (boxes[:, 3] < p1 - 1 - edge) & ((boxes[:, 1] > p0 + edge) | (p0 == 0))
+                boxes, sel = boxes[~above], sel[~above]
+            found.append(np.column_stack([boxes, sel[:, 4]]))
+            # touching a window's edge that another window looks beyond: the boat goes on there
+            top = boxes[:, 1] <= r0 + edge if r0 > 0 else np.zeros(len(boxes), bool)
+            bottom = boxes[:, 3] >= r1 - 1 - edge
+            cut.append(top | (bottom & (k < len(windows) - 1)))
+        det = np.concatenate([np.zeros((0, 5)), *found])
+        if not len(det):
             return np.zeros((0, 6))
-        boxes = (sel[:, :4] + 0.5) / s - 0.5
-        boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0.0, image_bgr.shape[1] - 1)
-        boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(0.0, rows - 1)
-        if self._end_to_end:  # the model's one-to-one head has no duplicates to suppress
-            keep = np.argsort(-sel[:, 4], kind="stable")
+        if self._end_to_end and len(windows) == 1:  # the one-to-one head has no duplicates
+            keep = np.argsort(-det[:, 4], kind="stable")
         else:
-            keep = nms(boxes, sel[:, 4], self.iou_threshold)
-        return np.column_stack([boxes[keep], sel[keep, 4], np.full(len(keep), float(BOAT))])
+            keep = _merge(det[:, :4], det[:, 4], np.concatenate(cut), self.iou_threshold)
+        return np.column_stack([det[keep], np.full(len(keep), float(BOAT))])
+
+
+def _merge(
+    boxes: FloatArray, scores: FloatArray, cut: NDArray[np.bool_], iou_threshold: float
+) -> NDArray[np.int64]:
+    """NMS over the boxes of all windows: the whole boxes (by decreasing score) before those
+    cut by a window's inner edge, and a cut box is dropped when half of it lies inside a box
+    kept before it (the same boat, whole in the next window)."""
+    if not cut.any():
+        return nms(boxes, scores, iou_threshold)
+    whole, parts = np.where(~cut)[0], np.where(cut)[0]
+    keep = list(whole[nms(boxes[whole], scores[whole], iou_threshold)]) if len(whole) else []
+    for i in parts[nms(boxes[parts], scores[parts], iou_threshold)]:
+        if keep:
+            k = boxes[keep]
+            iw = np.minimum(boxes[i, 2], k[:, 2]) - np.maximum(boxes[i, 0], k[:, 0])
+            ih = np.minimum(boxes[i, 3], k[:, 3]) - np.maximum(boxes[i, 1], k[:, 1])
+            inter = np.maximum(iw, 0) * np.maximum(ih, 0)
+            area = max((boxes[i, 2] - boxes[i, 0]) * (boxes[i, 3] - boxes[i, 1]), 1e-9)
+            if np.any(inter >= 0.5 * area):
+                continue
+        keep.append(int(i))
+    order = np.argsort(-scores[keep], kind="stable")
+    return np.asarray(keep, dtype=np.int64)[order]
 
 
 class OracleDetector(Detector):
@@ -281,19 +374,23 @@ class OracleDetector(Detector):
 DETECTORS = ("model",)
 
 
-def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
+def make_detector(
+    name_or_path: str | Path, camera: CameraParams | None = None, **kwargs: float
+) -> Detector:
     """``"model"``: the committed ONNX model; a path to an ``.onnx`` file: that model (this
     project's format or an Ultralytics export, see :class:`OnnxDetector`).
 
     Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
     :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.
 
-    Keyword arguments go to :class:`OnnxDetector` (conf_threshold, iou_threshold, threads,
-    min_rows).
+    ``camera``: the camera whose frames it will see; it then searches the rows down to the sea
+    :data:`SEARCH_FORWARD_M` ahead of it in each frame (:func:`search_rows`), as the graph
+    configures it. Keyword arguments go to :class:`OnnxDetector` (conf_threshold,
+    iou_threshold, threads, min_rows).
     """
     name = str(name_or_path)
     if name == "model":
-        return OnnxDetector(default_model_path(), **kwargs)  # type: ignore[arg-type]
+        return OnnxDetector(default_model_path(), camera=camera, **kwargs)  # type: ignore[arg-type]
     if name.endswith(".onnx") or Path(name).suffix:
         path = Path(name)
         if not path.is_file():
@@ -305,7 +402,7 @@ def make_detector(name_or_path: str | Path, **kwargs: float) -> Detector:
             )
         if path.suffix != ".onnx":
             raise DetectorFileError(f"not an ONNX model (expected a .onnx file): {path}")
-        return OnnxDetector(path, **kwargs)  # type: ignore[arg-type]
+        return OnnxDetector(path, camera=camera, **kwargs)  # type: ignore[arg-type]
     raise UnknownNameError(
         f"unknown detector {name!r}: use one of {', '.join(DETECTORS)} or a path to an .onnx file"
     )
