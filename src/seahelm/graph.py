@@ -129,6 +129,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
         dropouts=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if not d.frozen),
         freezes=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if d.frozen),
         signs=scenario.interface,
+        faults=tuple((f.topic, f.start_s, f.end_s, f.kind, f.size) for f in s.faults),
     )
     fusion = FusionParams(
         position_std_m=max(s.gnss.noise_std_m, 0.05),

@@ -141,11 +141,31 @@ class Dropout(_Model):
         return self
 
 
+class Fault(_Model):
+    """Corrupted messages on ``topic`` between ``start_s`` and ``end_s``: ``nan`` (every value
+    NaN), ``bias`` (every message off by ``size``: metres east on ``/nav/pose``'s fix, m/s on
+    ``/nav/twist``'s surge) or ``spike`` (one message in five, drawn from the run's seed, off by
+    ``size`` in a random direction: multipath outliers)."""
+
+    topic: Literal["/nav/pose", "/nav/twist"] = "/nav/pose"
+    start_s: NonNegativeFloat
+    end_s: NonNegativeFloat
+    kind: Literal["nan", "bias", "spike"]
+    size: Annotated[float, Field(ge=0.0, le=1e5)] = 0.0
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Fault:
+        if self.end_s < self.start_s:
+            raise ValueError(f"expected end_s >= start_s, got {self.end_s} < {self.start_s}")
+        return self
+
+
 class Sensors(_Model):
     gnss: Gnss = Gnss()
     velocity: VelocitySensor = VelocitySensor()
     drop_probability: Probability = 0.0
     dropouts: tuple[Dropout, ...] = ()
+    faults: tuple[Fault, ...] = ()
 
 
 class ObstacleSpec(_Model):

@@ -47,6 +47,12 @@ class FusionNodeState:
     stale: int = 0
 
 
+def _repeats(values: tuple[float, ...], last: tuple[float, ...] | None) -> bool:
+    """Whether ``values`` are ``last`` to the bit: a frozen sensor's repeat (a NaN is no
+    repeat, however often it comes: the filter refuses and counts each)."""
+    return values == last and all(math.isfinite(v) for v in values)
+
+
 class FusionNode(Node[FusionNodeState]):
     def __init__(
         self,
@@ -75,10 +81,10 @@ class FusionNode(Node[FusionNodeState]):
         for msg in messages:
             if isinstance(msg, PoseStamped):
                 values = (msg.position.x, msg.position.y, msg.position.z)
-                repeat, last_pose = values == last_pose, values
+                repeat, last_pose = _repeats(values, last_pose), values
             else:
                 values = body_velocity(msg, self.signs)
-                repeat, last_twist = values == last_twist, values
+                repeat, last_twist = _repeats(values, last_twist), values
             if repeat:
                 stale += 1
                 continue

@@ -38,7 +38,14 @@ from seahelm.sim.camera import (
     render,
 )
 from seahelm.sim.environment import EnvironmentParams, GustState, step_gusts
-from seahelm.sim.sensors import GnssBias, measure_pose, measure_twist, walk_bias
+from seahelm.sim.sensors import (
+    GnssBias,
+    corrupt_pose,
+    corrupt_twist,
+    measure_pose,
+    measure_twist,
+    walk_bias,
+)
 from seahelm.sim.vessel import VesselParams, VesselState, clamp_force, step_vessel
 
 __all__ = ["CameraNode", "SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]
@@ -130,6 +137,7 @@ class SensorParams:
     dropouts: tuple[tuple[str, float, float], ...] = ()  # (topic, start_s, end_s)
     freezes: tuple[tuple[str, float, float], ...] = ()  # the last message again, new stamps
     signs: BoundarySigns = NJORD  # of /nav/twist
+    faults: tuple[tuple[str, float, float, str, float], ...] = ()  # (topic, t0, t1, kind, size)
 
 
 def _within(windows: tuple[tuple[str, float, float], ...], topic: str, t_s: float) -> bool:
@@ -163,6 +171,13 @@ class SensorsNode(Node[_SensorsState]):
         if _within(self.params.dropouts, topic, t_s):
             return True
         return self.params.drop_probability > 0.0 and rng.random() < self.params.drop_probability
+
+    def _fault(self, topic: str, t_s: float) -> tuple[str, float] | None:
+        """The (kind, size) of the fault injected on ``topic`` at ``t_s``, if any."""
+        for tp, t0, t1, kind, size in self.params.faults:
+            if tp == topic and t0 <= t_s < t1:
+                return kind, size
+        return None
 
     def _publish(
         self, topic: str, msg: PoseStamped | TwistStamped, t_s: float, state: _SensorsState
@@ -201,6 +216,8 @@ class SensorsNode(Node[_SensorsState]):
             pose = measure_pose(
                 t_s, truth, state.bias, p.origin, p.gnss_noise_std_m, p.heading_noise_std_deg, rng
             )
+            if (fault := self._fault(POSE, t_s)) is not None:
+                pose = corrupt_pose(pose, *fault, p.origin, rng)
             if (sent := self._publish(POSE, pose, t_s, state)) is not None:
                 out[POSE] = sent
         if t_s + eps >= state.next_twist_s:
@@ -208,6 +225,8 @@ class SensorsNode(Node[_SensorsState]):
             twist = measure_twist(
                 t_s, truth, p.velocity_noise_std_mps, p.yaw_rate_noise_std_rps, rng, p.signs
             )
+            if (fault := self._fault(TWIST, t_s)) is not None:
+                twist = corrupt_twist(twist, *fault, rng)
             if (sent := self._publish(TWIST, twist, t_s, state)) is not None:
                 out[TWIST] = sent
         return Step(state, out)

@@ -18,10 +18,21 @@ import numpy as np
 
 from seahelm.geometry import GeodeticOrigin, heading_deg_from_yaw
 from seahelm.interface import NJORD, BoundarySigns, twist_message
-from seahelm.messages import Header, Point, PoseStamped, TwistStamped
+from seahelm.messages import Header, Point, PoseStamped, Twist, TwistStamped, Vector3
 from seahelm.sim.vessel import VesselState
 
-__all__ = ["GnssBias", "measure_pose", "measure_twist", "walk_bias"]
+__all__ = [
+    "SPIKE_PROBABILITY",
+    "GnssBias",
+    "corrupt_pose",
+    "corrupt_twist",
+    "measure_pose",
+    "measure_twist",
+    "walk_bias",
+]
+
+#: the share of messages a ``spike`` fault throws off
+SPIKE_PROBABILITY = 0.2
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,3 +88,41 @@ def measure_twist(
         truth.yaw_rate_rps + yaw_rate_noise_std_rps * float(nr),
         signs,
     )
+
+
+def _offset(kind: str, size: float, rng: np.random.Generator) -> tuple[float, float]:
+    """A fault's offset (along, across): a bias along the first axis, or a spike in a random
+    direction one message in five (every draw from ``rng``, whether it spikes or not)."""
+    spikes, direction = rng.random() < SPIKE_PROBABILITY, rng.uniform(0.0, 2.0 * math.pi)
+    if kind == "bias":
+        return size, 0.0
+    if kind == "spike" and spikes:
+        return size * math.cos(direction), size * math.sin(direction)
+    return 0.0, 0.0
+
+
+def corrupt_pose(
+    msg: PoseStamped, kind: str, size: float, origin: GeodeticOrigin, rng: np.random.Generator
+) -> PoseStamped:
+    """A faulty fix: every value NaN (``nan``), or the fix moved by ``size`` metres
+    (``bias``: east; ``spike``: a random direction, one message in five)."""
+    if kind == "nan":
+        return PoseStamped(msg.header, Point(math.nan, math.nan, math.nan))
+    de, dn = _offset(kind, size, rng)
+    east, north = origin.to_enu(msg.position.x, msg.position.y)
+    lat, lon = origin.to_geodetic(east + de, north + dn)
+    return PoseStamped(msg.header, Point(lat, lon, msg.position.z))
+
+
+def corrupt_twist(
+    msg: TwistStamped, kind: str, size: float, rng: np.random.Generator
+) -> TwistStamped:
+    """A faulty twist: every value NaN (``nan``), or off by ``size`` m/s (``bias``: surge;
+    ``spike``: surge and sway in a random direction, one message in five)."""
+    t = msg.twist
+    if kind == "nan":
+        nan = Vector3(math.nan, math.nan, math.nan)
+        return TwistStamped(msg.header, Twist(nan, nan))
+    du, dv = _offset(kind, size, rng)
+    linear = Vector3(t.linear.x + du, t.linear.y + dv, t.linear.z)
+    return TwistStamped(msg.header, Twist(linear, t.angular))
