@@ -202,7 +202,9 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
             MapNode(),
         )
     mission = mission_plan(scenario)
-    safety = SafetyNode(safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz)
+    safety = SafetyNode(
+        safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz, sf.safe_speed
+    )
     pl = scenario.control.planner
     planner = SplinePlanner(
         PlannerParams(

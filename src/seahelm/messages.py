@@ -168,10 +168,12 @@ class Obstacle:
 
 @dataclass(frozen=True, slots=True)
 class ObstacleArray:
-    """All obstacles known at ``stamp_s`` (an empty tuple when none)."""
+    """All obstacles known at ``stamp_s`` (an empty tuple when none). On the map's output,
+    ``sensed_s`` is the stamp of the last perception update it received (``None``: none yet)."""
 
     stamp_s: float
     obstacles: tuple[Obstacle, ...] = ()
+    sensed_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -200,6 +202,8 @@ class SafetyStatus:
     solver_status: str
     nominal_surge_mps: float
     nominal_yaw_rate_rps: float
+    #: the safe-speed cap on the surge while perception is silent (None: none)
+    speed_cap_mps: float | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -142,6 +142,7 @@ class Recorder:
     #: none any more): scored from the simulator's truth alone, so a vessel that never
     #: localises is still scored (and its run failed)
     blind_steps: int = 0
+    safe_speed_steps: int = 0  # control steps whose surge the safe-speed rule capped
     blind_clearance_m: float = math.inf
     blind_until_s: float = 0.0
     _due: Odometry | None = None  # the truth at the last control instant, until scored
@@ -264,6 +265,7 @@ class Recorder:
         )
         h_true = min((barrier(x_eps, e) for e in self.true_ellipses(obstacles)), default=math.inf)
         self.statuses[status.solver_status] = self.statuses.get(status.solver_status, 0) + 1
+        self.safe_speed_steps += status.speed_cap_mps is not None
         h_est = min(status.barrier_values, default=math.inf)
         clearance = self.clearance(truth, obstacles.obstacles)
         self._row_s = truth.stamp_s
@@ -394,6 +396,7 @@ def finish(
     )
     # the truth of the steps without a row: the simulated clock and the hull's clearance
     summary["blind_steps"] = rec.blind_steps
+    summary["safe_speed_steps"] = rec.safe_speed_steps
     if rec.blind_until_s > summary["sim_time_s"]:
         summary["sim_time_s"] = round(rec.blind_until_s, 6)
         summary["real_time_factor"] = (

@@ -29,6 +29,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import ErrorDetails
 
+from seahelm.control.safe_speed import SafeSpeedParams
 from seahelm.errors import ScenarioError, UnknownNameError
 from seahelm.interface import NJORD, BoundarySigns
 
@@ -280,6 +281,8 @@ class Safety(_Model):
     surge_min_mps: Annotated[float, Field(ge=-50.0, le=50.0)] = -0.3
     surge_max_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 2.0
     yaw_rate_max_rps: Annotated[float, Field(gt=0.0, le=10.0)] = 0.6
+    #: slow down while perception is silent (seahelm.control.safe_speed)
+    safe_speed: SafeSpeedParams = SafeSpeedParams()
 
 
 class InnerLoop(_Model):

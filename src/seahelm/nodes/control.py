@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from seahelm.control.inner_loop import InnerLoopController
 from seahelm.control.path_following import PathFollowingParams, control_point
+from seahelm.control.safe_speed import OFF, SafeSpeedParams, safe_speed_mps
 from seahelm.control.safety_filter import (
     SafetyEllipse,
     SafetyFilterParams,
@@ -52,8 +53,10 @@ class SafetyNode(Node[_SafetyState]):
         axis_ratio: float,
         inflation_m: float,
         rate_hz: float = 10.0,
+        safe_speed: SafeSpeedParams = OFF,
     ) -> None:
         self.name = "safety_control"
+        self.safe_speed = safe_speed
         self.rate_hz = rate_hz
         self.inputs = {STATE: Odometry, OBSTACLES: ObstacleArray, CMD_NOMINAL: TwistStamped}
         self.outputs = {CMD_SAFE: TwistStamped, SAFETY: SafetyStatus}
@@ -82,14 +85,27 @@ class SafetyNode(Node[_SafetyState]):
             state.ellipses = self.ellipses_for(obstacles)
         x_eps = np.array(control_point(est.x_world_m, est.y_world_m, est.yaw_rad, self.follower))
         vn, wn = nominal.twist.linear.x, nominal.twist.angular.z
-        result = filter_command(
-            vn, wn, x_eps, est.yaw_rad, self.eps_body_m, state.ellipses, self.params
+        params = self.params
+        sensed_s = obstacles.sensed_s if obstacles is not None else None
+        cap = safe_speed_mps(
+            t_s - (sensed_s if sensed_s is not None else 0.0), params.surge_max_mps, self.safe_speed
         )
+        if cap < params.surge_max_mps:
+            params = replace(params, surge_max_mps=cap)
+        result = filter_command(vn, wn, x_eps, est.yaw_rad, self.eps_body_m, state.ellipses, params)
         cmd = TwistStamped(
             Header(t_s, "base_link"),
             Twist(Vector3(result.surge_mps, 0.0, 0.0), Vector3(0.0, 0.0, result.yaw_rate_rps)),
         )
-        status = SafetyStatus(t_s, result.active, result.barrier_values, result.status, vn, wn)
+        status = SafetyStatus(
+            t_s,
+            result.active,
+            result.barrier_values,
+            result.status,
+            vn,
+            wn,
+            cap if cap < self.params.surge_max_mps else None,
+        )
         return Step(state, {CMD_SAFE: cmd, SAFETY: status})
 
 

@@ -45,6 +45,7 @@ class OraclePerceptionNode(Node[np.random.Generator]):
 class _MapState:
     entries: dict[int, MapEntry]
     published_ids: tuple[int, ...] = ()
+    sensed_s: float | None = None  # the last perception update's stamp
 
 
 class MapNode(Node[_MapState]):
@@ -76,6 +77,7 @@ class MapNode(Node[_MapState]):
         own: Odometry | None = inputs.last(STATE)
         x, y = (own.x_world_m, own.y_world_m) if own is not None else (0.0, 0.0)
         for msg in inputs.new[DETECTIONS]:
+            state.sensed_s = msg.stamp_s
             state.entries = update_map(
                 state.entries,
                 msg.obstacles,
@@ -88,6 +90,5 @@ class MapNode(Node[_MapState]):
                 velocity_min_range_m=self.velocity_min_range_m,
             )
         state.entries = update_map(state.entries, (), t_s, self.forget_after_s)
-        return Step(
-            state, {OBSTACLES: ObstacleArray(t_s, predict_obstacles(state.entries, t_s, x, y))}
-        )
+        obstacles = predict_obstacles(state.entries, t_s, x, y)
+        return Step(state, {OBSTACLES: ObstacleArray(t_s, obstacles, state.sensed_s)})
