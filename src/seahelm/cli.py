@@ -235,7 +235,7 @@ def _seed(seed: int) -> int:
 
 def _seeds(text: str) -> list[int]:
     """``0-9`` or ``0,3,7`` or ``4``: each seed once, at most :data:`MAX_SEEDS`."""
-    shape = f"expected a range like 0-9 or a list like 0,3,7 of non-negative seeds, got {text!r}"
+    shape = f"expected a range like 0-9 or a list like 0,3,7, got {text!r}"
     try:
         if "-" in text.strip("-"):
             lo, hi = (int(v) for v in text.split("-", 1))
