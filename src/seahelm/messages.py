@@ -192,7 +192,11 @@ class BSplinePath:
 
 @dataclass(frozen=True, slots=True)
 class SafetyStatus:
-    """What the safety filter did in one control step (report eq. 13-15)."""
+    """What the safety filter did in one control step (report eq. 13-15).
+
+    ``barrier_values`` h_i, one per obstacle, may be NaN (the filter found no safe command and
+    stopped the vessel) or infinite; the other fields are finite.
+    """
 
     stamp_s: float
     active: bool
@@ -292,7 +296,8 @@ class CameraDetections:
 
     ``boxes_px`` (n, 6) [xmin, ymin, xmax, ymax, confidence, label] of the detector;
     ``kept_px`` (m, 2) the features that passed Algorithm 1's forward-backward check,
-    ``rejected_px`` (k, 2) those that failed; ``stamp_s`` is the image's stamp.
+    ``rejected_px`` (k, 2) those that failed (may hold NaN: a feature the tracker lost);
+    ``stamp_s`` is the image's stamp.
     """
 
     stamp_s: float

@@ -30,6 +30,16 @@ Which ROS type carries which seahelm message (:func:`ros_type`):
   FIELD: VALUE, ...}`` with the dataclass's field names and units; tuples are arrays, nested
   messages objects, numpy arrays ``{"shape": [...], "data": [...]}`` (row-major), and floats
   keep every bit (Python's repr; non-finite values as NaN / Infinity).
+
+What is refused on the way in: :func:`from_ros` and :func:`from_json` raise
+:class:`ConversionError` and nothing else for any input (not JSON, another type, a missing
+field, a value of the wrong type or shape, nesting too deep for the parser), with the field's
+path and at most :data:`ECHO_CHARS` of the value. A non-finite float is refused wherever a node
+would consume it: in seahelm's own messages everywhere but :data:`NON_FINITE_FIELDS` (values
+that are NaN or infinite by design), and in ``Odometry`` and ``GeneralizedForce``.
+``PoseStamped`` and ``TwistStamped`` pass non-finite values through: on Njord's ``/nav/pose``
+and ``/nav/twist`` the fusion refuses and counts them (``fusion_rejected``). The runtimes drop
+a refused message, count it and carry on (:mod:`seahelm.ros.drops`).
 """
 
 from __future__ import annotations
@@ -48,6 +58,7 @@ import numpy as np
 
 from seahelm.errors import SeahelmError
 from seahelm.messages import (
+    CameraDetections,
     GeneralizedForce,
     Header,
     Image,
@@ -55,14 +66,17 @@ from seahelm.messages import (
     Point,
     PoseStamped,
     Quaternion,
+    SafetyStatus,
     Twist,
     TwistStamped,
     Vector3,
 )
 
 __all__ = [
+    "ECHO_CHARS",
     "GENERALIZED_FORCE_MSG",
     "GENERALIZED_FORCE_TYPE",
+    "NON_FINITE_FIELDS",
     "ConversionError",
     "MessageTypes",
     "RosbagsTypes",
@@ -86,6 +100,16 @@ _STANDARD = {
 }
 WORLD_FRAME = "world"
 BODY_FRAME = "base_link"
+#: the fields of seahelm's own messages whose floats may be NaN or infinite by design (see
+#: their classes' docstrings); every other float of a JSON message must be finite
+NON_FINITE_FIELDS: frozenset[tuple[type, str]] = frozenset(
+    {
+        (SafetyStatus, "barrier_values"),  # NaN when the filter stopped the vessel
+        (CameraDetections, "rejected_px"),  # features the tracker lost
+    }
+)
+#: the most characters of an offending value that an error message echoes
+ECHO_CHARS = 80
 
 
 class ConversionError(SeahelmError):
@@ -202,27 +226,72 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _build(hint: Any, value: Any, where: str) -> Any:
+def _echo(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= ECHO_CHARS else f"{text[: ECHO_CHARS - 3]}..."
+
+
+def _build(hint: Any, value: Any, where: str, finite: bool) -> Any:
     origin = get_origin(hint)
     if dataclasses.is_dataclass(hint):
         return _dataclass_from(typing.cast(type, hint), value, where)
     if origin is tuple:
         args = get_args(hint)
+        if not isinstance(value, list):
+            raise ConversionError(f"{where}: expected an array, got {_echo(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_build(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+            return tuple(_build(args[0], v, f"{where}[{i}]", finite) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConversionError(
+                f"{where}: expected an array of {len(args)}, got {len(value)}: {_echo(value)}"
+            )
         return tuple(
-            _build(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True))
+            _build(a, v, f"{where}[{i}]", finite)
+            for i, (a, v) in enumerate(zip(args, value, strict=True))
         )
     if origin is np.ndarray:
-        dtype = get_args(get_args(hint)[1])[0]
-        return np.asarray(value["data"], dtype=dtype).reshape(value["shape"])
-    if hint in (float, int, str, bool):
-        if hint is float and isinstance(value, int | float) and not isinstance(value, bool):
-            return float(value)
+        return _array(get_args(get_args(hint)[1])[0], value, where, finite)
+    if hint is float:
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            raise ConversionError(f"{where}: expected float, got {_echo(value)}")
+        try:
+            number = float(value)
+        except OverflowError:
+            raise ConversionError(f"{where}: expected float, got {_echo(value)}") from None
+        if finite and not math.isfinite(number):
+            raise ConversionError(f"{where}: expected a finite float, got {number!r}")
+        return number
+    if hint in (int, str, bool):
         if isinstance(value, hint) and not (hint is int and isinstance(value, bool)):
             return value
-        raise ConversionError(f"{where}: expected {hint.__name__}, got {value!r}")
+        raise ConversionError(f"{where}: expected {hint.__name__}, got {_echo(value)}")
     raise ConversionError(f"{where}: cannot decode a field of type {hint}")
+
+
+def _array(dtype: Any, value: Any, where: str, finite: bool) -> np.ndarray:
+    if not (isinstance(value, dict) and isinstance(value.get("data"), list)):
+        raise ConversionError(
+            f"{where}: expected {{'shape': [...], 'data': [...]}}, got {_echo(value)}"
+        )
+    shape = value.get("shape")
+    if not (isinstance(shape, list) and all(type(n) is int and n >= 0 for n in shape)):
+        raise ConversionError(f"{where}.shape: expected sizes, got {_echo(shape)}")
+    data = value["data"]
+    if len(data) != math.prod(shape):
+        raise ConversionError(
+            f"{where}: expected {math.prod(shape)} values for {shape}, got {len(data)}"
+        )
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in data):
+        raise ConversionError(f"{where}.data: expected numbers, got {_echo(data)}")
+    try:
+        out = np.asarray(data, dtype=dtype).reshape(shape)
+    except (OverflowError, ValueError, TypeError):
+        raise ConversionError(
+            f"{where}.data: expected {np.dtype(dtype).name} values, got {_echo(data)}"
+        ) from None
+    if finite and out.dtype.kind == "f" and not np.isfinite(out).all():
+        raise ConversionError(f"{where}.data: expected finite values, got {_echo(data)}")
+    return out
 
 
 @functools.cache
@@ -238,7 +307,8 @@ def _dataclass_from(kind: type[T], obj: Any, where: str) -> T:
     for f in dataclasses.fields(kind):  # type: ignore[arg-type]
         if f.name not in obj:
             raise ConversionError(f"{where}.{f.name}: missing")
-        values[f.name] = _build(hints[f.name], obj[f.name], f"{where}.{f.name}")
+        finite = (kind, f.name) not in NON_FINITE_FIELDS
+        values[f.name] = _build(hints[f.name], obj[f.name], f"{where}.{f.name}", finite)
     return kind(**values)
 
 
@@ -248,15 +318,22 @@ def to_json(msg: Any) -> str:
 
 
 def from_json(kind: type[T], text: str) -> T:
-    """The seahelm message of class ``kind`` from :func:`to_json`'s text."""
+    """The seahelm message of class ``kind`` from :func:`to_json`'s text; a
+    :class:`ConversionError` for anything else (see the module's docstring)."""
+    name = kind.__name__
     try:
         obj = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ConversionError(f"{kind.__name__}: not JSON: {exc}") from None
-    if not isinstance(obj, dict) or obj.get("type") != kind.__name__:
+        raise ConversionError(f"{name}: not JSON: {exc}") from None
+    except RecursionError:
+        raise ConversionError(f"{name}: not JSON: nested too deep") from None
+    if not isinstance(obj, dict) or obj.get("type") != name:
         got = obj.get("type") if isinstance(obj, dict) else obj
-        raise ConversionError(f"{kind.__name__}: type: expected {kind.__name__!r}, got {got!r}")
-    return _dataclass_from(kind, obj, kind.__name__)
+        raise ConversionError(f"{name}: type: expected {name!r}, got {_echo(got)}")
+    try:
+        return _dataclass_from(kind, obj, name)
+    except RecursionError:  # nesting the message's fields do not have, in a field of any type
+        raise ConversionError(f"{name}: nested too deep") from None
 
 
 # --- the two directions ---------------------------------------------------------------------
@@ -398,10 +475,13 @@ def _odometry(m: Any) -> Odometry:
         float(t.linear.x),
         float(t.linear.y),
         float(t.angular.z),
-        position_std_m=math.sqrt(
-            max(0.0, 0.5 * float(m.pose.covariance[0] + m.pose.covariance[7]))
-        ),
+        position_std_m=_std(0.5 * float(m.pose.covariance[0] + m.pose.covariance[7])),
     )
+
+
+def _std(variance: float) -> float:
+    """The standard deviation of ``variance``: a negative one (rounding) is 0, NaN stays NaN."""
+    return math.sqrt(variance) if variance > 0.0 else math.nan if math.isnan(variance) else 0.0
 
 
 def _image(m: Any) -> Image:
@@ -428,18 +508,40 @@ _READERS: dict[type, Callable[[Any], Any]] = {
 }
 
 
+#: standard types whose every float must be finite (a node integrates or acts on each value)
+_FINITE = (Odometry, GeneralizedForce)
+
+
+def _check_finite(msg: Any) -> None:
+    for f in dataclasses.fields(msg):
+        value = getattr(msg, f.name)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConversionError(
+                f"{type(msg).__name__}.{f.name}: expected a finite float, got {value!r}"
+            )
+
+
 def from_ros(kind: type[T], msg: Any) -> T:
-    """The seahelm message of class ``kind`` read from ROS message ``msg`` (any flavour)."""
+    """The seahelm message of class ``kind`` read from ROS message ``msg`` (any flavour);
+    a :class:`ConversionError` when it cannot be (see the module's docstring)."""
     reader = _READERS.get(kind)
     try:
         if reader is not None:
-            return typing.cast(T, reader(msg))
+            out = reader(msg)
+            if isinstance(out, _FINITE):
+                _check_finite(out)
+            return typing.cast(T, out)
         if dataclasses.is_dataclass(kind):
             return from_json(kind, str(msg.data))
     except AttributeError as exc:
         raise ConversionError(
             f"{kind.__name__}: expected a {ros_type(kind)} message, got {type(msg).__name__} "
             f"without {exc.name!r}"
+        ) from None
+    except (TypeError, ValueError, OverflowError) as exc:  # a field of another type
+        raise ConversionError(
+            f"{kind.__name__}: expected a {ros_type(kind)} message: {type(exc).__name__}: "
+            f"{str(exc)[:ECHO_CHARS]}"
         ) from None
     raise ConversionError(f"no ROS type for seahelm message {kind.__name__}")
 
