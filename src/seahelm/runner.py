@@ -396,9 +396,7 @@ def finish(
     summary["blind_steps"] = rec.blind_steps
     if rec.blind_until_s > summary["sim_time_s"]:
         summary["sim_time_s"] = round(rec.blind_until_s, 6)
-        summary["real_time_factor"] = (
-            round(rec.blind_until_s / wall, 1) if wall > 0 else None
-        )
+        summary["real_time_factor"] = round(rec.blind_until_s / wall, 1) if wall > 0 else None
     recorded = summary["min_clearance_m"]
     least = min(math.inf if recorded is None else recorded, rec.blind_clearance_m)
     if least < math.inf:

@@ -392,7 +392,7 @@ def _describe(error: ErrorDetails, errors: list[ErrorDetails]) -> str:
 
 
 def _unknown_key(error: ErrorDetails) -> str:
-    """"unknown key 'nort_m', did you mean north_m?" for an unknown key's error."""
+    """ "unknown key 'nort_m', did you mean north_m?" for an unknown key's error."""
     key = str(error["loc"][-1])
     close = difflib.get_close_matches(key, _fields_at(error["loc"][:-1]), n=1)
     return f"unknown key {key!r}" + (f", did you mean {close[0]}?" if close else "")

@@ -32,6 +32,7 @@ import numpy as np
 
 from seahelm.errors import SeahelmError
 from seahelm.messages import Header, Image, Twist, TwistStamped, Vector3
+from seahelm.ros.convert import ConversionError
 from seahelm.ros.lockstep import Transport
 
 __all__ = ["LocalTransport", "measure", "run"]
@@ -56,8 +57,14 @@ class LocalTransport:
 
         return publish
 
-    def subscribe(self, topic: str, kind: type, callback: Callable[[Any], None]) -> None:
-        self._subs.setdefault(topic, []).append(callback)
+    def subscribe(
+        self,
+        topic: str,
+        kind: type,
+        callback: Callable[[Any], None],
+        on_drop: Callable[[ConversionError], None] | None = None,
+    ) -> None:
+        self._subs.setdefault(topic, []).append(callback)  # nothing converted: nothing dropped
 
     def publishers(self, topic: str) -> int:
         return 1

@@ -20,6 +20,9 @@ steps it when told to. It can run two ways:
 
 Every node draws from the same child generator as in the executor (one per node, spawned from
 the run's seed in graph order).
+
+A message that cannot be read (:mod:`seahelm.ros.drops`) is dropped, counted and logged, and
+counts as received: the lock step goes on, and the node steps without it.
 """
 
 from __future__ import annotations
@@ -34,6 +37,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from seahelm.errors import SeahelmError
+from seahelm.ros.convert import ConversionError
+from seahelm.ros.drops import DROPPED, DropCounter, DroppedMessages
 from seahelm.runner import SETTLE_S, Recorder, RunResult, finish
 from seahelm.runtime.executor import Executor
 from seahelm.runtime.node import Inputs, Node
@@ -58,6 +63,7 @@ SYNC_DONE = "/seahelm/sync/done"
 #: the nodes of the graph that the simulator process hosts (Njord's simulator replaces them)
 SIMULATOR_NODES = frozenset({"traffic", "vessel_sim", "sensors", "camera"})
 READY = -1  # StepDone.tick of "subscribed and connected, waiting for the first step"
+_DROPPED = object()  # in a tapped topic's queue: a message that came but could not be read
 STOP = -1  # StepRequest.tick that ends a node
 
 
@@ -90,7 +96,16 @@ class Transport(Protocol):
 
     def publisher(self, topic: str, kind: type) -> Callable[[Any], None]: ...
 
-    def subscribe(self, topic: str, kind: type, callback: Callable[[Any], None]) -> None: ...
+    def subscribe(
+        self,
+        topic: str,
+        kind: type,
+        callback: Callable[[Any], None],
+        on_drop: Callable[[ConversionError], None] | None = None,
+    ) -> None:
+        """``callback(message)`` for each message on ``topic``; ``on_drop(error)`` instead for
+        one that cannot be converted to ``kind`` (:func:`seahelm.ros.drops.receiver`)."""
+        ...
 
     def publishers(self, topic: str) -> int:
         """How many publishers this process's subscription of ``topic`` is connected to."""
@@ -114,6 +129,8 @@ class NodeHost:
     """One node, its state and its ports on a transport.
 
     Inputs in ``local`` are delivered by the caller (:meth:`deliver`) instead of subscribed.
+    A message that cannot be read is counted in ``drops`` and as received; the totals go out
+    on :data:`~seahelm.ros.drops.DROPPED` at the next step after they changed.
     """
 
     def __init__(
@@ -129,16 +146,28 @@ class NodeHost:
         self.received = {topic: 0 for topic in node.inputs}
         self._pending: dict[str, list[Any]] = {topic: [] for topic in node.inputs}
         self._latest: dict[str, Any] = {topic: None for topic in node.inputs}
+        self.drops = DropCounter(node.name)
         local = set(local)
         for topic, kind in node.inputs.items():
             if topic not in local:
-                transport.subscribe(topic, kind, self._callback(topic))
+                transport.subscribe(topic, kind, self._callback(topic), self._on_drop(topic))
         self._publish = {
             topic: transport.publisher(topic, kind) for topic, kind in node.outputs.items()
         }
+        self._publish_drops = transport.publisher(DROPPED, DroppedMessages)
 
     def _callback(self, topic: str) -> Callable[[Any], None]:
         return lambda msg: self.deliver(topic, msg)
+
+    def _on_drop(self, topic: str) -> Callable[[ConversionError], None]:
+        return lambda error: self.dropped(topic, error)
+
+    def dropped(self, topic: str, error: ConversionError) -> None:
+        """A message on ``topic`` that could not be read: counted, logged, and received."""
+        self.drops.drop(topic, error)
+        with self._cond:
+            self.received[topic] += 1
+            self._cond.notify_all()
 
     def deliver(self, topic: str, msg: Any) -> None:
         with self._cond:
@@ -164,6 +193,8 @@ class NodeHost:
             for msgs in self._pending.values():
                 msgs.clear()
             latest = dict(self._latest)
+        if (status := self.drops.status(t_s)) is not None:
+            self._publish_drops(status)
         result = self.node.step(t_s, self.state, Inputs(new, latest))
         self.state = result.state
         for topic, msg in result.outputs.items():
@@ -212,6 +243,7 @@ def serve_lockstep(
         SYNC_STEP,
         StepRequest,
         lambda r: requests.put(r) if r.node in (name, "*") else None,
+        lambda error: host.drops.drop(SYNC_STEP, error),
     )
     done = transport.publisher(SYNC_DONE, StepDone)
     wanted = [*inputs_published, SYNC_STEP]
@@ -281,7 +313,12 @@ class Coordinator:
         self._taps: dict[str, list[Callable[[float, Any], None]]] = {}
         self._tapped: dict[str, queue.Queue[Any]] = {}  # remote topics the taps read
         self._done: queue.Queue[StepDone] = queue.Queue()
-        transport.subscribe(SYNC_DONE, StepDone, self._done.put)
+        #: what this process dropped outside its nodes' inputs (answers, tapped topics)
+        self.drops = DropCounter("simulator")
+        self._publish_drops = transport.publisher(DROPPED, DroppedMessages)
+        transport.subscribe(
+            SYNC_DONE, StepDone, self._done.put, lambda error: self.drops.drop(SYNC_DONE, error)
+        )
         self._request = transport.publisher(SYNC_STEP, StepRequest)
         transport.publish_clock(0.0)  # the /clock publisher exists while the nodes connect
         self.tick = 0
@@ -300,7 +337,12 @@ class Coordinator:
         ):
             tapped = self._tapped[topic] = queue.Queue()
             kind = next(n.outputs[topic] for n in self.nodes if topic in n.outputs)
-            self.transport.subscribe(topic, kind, tapped.put)
+
+            def drop(error: ConversionError, topic: str = topic) -> None:
+                self.drops.drop(topic, error)
+                tapped.put(_DROPPED)  # it was published: the count of messages goes on
+
+            self.transport.subscribe(topic, kind, tapped.put, drop)
 
     def wait_ready(self) -> None:
         """Wait until every remote node announced itself and this process's subscriptions of
@@ -329,6 +371,8 @@ class Coordinator:
         return {t: self.published[t] for t in node.inputs if t in self.published}
 
     def _record(self, t_s: float, topic: str, msg: Any) -> None:
+        if msg is _DROPPED:
+            return
         for callback in self._taps.get(topic, ()):
             callback(t_s, msg)
 
@@ -336,6 +380,8 @@ class Coordinator:
         """One tick: ``/clock``, then every due node in the executor's order."""
         t = self.time_s
         self.transport.publish_clock(t)
+        if (status := self.drops.status(t)) is not None:
+            self._publish_drops(status)
         if self.pace is not None:
             for topic, arrived in self._tapped.items():  # what arrived, in arrival order
                 while not arrived.empty():

@@ -37,11 +37,12 @@ from seahelm.errors import SeahelmError
 from seahelm.ros.convert import (
     GENERALIZED_FORCE_MSG,
     GENERALIZED_FORCE_TYPE,
-    from_ros,
+    ConversionError,
     message_class,
     ros_type,
     to_ros,
 )
+from seahelm.ros.drops import receiver
 
 __all__ = ["Ros1Transport", "Ros1Types", "available", "main", "use_debian_messages"]
 
@@ -153,12 +154,18 @@ class Ros1Transport:
         types = self.types
         return lambda msg: pub.publish(to_ros(msg, types))
 
-    def subscribe(self, topic: str, kind: type, callback: Callable[[Any], None]) -> None:
+    def subscribe(
+        self,
+        topic: str,
+        kind: type,
+        callback: Callable[[Any], None],
+        on_drop: Callable[[ConversionError], None] | None = None,
+    ) -> None:
         cls = self.types.get(ros_type(kind))
         sub = self.rospy.Subscriber(
             topic,
             cls,
-            lambda m: callback(from_ros(kind, m)),
+            receiver(kind, callback, on_drop),
             queue_size=None,
             buff_size=1 << 24,
             tcp_nodelay=True,

@@ -33,7 +33,8 @@ from typing import Any
 
 from seahelm.messages import Image
 from seahelm.nodes import CAMERA, FORCE, POSE, TWIST
-from seahelm.ros.convert import from_ros, message_class, ros_type, to_ros
+from seahelm.ros.convert import ConversionError, message_class, ros_type, to_ros
+from seahelm.ros.drops import receiver
 
 __all__ = ["NJORD_TOPICS", "Ros2Transport", "Ros2Types", "available", "main"]
 
@@ -126,12 +127,18 @@ class Ros2Transport:
         types = self.types
         return lambda msg: pub.publish(to_ros(msg, types, ros2=True))
 
-    def subscribe(self, topic: str, kind: type, callback: Callable[[Any], None]) -> None:
+    def subscribe(
+        self,
+        topic: str,
+        kind: type,
+        callback: Callable[[Any], None],
+        on_drop: Callable[[ConversionError], None] | None = None,
+    ) -> None:
         self._subs.setdefault(topic, []).append(
             self.node.create_subscription(
                 self.types.get(ros_type(kind, ros2=True)),
                 topic,
-                lambda m: callback(from_ros(kind, m)),
+                receiver(kind, callback, on_drop),
                 self.sensor_qos if self.sensor_qos and topic in NJORD_TOPICS else self._qos(kind),
             )
         )
