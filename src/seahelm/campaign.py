@@ -3,11 +3,22 @@
 Each run is the deterministic closed loop of `seahelm.runner.run_scenario` for one seed, so a
 campaign is reproducible whatever the number of workers. The aggregate answers the questions
 a team asks of a change: does it always arrive, does it ever touch, how close does it come.
+
+Each run's summary is written to the output folder as soon as the run finishes (whole or not
+at all: written beside and renamed). Interrupted (Ctrl-C, SIGTERM), the campaign stops its
+workers and raises :class:`CampaignInterrupted` with the summaries that finished; the runs in
+progress are lost, the finished ones are on disk.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
+import json
+import multiprocessing
+import os
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +27,16 @@ import numpy as np
 from seahelm.runner import run_scenario
 from seahelm.scenario import load_scenario
 
-__all__ = ["aggregate", "run_campaign"]
+__all__ = ["CampaignInterrupted", "aggregate", "run_campaign", "summary_path", "write_summary"]
+
+
+class CampaignInterrupted(KeyboardInterrupt):
+    """A campaign stopped by ``signal`` (SIGINT, SIGTERM); ``summaries``: the runs that
+    finished, in seed order."""
+
+    def __init__(self, summaries: list[dict[str, Any]], signum: int) -> None:
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")
+        self.summaries, self.signum = summaries, signum
 
 
 def _one(job: tuple[str, int, str | None]) -> dict[str, Any]:
@@ -24,17 +44,66 @@ def _one(job: tuple[str, int, str | None]) -> dict[str, Any]:
     return run_scenario(load_scenario(scenario), seed, perception).summary
 
 
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group: the parent stops
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # how the parent stops a worker
+
+
+@contextmanager
+def _sigterm_interrupts() -> Iterator[list[int]]:
+    """SIGTERM raises KeyboardInterrupt as Ctrl-C does (in the main thread); yields the
+    signal received, if any."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield received
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run_campaign(
-    scenario: str, seeds: list[int], jobs: int = 2, perception: str | None = None
+    scenario: str,
+    seeds: list[int],
+    jobs: int = 2,
+    perception: str | None = None,
+    out: Path | None = None,
 ) -> list[dict[str, Any]]:
     """The summaries of ``scenario`` for every seed, in seed order (``perception`` as for
-    `run_scenario`: None keeps the scenario's)."""
+    `run_scenario`: None keeps the scenario's); with ``out``, each also written there as its
+    run finishes (:func:`summary_path`). Raises :class:`CampaignInterrupted` on Ctrl-C or
+    SIGTERM, after stopping the workers."""
     load_scenario(scenario)  # fail fast, in this process, on a bad file
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
     work = [(scenario, seed, perception) for seed in seeds]
-    if jobs <= 1:
-        return [_one(w) for w in work]
-    with ProcessPoolExecutor(jobs) as pool:
-        return list(pool.map(_one, work))
+    done: dict[int, dict[str, Any]] = {}
+
+    def keep(summary: dict[str, Any]) -> None:
+        done[summary["seed"]] = summary
+        if out is not None:
+            write_summary(summary, out)
+
+    with _sigterm_interrupts() as received:
+        try:
+            if jobs <= 1:
+                for w in work:
+                    keep(_one(w))
+            else:  # leaving the block terminates the workers, whatever happened
+                with multiprocessing.Pool(jobs, initializer=_worker_init) as pool:
+                    for summary in pool.imap_unordered(_one, work):
+                        keep(summary)
+        except KeyboardInterrupt:
+            finished = [done[s] for s in seeds if s in done]
+            raise CampaignInterrupted(finished, (received or [signal.SIGINT])[0]) from None
+    return [done[s] for s in seeds]
 
 
 def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
@@ -68,9 +137,15 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def write_summaries(summaries: list[dict[str, Any]], out: Path) -> None:
-    import json
+def summary_path(summary: dict[str, Any], out: Path) -> Path:
+    """Where a campaign keeps the summary of one run: ``OUT/SCENARIO-seedN.json``."""
+    return out / f"{summary['scenario']}-seed{summary['seed']}.json"
 
-    out.mkdir(parents=True, exist_ok=True)
-    for s in summaries:
-        (out / f"{s['scenario']}-seed{s['seed']}.json").write_text(json.dumps(s, indent=2) + "\n")
+
+def write_summary(summary: dict[str, Any], out: Path) -> Path:
+    """Write one run's summary to :func:`summary_path`, whole or not at all."""
+    path = summary_path(summary, out)
+    part = path.with_name(f".{path.name}.part")
+    part.write_text(json.dumps(summary, indent=2) + "\n")
+    os.replace(part, path)
+    return path

@@ -297,7 +297,7 @@ def campaign(
     ] = None,
 ) -> None:
     """Monte Carlo: run a scenario for many seeds and print one aggregate JSON object."""
-    from seahelm.campaign import aggregate, run_campaign, write_summaries
+    from seahelm.campaign import CampaignInterrupted, aggregate, run_campaign
     from seahelm.graph import PERCEPTION_MODES
 
     if perception is not None and perception not in PERCEPTION_MODES:
@@ -310,9 +310,18 @@ def campaign(
     jobs = min(jobs, len(chosen), os.cpu_count() or 1)
     if out is not None:
         out = _output_folder(out)
-    summaries = run_campaign(scenario, chosen, jobs, perception)
-    if out is not None:
-        write_summaries(summaries, out)
+    try:
+        summaries = run_campaign(scenario, chosen, jobs, perception, out)
+    except CampaignInterrupted as stop:  # the finished runs' aggregate, and a failure
+        if stop.summaries:
+            print(json.dumps(aggregate(stop.summaries), indent=2))
+        kept = f", their summaries in {out}" if out is not None and stop.summaries else ""
+        print(
+            f"seahelm: campaign {stop}: {len(stop.summaries)} of {len(chosen)} runs "
+            f"finished{kept}",
+            file=sys.stderr,
+        )
+        raise typer.Exit(128 + stop.signum) from None
     print(json.dumps(aggregate(summaries), indent=2))
 
 
