@@ -317,8 +317,7 @@ def campaign(
             print(json.dumps(aggregate(stop.summaries), indent=2))
         kept = f", their summaries in {out}" if out is not None and stop.summaries else ""
         print(
-            f"seahelm: campaign {stop}: {len(stop.summaries)} of {len(chosen)} runs "
-            f"finished{kept}",
+            f"seahelm: campaign {stop}: {len(stop.summaries)} of {len(chosen)} runs finished{kept}",
             file=sys.stderr,
         )
         raise typer.Exit(128 + stop.signum) from None
