@@ -218,3 +218,4 @@ def test_ros1_malformed_goals_are_dropped_and_counted_and_the_run_goes_on(
     monkeypatch.setenv("ROS_MASTER_URI", uri)
     counts = _run_with_bad_goals("ros1", ROS1_SENDER, tmp_path)
     assert counts == {"outer_loop": len(BAD_GOALS)}
+    _assert_no_children_left(f"ROS_MASTER_URI={uri}")
