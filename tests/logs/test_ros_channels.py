@@ -10,6 +10,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 import pytest
 from mcap.reader import make_reader
@@ -28,8 +29,9 @@ SCENARIO = Path(__file__).parents[1] / "data" / "boat-ahead.yaml"
 ROS_TYPES = {
     POSE: ("geometry_msgs/msg/PoseStamped", PoseStamped),
     TWIST: ("geometry_msgs/msg/TwistStamped", TwistStamped),
-    CAMERA: ("sensor_msgs/msg/Image", Image),
+    CAMERA: ("sensor_msgs/msg/CompressedImage", Image),
 }
+COMPRESSED = CAMERA + "/compressed"
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +74,7 @@ def test_njords_topics_are_ros2_messages_of_the_published_values(
 ) -> None:
     path, published = logged
     decoded = _decoded(path)
-    assert set(decoded) == set(ROS_TYPES)
+    assert set(decoded) == {POSE, TWIST, COMPRESSED}
     for topic in (POSE, TWIST):
         name, kind = ROS_TYPES[topic]
         assert {n for _, n, _ in decoded[topic]} == {name}, topic
@@ -89,19 +91,22 @@ def test_njords_topics_are_ros2_messages_of_the_published_values(
     assert 0.0 <= pose.pose.position.z < 360.0
 
 
-def test_camera_frames_are_raw_images_at_the_view_rate(
+def test_camera_frames_are_full_size_jpeg_at_the_view_rate(
     logged: tuple[Path, dict[str, list[Any]]],
 ) -> None:
+    """image_transport's compressed stream of the camera topic: what `republish compressed
+    raw` turns back into the frames sent, to JPEG's rounding."""
     path, published = logged
-    frames = _decoded(path)[CAMERA]
+    frames = _decoded(path)[COMPRESSED]
     by_time = {round(t_s * 1e9): msg for t_s, msg in published[CAMERA]}
     assert len(published[CAMERA]) > len(frames) >= 4.0 * CAMERA_VIEW_HZ
     for log_ns, name, ros in frames:
         sent = by_time[log_ns]
-        assert name == "sensor_msgs/msg/Image"
-        assert (ros.height, ros.width, ros.encoding) == (sent.height, sent.width, "bgr8")
-        assert ros.step == 3 * ros.width
-        pixels = np.asarray(ros.data, dtype=np.uint8).reshape(ros.height, ros.width, 3)
-        np.testing.assert_array_equal(pixels, sent.data)
+        assert name == ROS_TYPES[CAMERA][0] and ros.format == "jpeg"
+        assert ros.header.frame_id == sent.header.frame_id
+        pixels = cv2.imdecode(np.asarray(ros.data, dtype=np.uint8), cv2.IMREAD_COLOR)
+        assert pixels.shape == sent.data.shape
+        error = np.abs(pixels.astype(float) - sent.data.astype(float))
+        assert error.mean() < 3.0, error.mean()  # grey levels of 255
     gaps_s = np.diff([log_ns for log_ns, _, _ in frames]) * 1e-9
     assert gaps_s.min() >= 1.0 / CAMERA_VIEW_HZ - 0.35  # one frame per view period

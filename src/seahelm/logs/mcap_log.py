@@ -11,8 +11,9 @@ WebSocket server on 127.0.0.1. Two kinds of channels (docs/architecture.md lists
   no NaN nor infinity: such floats are written as null and read back as NaN.
 * Njord's topics that the vessel side reads, as ROS 2 messages under their own names
   (:mod:`seahelm.logs.ros_channels`), for ``ros2 bag play`` into a team's own nodes:
-  ``/nav/pose`` and ``/nav/twist`` as published, the camera's raw frames (sensor_msgs/Image)
-  at ``CAMERA_VIEW_HZ``, the frames of the Foxglove view.
+  ``/nav/pose`` and ``/nav/twist`` as published, and the camera's frames at ``CAMERA_VIEW_HZ``
+  (the frames of the Foxglove view) at full size as image_transport's ``compressed`` stream of
+  the camera topic: sensor_msgs/CompressedImage, JPEG, on ``/optical/Front/image_raw/compressed``.
 * views in Foxglove's own schemas under ``/viz/...``: true and estimated pose, the GNSS fix,
   the planned path, the obstacles (true, estimated, safety ellipses), decimated in simulated
   time, and with a camera its frames as JPEG at ``CAMERA_VIEW_HZ``, half size, with the true
@@ -113,6 +114,9 @@ CAMERA_VIEW_HZ = 1.0  # camera frames and their annotations
 BATCH = 4096  # messages held back and written together: a tight loop, in the CPU's caches
 CAMERA_VIEW_SCALE = 0.5  # of the camera's resolution
 JPEG_QUALITY = 75
+#: the full-size frames for ROS replay (sensor_msgs/CompressedImage): raw bgr8 frames made
+#: run.mcap 16 times larger (open-water, camera: 11.3 -> 176.6 MB)
+ROS_JPEG_QUALITY = 90
 PATH_SAMPLES = 200
 ELLIPSE_SAMPLES = 36
 WORLD = "world"  # the scenario's local East-North-Up frame
@@ -298,7 +302,7 @@ class RunLog:
         if cameras:
             self._image = CompressedImageChannel("/viz/camera/image", context=self.context)
             self._boxes = ImageAnnotationsChannel("/viz/camera/annotations", context=self.context)
-            self._raw_image = ros.channel(CAMERA, Image)
+            self._ros_image = ros.compressed_image(CAMERA + "/compressed")
             executor.tap(CAMERA, self._on_image)
             executor.tap(CAMERA_TRUTH, self._keep(CAMERA_TRUTH))
             executor.tap(CAMERA_DETECTIONS, self._on_detections)
@@ -442,7 +446,9 @@ class RunLog:
     def _on_image(self, t_s: float, msg: Image) -> None:
         if not self._due(CAMERA, t_s, CAMERA_VIEW_HZ):
             return
-        self._raw_image(t_s, msg)
+        ok, full = cv2.imencode(".jpg", msg.data, [cv2.IMWRITE_JPEG_QUALITY, ROS_JPEG_QUALITY])
+        if ok:
+            self._ros_image(t_s, msg, full.tobytes())
         small = cv2.resize(
             msg.data, None, fx=CAMERA_VIEW_SCALE, fy=CAMERA_VIEW_SCALE, interpolation=cv2.INTER_AREA
         )
