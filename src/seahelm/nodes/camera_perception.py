@@ -3,12 +3,15 @@
 The camera pose of each frame comes from the fused state (eq. 1), extrapolated to the image's
 stamp, and its calibration matrix from the image's own width and height with the configured
 field of view (`camera_matrix`: a 1920x1080 frame from a camera configured at 640x360 is
-ranged with its own focal length and principal point, not the configured ones); the detector
-(a `seahelm.perception.detector.Detector`, or ground-truth boxes for tests) finds the boats;
-`seahelm.perception.camera_pipeline` tracks, triangulates and outlines them. While it searches
-(no boat's estimate published yet, or none left in view) the detector looks at
-one frame in ``search_every`` and the tracker carries the boxes through the others; while a
-boat is ranged, at every frame.
+ranged with its own focal length and principal point, not the configured ones). The detector
+sees the frame as it comes; tracking and ranging work on it averaged down to the pipeline's
+working width (`seahelm.perception.working_frame`: 640, whose pixels the pipeline's thresholds
+are), with K and the boxes mapped with it, and the features go out in the frame's pixels. The
+detector (a `seahelm.perception.detector.Detector`, or ground-truth boxes for tests) finds the
+boats; `seahelm.perception.camera_pipeline` tracks, triangulates and outlines them. While it
+searches (no boat's estimate published yet, or none left in view) the detector looks at one
+frame in ``search_every`` and the tracker carries the boxes through the others; while a boat
+is ranged, at every frame.
 Each footprint goes out as the smallest rectangle around it, with the track's id (and, for a
 boat measured closing, its velocity along the line of sight), on ``/seahelm/detections``; what
 the node saw in the frame (the detector's boxes, the features Algorithm 1 kept and rejected)
@@ -43,6 +46,7 @@ from seahelm.perception.camera_pipeline import (
 )
 from seahelm.perception.detector import Detector, OracleDetector
 from seahelm.perception.triangulation import CameraPose
+from seahelm.perception.working_frame import working_frame
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.sim.camera import CameraParams, camera_pose, intrinsics
 
@@ -145,12 +149,15 @@ class CameraPerceptionNode(Node[_State]):
                 detections = self.detector.detect_truth(boxes)
             elif looks:
                 detections = self.detector.detect(image.data)
+            work = working_frame(
+                image.data, camera_matrix(self.camera, image), self.params.working_width_px
+            )
             out = perceive(
                 state.pipeline,
-                image.data,
+                work.image,
                 pose,
-                detections,
-                camera_matrix(self.camera, image),
+                work.boxes(detections),
+                work.K,
                 self.params,
                 image.header.stamp_s,
             )
@@ -159,8 +166,8 @@ class CameraPerceptionNode(Node[_State]):
             outputs[CAMERA_DETECTIONS] = CameraDetections(
                 image.header.stamp_s,
                 np.zeros((0, 6)) if detections is None else np.asarray(detections).reshape(-1, 6),
-                _stack([u.kept_px for u in updates]),
-                _stack([u.rejected_px for u in updates]),
+                work.frame_pixels(_stack([u.kept_px for u in updates])),
+                work.frame_pixels(_stack([u.rejected_px for u in updates])),
             )
             obstacles = tuple(rectangle_of(e, e.track_id) for e in out.estimates)
             outputs[DETECTIONS] = ObstacleArray(t_s, obstacles)

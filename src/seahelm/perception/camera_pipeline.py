@@ -75,7 +75,11 @@ class CameraPipelineParams:
     that many of its detected frames in a row (a frame the detector looked at and did not find
     it in breaks the row): one box whose bottom is 3 px low puts a boat 230 m off at 80 m,
     within the gate, and the map kept such a ghost for a minute (docs/perception.md, Known
-    errors)."""
+    errors).
+    ``working_width_px``: the width of the frames all the pixel figures here (and those of
+    the tracker, triangulation and closing-speed parameters) are pixels of; the perception
+    node averages a wider frame down to it (`seahelm.perception.working_frame`), None tracks
+    every frame at its own size."""
 
     tracker: TrackerParams = field(default_factory=lambda: TrackerParams(max_history=24))
     triangulation: TriangulationParams = field(default_factory=TriangulationParams)
@@ -92,6 +96,11 @@ class CameraPipelineParams:
     confirmed_range_std_fraction: float = 0.3
     confirm_frames: int = 2
     closing: ClosingParams = field(default_factory=ClosingParams)
+    working_width_px: int | None = 640
+
+    def __post_init__(self) -> None:
+        if self.working_width_px is not None and self.working_width_px < 16:
+            raise ValueError(f"working_width_px: expected at least 16, got {self.working_width_px}")
 
 
 @dataclass(frozen=True, slots=True)
