@@ -14,13 +14,14 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
   from the true own position), per bin;
 - ``footprint_iou``: mean IoU of the mapped rectangle with the true one over all scored
   outputs, and ``footprint_iou_by_range`` per bin;
-- ``render_ms``, ``detector_ms``, ``tracker_ms``, ``estimation_ms`` (triangulation, footprints,
-  everything of :func:`perceive` after tracking), ``perception_step_ms`` (the perception node's
-  whole step: detector and pipeline, over every frame, those the detector skips while it
-  searches included): medians per frame (the stage times over one in four of the first
-  episode's frames with a boat being tracked); ``perception_step_p95_ms``, the 95th percentile
-  of the whole step, is that of the frames the detector looks at. The process is pinned to one
-  core (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
+- ``render_ms``, ``detector_ms``, ``tracker_ms`` (the frame's resize to the pipeline's working
+  width included, `seahelm.perception.working_frame`), ``estimation_ms`` (triangulation,
+  footprints, everything of :func:`perceive` after tracking), ``perception_step_ms`` (the
+  perception node's whole step: detector and pipeline, over every frame, those the detector
+  skips while it searches included): medians per frame (the stage times over one in four of
+  the first episode's frames with a boat being tracked); ``perception_step_p95_ms``, the 95th
+  percentile of the whole step, is that of the frames the detector looks at. The process is
+  pinned to one core (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
 - ``real_time_factor``: simulated seconds per wall second of the whole closed loop (every node,
   the camera's rendering included) over all episodes, on the one core;
 - ``camera``: the frames' size (``width_px x height_px``, default the scenario's 640x360; Njord's
@@ -57,6 +58,7 @@ from seahelm.perception.camera_pipeline import CameraPipelineState, perceive
 from seahelm.perception.detector_eval import evaluate
 from seahelm.perception.tracking import track
 from seahelm.perception.triangulation import CameraPose
+from seahelm.perception.working_frame import working_frame
 from seahelm.runner import footprint_scores
 from seahelm.runtime.executor import Executor
 from seahelm.runtime.node import Inputs, Node, Step
@@ -317,11 +319,13 @@ def _stage_times(
         t0 = time.perf_counter()
         detections = node.detector.detect(image.data)
         t1 = time.perf_counter()
-        track(pipeline.tracker, image.data, detections, p.tracker)
+        work = working_frame(image.data, camera_matrix(node.camera, image), p.working_width_px)
+        boxes = work.boxes(detections)
+        t_track = time.perf_counter()
+        track(pipeline.tracker, work.image, boxes, p.tracker)
         t2 = time.perf_counter()
-        K = camera_matrix(node.camera, image)
-        perceive(pipeline, image.data, pose, detections, K, p, image.header.stamp_s)
+        perceive(pipeline, work.image, pose, boxes, work.K, p, image.header.stamp_s)
         t3 = time.perf_counter()
         detector_ms.append(1e3 * (t1 - t0))
-        tracker_ms.append(1e3 * (t2 - t1))
-        estimation_ms.append(1e3 * max((t3 - t2) - (t2 - t1), 0.0))
+        tracker_ms.append(1e3 * (t2 - t1))  # the working frame's resize included
+        estimation_ms.append(1e3 * max((t3 - t2) - (t2 - t_track), 0.0))
