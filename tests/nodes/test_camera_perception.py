@@ -12,7 +12,7 @@ import pytest
 from seahelm.messages import CameraTruth, Header, Image, Obstacle, Odometry
 from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, STATE
 from seahelm.nodes.camera_perception import CameraPerceptionNode
-from seahelm.perception.detector import OracleDetector
+from seahelm.perception.detector import OracleDetector, make_detector
 from seahelm.runtime.node import Inputs
 from seahelm.sim.camera import CameraParams, random_appearance, random_scene, render
 from seahelm.sim.vessel import VesselState
@@ -147,3 +147,46 @@ def test_a_boat_off_the_bow_in_frames_larger_than_configured_is_ranged() -> None
     ranges = _ranges(CameraParams(), NJORD, boat, 30)
     assert len(ranges) >= 15
     assert float(np.median([abs(r - t) / t for r, t in ranges[-10:]])) < 0.10
+
+
+def _approach(camera: CameraParams, seed: int) -> list[tuple[float, float]]:
+    """(estimated, true) range of a boat's centre from the camera per published frame: the
+    committed detector on frames of ``camera``, the vessel going east at 1 m/s (the true pose)
+    towards a boat lying 105 m ahead, 5-15 m to one side (seeded scene, boat and look), until
+    it is 30 m off."""
+    rng = np.random.default_rng(seed)
+    scene, length = random_scene(rng), rng.uniform(8.0, 16.0)
+    boat = Obstacle(1, 105.0, rng.choice([-1.0, 1.0]) * rng.uniform(5.0, 15.0),
+                    rng.uniform(0.0, 2.0 * math.pi), length, 0.3 * length)  # fmt: skip
+    looks = [(boat, random_appearance(rng))]
+    node = CameraPerceptionNode(make_detector("model", camera=camera), camera)
+    state, out = node.initial_state(rng), []
+    for k in range(int(75 * camera.rate_hz)):
+        t = k / camera.rate_hz
+        frame = render(VesselState(t, 0.0, 0.0, 1.0, 0.0, 0.0), looks, camera, scene, k)
+        image = Image(Header(t, "camera_front"), camera.height_px, camera.width_px, "bgr8",
+                      frame.image)  # fmt: skip
+        est = Odometry(t, t, 0.0, 0.0, 1.0, 0.0, 0.0)
+        result = node.step(t, state, Inputs({CAMERA: (image,)}, {CAMERA: image, STATE: est}))
+        state = result.state
+        x_c = frame.x_WC[:2]
+        true = float(np.hypot(boat.x_world_m - x_c[0], boat.y_world_m - x_c[1]))
+        for ob in result.outputs[DETECTIONS].obstacles:  # type: ignore[attr-defined]
+            out.append((float(np.hypot(ob.x_world_m - x_c[0], ob.y_world_m - x_c[1])), true))
+    return out
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("camera", [NJORD, CameraParams()], ids=["1920x1080", "640x360"])
+def test_the_detectors_boat_approached_from_100_m_is_ranged_at_any_frame_size(
+    camera: CameraParams, seed: int
+) -> None:
+    """Njord's 1920x1080 frames are tracked and ranged in the pipeline's 640-wide working frame
+    (its pixel thresholds are that frame's): the boat is published in most frames from 75 m
+    to 30 m and its ranges are within the 15 % of the 640x360 closed-loop camera tests
+    (tests/test_camera_loop.py). Tracked at full size with those thresholds, seed 0 was 21 %
+    off."""
+    ranges = _approach(camera, seed)
+    near = [(r, t) for r, t in ranges if t < 75.0]
+    assert len(near) >= 0.5 * 45.0 * camera.rate_hz  # about 45 s inside 75 m
+    assert float(np.mean([abs(r - t) / t for r, t in ranges])) < 0.15
