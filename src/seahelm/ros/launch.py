@@ -34,6 +34,8 @@ from urllib.parse import urlparse
 from seahelm.errors import SeahelmError, UnknownNameError
 from seahelm.graph import build_graph
 from seahelm.logs.mcap_log import RunLog
+from seahelm.messages import GeneralizedForce
+from seahelm.nodes import FORCE
 from seahelm.ros.lockstep import (
     SIMULATOR_NODES,
     Coordinator,
@@ -89,6 +91,12 @@ def parse_node_args(argv: Sequence[str]) -> argparse.Namespace:
         "--pace", type=float, default=None, help="simulator: real-time factor, nodes run free"
     )
     p.add_argument("--timeout", type=float, default=STEP_TIMEOUT_S)
+    p.add_argument(
+        "--gemini",
+        default=None,
+        metavar="HOST:PORT",
+        help="inner_loop, free: send /force_control to Gemini by gRPC ApplyForce, not on ROS",
+    )
     return p.parse_args(list(argv))
 
 
@@ -136,10 +144,31 @@ def node_main(args: argparse.Namespace, transport: Transport) -> None:
     node = graph.nodes[i]
     host = NodeHost(node, node_rng(seed, i, len(names)), transport)
     published = [t for t in node.inputs if any(t in n.outputs for n in graph.nodes)]
+    if args.gemini is not None:
+        _forces_to_gemini(host, args.gemini, bool(args.free))
     if args.free:
         run_free(host, transport, published)
     else:
         serve_lockstep(host, transport, published, args.timeout)
+
+
+def _forces_to_gemini(host: NodeHost, target: str, free: bool) -> None:
+    """The inner loop's forces go to a Gemini by ``ApplyForce`` (Njord's bridge does that
+    from ROS; here it is skipped: run one or the other, or each force acts twice)."""
+    if FORCE not in host.node.outputs or not free:
+        raise SeahelmError(
+            f"--gemini: expected the inner_loop node with --free, got {host.node.name}"
+            + ("" if free else " in lock step")
+        )
+    from seahelm.gemini.force_service import ForceClient, GeminiError
+
+    client = ForceClient(target)
+
+    def send(force: GeneralizedForce) -> None:
+        if not client.apply_force(force):
+            raise GeminiError(f"ApplyForce to {target}: refused {force}")
+
+    host.send(FORCE, send)
 
 
 def exit_on_error(main: Callable[[], None]) -> None:

@@ -169,6 +169,10 @@ class NodeHost:
             self.received[topic] += 1
             self._cond.notify_all()
 
+    def send(self, topic: str, send: Callable[[Any], None]) -> None:
+        """Hand what the node publishes on ``topic`` to ``send`` instead of the transport."""
+        self._publish[topic] = send
+
     def deliver(self, topic: str, msg: Any) -> None:
         with self._cond:
             self._pending[topic].append(msg)
