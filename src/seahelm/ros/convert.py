@@ -50,6 +50,7 @@ import functools
 import importlib
 import json
 import math
+import types
 import typing
 from collections.abc import Callable, Hashable
 from typing import Any, Protocol, TypeVar, get_args, get_origin
@@ -233,6 +234,11 @@ def _echo(value: Any) -> str:
 
 def _build(hint: Any, value: Any, where: str, finite: bool) -> Any:
     origin = get_origin(hint)
+    args = get_args(hint)
+    if origin in (typing.Union, types.UnionType) and len(args) == 2 and type(None) in args:
+        if value is None:  # an optional field: ``X | None``
+            return None
+        return _build(next(a for a in args if a is not type(None)), value, where, finite)
     if dataclasses.is_dataclass(hint):
         return _dataclass_from(typing.cast(type, hint), value, where)
     if origin is tuple:
