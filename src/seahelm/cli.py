@@ -66,13 +66,11 @@ def run(
         ),
     ] = None,
 ) -> None:
-    """Run the closed loop headless and write summary.json, timeseries.csv, plots and run.mcap."""
-    from seahelm.graph import PERCEPTION_MODES, Graph
-    from seahelm.logs.mcap_log import RunLog
-    from seahelm.nodes.simulator import CameraNode
-    from seahelm.runner import run_scenario, write_results
-    from seahelm.runtime.executor import Executor
-    from seahelm.video import VideoRecorder
+    """Run the closed loop headless and write summary.json, timeseries.csv, plots and run.mcap.
+
+    Ctrl-C or SIGTERM ends the run at once with all of them, up to there (exit 130, 143)."""
+    from seahelm.graph import PERCEPTION_MODES
+    from seahelm.interrupt import signals_stop_runs
 
     if perception is not None and perception not in PERCEPTION_MODES:
         raise UnknownNameError(
@@ -86,6 +84,31 @@ def run(
         raise SeahelmError(f"--live-port: expected a port from 1 to 65535, got {live_port}")
     _check_graph(sc, scenario, perception)  # nothing is written for a scenario that fails
     out = _output_folder(out or Path("runs") / f"{sc.slug}-seed{seed}")
+    with signals_stop_runs():  # Ctrl-C, SIGTERM: the run ends at that tick, its record whole
+        _run(sc, seed, out, perception, quiet, video, live, live_port, live_rate, gemini_port)
+
+
+def _run(
+    sc: Scenario,
+    seed: int,
+    out: Path,
+    perception: str | None,
+    quiet: bool,
+    video: bool,
+    live: bool,
+    live_port: int,
+    live_rate: float,
+    gemini_port: int | None,
+) -> None:
+    """`seahelm run` once its options are checked: run, log, write the results."""
+    from seahelm.graph import Graph
+    from seahelm.interrupt import exit_code
+    from seahelm.logs.mcap_log import RunLog
+    from seahelm.nodes.simulator import CameraNode
+    from seahelm.runner import run_scenario, write_results
+    from seahelm.runtime.executor import Executor
+    from seahelm.video import VideoRecorder
+
     log = RunLog(out / "run.mcap", sc, seed, perception, live_port if live else None, live_rate)
     if log.live_port is not None:
         console.print(f"live: Foxglove WebSocket on ws://127.0.0.1:{log.live_port}, {live_rate}x")
@@ -145,6 +168,9 @@ def run(
     if s["fault"] is not None:
         console.print(f"seahelm: run ended by a fault: {s['fault']}")
         raise typer.Exit(1)
+    if s["interrupted_by"] is not None:
+        console.print(f"seahelm: run stopped by {s['interrupted_by']} at t={s['sim_time_s']:.2f} s")
+        raise typer.Exit(exit_code(s["interrupted_by"]))
 
 
 @app.command()
@@ -168,6 +194,16 @@ def report(
     out.mkdir(parents=True, exist_ok=True)
     write_results(result, out, run.scenario.vessel.force_limit)
     console.print(f"report of {log} in {out}/ (summary.json, timeseries.csv, plots)")
+    s = result.summary
+    if run.cut_at_s is not None:
+        console.print(
+            f"seahelm: {log} is cut short at t={run.cut_at_s:.2f} s (no end record: the run was "
+            f"killed): the figures are those up to there"
+        )
+    elif s["interrupted_by"] is not None:
+        console.print(
+            f"seahelm: the run was stopped by {s['interrupted_by']} at t={s['sim_time_s']:.2f} s"
+        )
 
 
 @app.command()

@@ -5,7 +5,9 @@ and records one row per control step (10 Hz by default) of true state, estimate,
 forces, barrier values, clearance and path error. The run ends at ``duration_s`` or 10 s after
 the last waypoint is reached. An exception inside a node (a bug: every expected fault has its
 own fallback) ends the run early with ``fault`` set in the summary; what was recorded until
-then is kept and written. Every figure of the summary is a function of the scenario and the
+then is kept and written. A run asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends at
+the end of that tick, its summary ``interrupted`` and ``interrupted_by`` the signal's name,
+every figure up to there. Every figure of the summary is a function of the scenario and the
 seed, except ``wall_time_s`` and ``real_time_factor``.
 """
 
@@ -20,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from seahelm import interrupt
 from seahelm.control.path_following import control_point
 from seahelm.control.safety_filter import SafetyEllipse, barrier
 from seahelm.geometry import (
@@ -366,10 +369,14 @@ def run_scenario(
         observe(graph, executor)
     duration = scenario.duration_s
     ticks_per_second = round(1.0 / executor.tick_s)
+    interrupted: list[str] = []  # the signal that ended the run before its end
 
     def stop() -> bool:
         if progress is not None and executor.tick % ticks_per_second == 0:
             progress(executor.time_s, duration)
+        if (by := interrupt.requested()) is not None:
+            interrupted.append(by)
+            return True
         return rec.finished_at is not None and executor.time_s >= rec.finished_at + SETTLE_S
 
     start = time.perf_counter()
@@ -379,13 +386,19 @@ def run_scenario(
     except Exception as exc:  # a bug in a node: keep everything recorded up to here
         fault = f"{type(exc).__name__} at t={executor.time_s:.2f} s: {exc}"
     wall = time.perf_counter() - start
-    return finish(rec, scenario, seed, wall, fault)
+    return finish(rec, scenario, seed, wall, fault, interrupted[0] if interrupted else None)
 
 
 def finish(
-    rec: Recorder, scenario: Scenario, seed: int, wall: float, fault: str | None
+    rec: Recorder,
+    scenario: Scenario,
+    seed: int,
+    wall: float,
+    fault: str | None,
+    interrupted_by: str | None = None,
 ) -> RunResult:
-    """The result of a run from what its recorder saw."""
+    """The result of a run from what its recorder saw; ``interrupted_by``: what stopped it
+    before its end (a signal's name), None: it ran to its end or to a fault."""
     graph = rec.graph
     rec.score_blind()
     table = np.array(rec.rows, dtype=float).reshape(-1, len(COLUMNS))
@@ -429,6 +442,8 @@ def finish(
     summary["fusion_stale"] = fusion.stale
     summary["safety_filter_status"] = dict(sorted(rec.statuses.items()))
     summary["fault"] = fault
+    summary["interrupted"] = interrupted_by is not None
+    summary["interrupted_by"] = interrupted_by
     summary = finite_figures(summary)
     obstacles_msg: ObstacleArray | None = rec.latest.get(TRUE_OBSTACLES)
     obstacles = obstacles_msg.obstacles if obstacles_msg is not None else ()
@@ -477,20 +492,32 @@ def berth_errors(table: np.ndarray, mission: MissionPlan) -> dict[str, float]:
 
 def write_results(result: RunResult, out: Path, force_limit: float) -> None:
     """``summary.json``, ``timeseries.csv``, ``trajectory.png`` and ``control.png`` in ``out``
-    (``seahelm run``, ``seahelm graph`` and ``seahelm report`` write the same files)."""
+    (``seahelm run``, ``seahelm graph`` and ``seahelm report`` write the same files). Each is
+    written beside its place and renamed into it, ``summary.json`` last: whatever ends the
+    process, a file is there whole or not at all, and with ``summary.json`` all are."""
     import json
 
     from seahelm.plots import plot_control, plot_trajectory
 
     out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(result.summary, indent=2, allow_nan=False) + "\n")
-    np.savetxt(
-        out / "timeseries.csv",
-        result.table,
-        delimiter=",",
-        header=",".join(COLUMNS),
-        comments="",
-        fmt="%.6g",
+
+    def whole(name: str, write: Callable[[Path], object]) -> None:
+        part = out / f".{name}.part{Path(name).suffix}"  # the suffix tells savefig the format
+        write(part)
+        part.replace(out / name)
+
+    whole(
+        "timeseries.csv",
+        lambda path: np.savetxt(
+            path,
+            result.table,
+            delimiter=",",
+            header=",".join(COLUMNS),
+            comments="",
+            fmt="%.6g",
+        ),
     )
-    plot_trajectory(result, out / "trajectory.png")
-    plot_control(result, out / "control.png", force_limit)
+    whole("trajectory.png", lambda path: plot_trajectory(result, path))
+    whole("control.png", lambda path: plot_control(result, path, force_limit))
+    summary = json.dumps(result.summary, indent=2, allow_nan=False) + "\n"
+    whole("summary.json", lambda path: path.write_text(summary))  # last: the rest is there

@@ -20,7 +20,10 @@ WebSocket server on 127.0.0.1. Two kinds of channels (docs/architecture.md lists
 
 Log times are simulated time in nanoseconds (Foxglove shows them as from 1970-01-01). The
 metadata record ``seahelm.run`` holds the scenario (JSON), seed and perception mode;
-``seahelm.end`` the fault (empty: none) and the wall-clock time of the run.
+``seahelm.end`` the fault (empty: none), the signal that stopped the run before its end
+(``interrupted_by``, empty: none) and the wall-clock time of the run. A run killed outright
+(SIGKILL, a power cut) leaves the file cut: no end record, no summary section; `seahelm report`
+reads it up to the cut (seahelm.logs.report).
 """
 
 from __future__ import annotations
@@ -258,11 +261,13 @@ class RunLog:
             self._closed = True
 
     def finish(self, summary: dict[str, Any]) -> None:
-        """Record what the messages do not say: the fault and the wall-clock time."""
+        """Record what the messages do not say: the fault, the interruption and the
+        wall-clock time."""
         self.writer.write_metadata(
             END_METADATA,
             {
                 "fault": summary.get("fault") or "",
+                "interrupted_by": summary.get("interrupted_by") or "",
                 "wall_time_s": json.dumps(summary.get("wall_time_s")),
                 "real_time_factor": json.dumps(summary.get("real_time_factor")),
             },

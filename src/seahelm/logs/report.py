@@ -11,6 +11,12 @@ are the logged solve times of that run). A bag holds no scenario: name it (``sce
 the run's seed). A bag's types are the ROS runtime's (:mod:`seahelm.ros.convert`: on ROS 2
 ``/force_control`` is geometry_msgs/Wrench); a bag without message definitions is read with
 rosbags' noetic or kilted types.
+
+A run.mcap is read as a stream, record by record, each chunk whole and checked (CRC): a file
+cut short (the run killed by SIGKILL or a power cut, so no summary section nor end record) is
+read up to its last whole chunk, and the report says so: ``interrupted`` true, ``interrupted_by``
+``"killed"`` and ``log_cut_at_s`` the simulated time of the last message read; every figure is
+then the run's up to that time.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from seahelm.logs.mcap_log import END_METADATA, RUN_METADATA, SCHEMA_PREFIX
 from seahelm.runner import Recorder, RunResult, finish
 from seahelm.scenario import Scenario
 
-__all__ = ["LoggedRun", "read_bag", "read_log", "read_mcap", "replay"]
+__all__ = ["KILLED", "LoggedRun", "read_bag", "read_log", "read_mcap", "replay"]
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _BAG_MAGIC = b"#ROSBAG V2.0\n"
@@ -48,6 +54,14 @@ class LoggedRun:
     fault: str | None = None
     wall_time_s: float | None = None
     real_time_factor: float | None = None
+    #: what stopped the run before its end: a signal's name, ``"killed"`` for a cut log
+    interrupted_by: str | None = None
+    #: a cut log: the simulated time of its last message (None: the log is whole)
+    cut_at_s: float | None = None
+
+
+#: ``interrupted_by`` of a log cut short: the run was killed without finishing it
+KILLED = "killed"
 
 
 def _nan_for_null(value: Any) -> Any:
@@ -69,26 +83,61 @@ def _decode(kind: type, data: bytes) -> Any:
         return msgspec.convert(_nan_for_null(obj), kind)
 
 
-def read_mcap(path: Path) -> LoggedRun:
-    """A run.mcap written by `seahelm.logs.mcap_log.RunLog`."""
+def _stream(
+    path: Path,
+) -> tuple[dict[str, dict[str, str]], list[tuple[int, str, str, bytes]], bool]:
+    """The metadata and messages (log time, topic, schema name, data) of an MCAP file in file
+    order, up to its end or to the first record that is not whole; and whether it is whole."""
     from mcap.exceptions import McapError
-    from mcap.reader import make_reader
+    from mcap.records import Channel, Footer, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+
+    meta: dict[str, dict[str, str]] = {}
+    found: list[tuple[int, str, str, bytes]] = []
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, str]] = {}
+    with path.open("rb") as f:
+        records = StreamReader(f, validate_crcs=True).records
+        while True:
+            try:
+                record = next(records)
+            except StopIteration:
+                return meta, found, False  # the data ends with no footer
+            except Exception as exc:  # a record cut short: its bytes parse into anything
+                if not meta and not found:
+                    raise McapError(str(exc) or type(exc).__name__) from None
+                return meta, found, False
+            if isinstance(record, Message):
+                topic, schema = channels.get(record.channel_id, ("", ""))
+                found.append((record.log_time, topic, schema, record.data))
+            elif isinstance(record, Schema):
+                schemas[record.id] = record.name
+            elif isinstance(record, Channel):
+                channels[record.id] = (record.topic, schemas.get(record.schema_id, ""))
+            elif isinstance(record, Metadata):
+                meta[record.name] = dict(record.metadata)
+            elif isinstance(record, Footer):
+                return meta, found, True
+
+
+def read_mcap(path: Path) -> LoggedRun:
+    """A run.mcap written by `seahelm.logs.mcap_log.RunLog`, whole or cut short."""
+    from mcap.exceptions import McapError
 
     try:
-        with path.open("rb") as f:
-            reader = make_reader(f)
-            meta = {m.name: m.metadata for m in reader.iter_metadata()}
-            if RUN_METADATA not in meta:
-                raise SeahelmError(f"{path}: no {RUN_METADATA} metadata: not a seahelm run log")
-            run = meta[RUN_METADATA]
-            logged: list[tuple[float, str, Any]] = []
-            for schema, channel, message in reader.iter_messages(log_time_order=False):
-                if schema is None or not schema.name.startswith(SCHEMA_PREFIX):
-                    continue
-                kind = getattr(messages, schema.name.removeprefix(SCHEMA_PREFIX))
-                logged.append((message.log_time * 1e-9, channel.topic, _decode(kind, message.data)))
+        meta, found, whole = _stream(path)
+        if RUN_METADATA not in meta:
+            raise SeahelmError(f"{path}: no {RUN_METADATA} metadata: not a seahelm run log")
+        run = meta[RUN_METADATA]
+        logged: list[tuple[float, str, Any]] = []
+        for log_time, topic, schema, data in found:
+            if not schema.startswith(SCHEMA_PREFIX):
+                continue
+            kind = getattr(messages, schema.removeprefix(SCHEMA_PREFIX))
+            logged.append((log_time * 1e-9, topic, _decode(kind, data)))
         logged.sort(key=lambda m: m[0])  # stable: the publication order within a tick is kept
         end = meta.get(END_METADATA, {})
+        cut_at_s = None if whole else max((m[0] for m in found), default=0) * 1e-9
         return LoggedRun(
             Scenario.model_validate_json(run["scenario"]),
             int(run["seed"]),
@@ -97,6 +146,8 @@ def read_mcap(path: Path) -> LoggedRun:
             end.get("fault") or None,
             json.loads(end.get("wall_time_s", "null")),
             json.loads(end.get("real_time_factor", "null")),
+            end.get("interrupted_by") or (None if whole else KILLED),
+            cut_at_s,
         )
     except (McapError, msgspec.MsgspecError, OSError, ValueError, KeyError, AttributeError) as exc:
         detail = " ".join(str(exc).split())  # one line
@@ -190,7 +241,9 @@ def replay(run: LoggedRun) -> RunResult:
         callback = taps.get(topic)
         if callback is not None:
             callback(t_s, msg)
-    result = finish(rec, run.scenario, run.seed, 0.0, run.fault)
+    result = finish(rec, run.scenario, run.seed, 0.0, run.fault, run.interrupted_by)
     result.summary["wall_time_s"] = run.wall_time_s  # the run's, as logged (None: unknown)
     result.summary["real_time_factor"] = run.real_time_factor
+    if run.cut_at_s is not None:
+        result.summary["log_cut_at_s"] = round(run.cut_at_s, 6)
     return result

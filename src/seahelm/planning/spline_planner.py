@@ -46,6 +46,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from seahelm import interrupt
 from seahelm.messages import BSplinePath
 from seahelm.planning import bspline
 from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
@@ -69,7 +70,8 @@ class PlannerParams:
 
     One IPOPT solve is bounded by ``max_iterations`` (deterministic: the same problem gives the
     same answer on any machine) and, as a safety net on an overloaded machine, by
-    ``max_solve_s`` of wall time (a run in which that fires is no longer reproducible).
+    ``max_solve_s`` of wall time (a run in which that fires is no longer reproducible). A run
+    asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends a solve at its next iteration.
     """
 
     degree: int = 3
@@ -179,6 +181,41 @@ def _moving(obstacle: MovingPolygon) -> bool:
 HYPERPLANE_WEIGHT = 1e-3
 
 
+class _StopOnSignal(ca.Callback):
+    """IPOPT's iteration callback: stop the solve when the run is asked to stop
+    (`seahelm.interrupt`); else nothing, so the solve is unchanged."""
+
+    def __init__(self, n_x: int, n_g: int) -> None:
+        ca.Callback.__init__(self)
+        self.n_x, self.n_g = n_x, n_g
+        self.construct("stop_on_signal", {})
+
+    def get_n_in(self) -> int:
+        return int(ca.nlpsol_n_out())
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return str(ca.nlpsol_out(i))
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> Any:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.n_x)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.n_g)
+        return ca.Sparsity(0, 0)  # lam_p: not passed
+
+    def eval(self, arg: Any) -> list[int]:
+        return [0 if interrupt.requested() is None else 1]
+
+
 @dataclass
 class _Built:
     solver_cold: Any
@@ -187,6 +224,7 @@ class _Built:
     ubg: FloatArray
     n_x: int
     build_ms: float
+    stop: _StopOnSignal  # referenced by both solvers: kept alive with them
 
 
 class SplinePlanner:
@@ -281,7 +319,9 @@ class SplinePlanner:
             ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
         ) / reach + HYPERPLANE_WEIGHT * ca.sumsqr(a)
         nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
+        stop = _StopOnSignal(int(x.numel()), len(lb))
         common: dict[str, Any] = {
+            "iteration_callback": stop,
             "ipopt.print_level": 0,
             "print_time": False,
             "ipopt.sb": "yes",
@@ -308,6 +348,7 @@ class SplinePlanner:
             np.array(ub),
             int(x.numel()),
             (time.perf_counter() - t0) * 1e3,
+            stop,
         )
 
     # ----------------------------------------------------------------------------------- solve
