@@ -410,6 +410,23 @@ def bench_planner(
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 
+@bench_app.command("signals")
+def bench_signals(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    runs: Annotated[int, typer.Option(min=1, help="runs stopped by SIGINT or SIGTERM")] = 20,
+    kills: Annotated[int, typer.Option(min=0, help="runs killed by SIGKILL")] = 4,
+    seed: int = 0,
+    max_delay: Annotated[
+        float, typer.Option(min=0.0, help="the latest signal after the run's start [s]")
+    ] = 5.0,
+) -> None:
+    """Ctrl-C, SIGTERM and SIGKILL at random times: time to stop, readable logs, reports."""
+    from seahelm.bench.signals import run as run_bench
+
+    figures = run_bench(runs=runs, kills=kills, seed=seed, max_delay_s=max_delay)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
 @bench_app.command("perception")
 def bench_perception(
     json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,

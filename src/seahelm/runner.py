@@ -493,11 +493,9 @@ def berth_errors(table: np.ndarray, mission: MissionPlan) -> dict[str, float]:
 def write_results(result: RunResult, out: Path, force_limit: float) -> None:
     """``summary.json``, ``timeseries.csv``, ``trajectory.png`` and ``control.png`` in ``out``
     (``seahelm run``, ``seahelm graph`` and ``seahelm report`` write the same files). Each is
-    written beside its place and renamed into it, ``summary.json`` last: whatever ends the
-    process, a file is there whole or not at all, and with ``summary.json`` all are."""
+    written beside its place and renamed into it: whatever ends the process, a file is there
+    whole or not at all. The figures come first, the plots (seconds) last."""
     import json
-
-    from seahelm.plots import plot_control, plot_trajectory
 
     out.mkdir(parents=True, exist_ok=True)
 
@@ -517,7 +515,9 @@ def write_results(result: RunResult, out: Path, force_limit: float) -> None:
             fmt="%.6g",
         ),
     )
-    whole("trajectory.png", lambda path: plot_trajectory(result, path))
-    whole("control.png", lambda path: plot_control(result, path, force_limit))
     summary = json.dumps(result.summary, indent=2, allow_nan=False) + "\n"
-    whole("summary.json", lambda path: path.write_text(summary))  # last: the rest is there
+    whole("summary.json", lambda path: path.write_text(summary))
+    from seahelm.plots import plot_control, plot_trajectory  # matplotlib: after the figures
+
+    whole("trajectory.png", lambda path: plot_trajectory(result, path))  # the slow part
+    whole("control.png", lambda path: plot_control(result, path, force_limit))

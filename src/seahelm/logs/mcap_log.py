@@ -114,6 +114,7 @@ VIEW_RATE_HZ = 5.0  # the /viz/ poses, per simulated second
 SCENE_RATE_HZ = 1.0  # the /viz/obstacles scene
 CAMERA_VIEW_HZ = 1.0  # camera frames and their annotations
 BATCH = 4096  # messages held back and written together: a tight loop, in the CPU's caches
+CHECKPOINT_S = 1.0  # wall time between two chunks written out: what a killed run can lose
 CAMERA_VIEW_SCALE = 0.5  # of the camera's resolution
 JPEG_QUALITY = 75
 PATH_SAMPLES = 200
@@ -183,7 +184,9 @@ class RunLog:
 
     Messages are held back and written ``BATCH`` at a time (cheaper than one by one between the
     nodes' steps); closing writes the rest. Use as a context manager around the run: the file
-    is then complete, closed and valid whatever happens, a fault in a node included.
+    is then complete, closed and valid whatever happens, a fault in a node included. Every
+    ``CHECKPOINT_S`` of wall time (at a ground-truth message) what is held back is written and
+    the chunk ended, so a run killed outright leaves a file readable up to then.
     """
 
     def __init__(
@@ -232,6 +235,7 @@ class RunLog:
         self._next: dict[str, float] = {}
         self._frame_stamp_s: float | None = None
         self._pending: list[tuple[Callable[[float, Any], None], float, Any]] = []
+        self._checkpoint_due = time.perf_counter() + CHECKPOINT_S
         self._graph: Graph | None = None
 
     def __enter__(self) -> RunLog:
@@ -299,6 +303,7 @@ class RunLog:
                 executor.tap(topic, self._batched(ros.channel(topic, types[topic])))
         if self.server is not None:
             executor.tap(GROUND_TRUTH, self._pace)
+        executor.tap(GROUND_TRUTH, self._checkpoint)
         cameras = [n for n in graph.nodes if isinstance(n, CameraNode)]
         if cameras:
             self._image = CompressedImageChannel("/viz/camera/image", context=self.context)
@@ -355,6 +360,15 @@ class RunLog:
         for write, t_s, msg in self._pending:
             write(t_s, msg)
         self._pending.clear()
+
+    def _checkpoint(self, t_s: float, msg: Odometry) -> None:
+        """Every ``CHECKPOINT_S`` of wall time: the messages held back and the open chunk out to
+        the file."""
+        now = time.perf_counter()
+        if now >= self._checkpoint_due:
+            self._checkpoint_due = now + CHECKPOINT_S
+            self._flush()
+            self.writer.flush()
 
     def _keep(self, topic: str) -> Any:
         def callback(t_s: float, msg: Any) -> None:
