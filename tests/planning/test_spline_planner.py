@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import signal
 from dataclasses import replace
 from functools import cache
 
 import numpy as np
 import pytest
 
+from seahelm import interrupt
 from seahelm.bench.planner import random_problem, shifted
 from seahelm.planning import bspline
 from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
@@ -104,3 +106,22 @@ def test_infeasible_problem_is_reported_not_raised() -> None:
     prob = replace(base, obstacles=(wall,))  # the goal is inside the obstacle
     result = planner.solve(prob)
     assert not result.usable
+
+
+def test_a_stop_request_ends_a_solve_at_its_next_iteration() -> None:
+    planner = _planner()
+    base = random_problem(np.random.default_rng(1), 0, planner.params)
+    wall = MovingPolygon(
+        np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]) * 3 + base.goal_world_m
+    )
+    prob = replace(base, obstacles=(wall,))  # infeasible: IPOPT iterates until its limits
+    whole = planner.solve(prob)
+    interrupt.request(signal.SIGINT)
+    try:
+        stopped = planner.solve(prob)
+    finally:
+        interrupt.reset()
+    assert stopped.solver_status == "User_Requested_Stop" and not stopped.usable
+    assert stopped.iterations < whole.iterations
+    again = planner.solve(prob)  # the request is gone: solves as before
+    assert again.iterations == whole.iterations
