@@ -81,7 +81,8 @@ def test_a_signal_at_a_random_time_stops_the_run_with_its_record(
         done = interrupted_run(
             scenario, tmp_path / f"run{i}", sig, delay_s, perception, timeout_s=HANG_S
         )
-        assert done.stop_s is not None and done.exit_s is not None, f"{why}: never stopped"
+        assert done.exit_s is not None, f"{why}: the run went on"
+        assert done.stop_s is not None, f"{why}: run.mcap was never finished"
         assert done.returncode == 128 + sig, f"{why}: {done.output}"
         assert f"stopped by {sig.name}" in " ".join(done.output.split()), why
         assert log_readable(done.out / "run.mcap"), why

@@ -67,9 +67,10 @@ def test_report_of_a_whole_log_is_not_cut(whole_run: Path, tmp_path: Path) -> No
 
 
 def test_report_of_a_sigkilled_run_recovers_and_says_where_it_was_cut(tmp_path: Path) -> None:
-    delay_s = random.Random(SEED).uniform(2.0, 6.0)  # a checkpoint (1 s of wall time) is past
-    why = f"seed {SEED}: SIGKILL {delay_s:.2f} s into the run"
-    done = interrupted_run(write_scenario(tmp_path), tmp_path / "run", signal.SIGKILL, delay_s)
+    delay_s = random.Random(SEED).uniform(0.0, 4.0)
+    why = f"seed {SEED}: SIGKILL {delay_s:.2f} s after the log's first row"
+    scenario = write_scenario(tmp_path)
+    done = interrupted_run(scenario, tmp_path / "run", signal.SIGKILL, delay_s, after_a_row=True)
     assert done.returncode == -signal.SIGKILL, why
     assert not (done.out / "summary.json").exists(), why
     answer, summary = report(done.out / "run.mcap", tmp_path / "report")

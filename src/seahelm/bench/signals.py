@@ -11,8 +11,9 @@ seconds after the run's log appears. Figures per signal:
 * ``exit_codes``, ``logs_readable`` (the mcap reader opens the file from its summary section),
   ``reports_match`` (``seahelm report`` of the log gives the run's summary.json and
   timeseries.csv);
-* SIGKILL: ``reports_recovered`` (``seahelm report`` of the cut log exits 0 and says the log is
-  cut) and ``messages_recovered``, the messages of the cut file that a streaming read recovers.
+* SIGKILL (0 to 2 ``max_delay_s`` after the log holds a first control step): ``reports_recovered``
+  (``seahelm report`` of the cut log exits 0 and says the log is cut), ``messages_recovered``
+  (the lossless messages a streaming read recovers) and ``seconds_recovered`` (its sim time).
 """
 
 from __future__ import annotations
@@ -96,9 +97,11 @@ def interrupted_run(
     delay_s: float,
     perception: str = "oracle",
     timeout_s: float = 60.0,
+    after_a_row: bool = False,
 ) -> Interrupted:
-    """``seahelm run scenario`` sent ``sig`` ``delay_s`` after its run.mcap appears; waits up
-    to ``timeout_s`` for it to stop (then kills it)."""
+    """``seahelm run scenario`` sent ``sig`` ``delay_s`` after its run.mcap appears (with
+    ``after_a_row``: after the file holds a control step, recoverable); waits up to
+    ``timeout_s`` for it to stop (then kills it)."""
     log = out / "run.mcap"
     args = [str(scenario), "--out", str(out), "--quiet", "--perception", perception]
     proc = subprocess.Popen(
@@ -111,6 +114,10 @@ def interrupted_run(
         deadline = time.monotonic() + timeout_s
         while not log.exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(POLL_S)
+        while after_a_row and not _has_a_row(log) and proc.poll() is None:
+            if time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
         time.sleep(delay_s)
         sent = time.perf_counter()
         proc.send_signal(sig)
@@ -129,6 +136,17 @@ def interrupted_run(
             proc.kill()
         output, _ = proc.communicate()
     return Interrupted(sig.name, delay_s, proc.returncode, stop_s, summary_s, exit_s, out, output)
+
+
+def _has_a_row(path: Path) -> bool:
+    """Whether a streaming read of ``path`` finds a ``/seahelm/safety`` message (a row)."""
+    from seahelm.logs.report import stream_mcap
+    from seahelm.nodes import SAFETY
+
+    try:
+        return any(topic == SAFETY for _, topic, _, _ in stream_mcap(path)[1])
+    except Exception:
+        return False
 
 
 def log_readable(path: Path) -> bool:
@@ -201,16 +219,23 @@ def run(runs: int = 20, kills: int = 4, seed: int = 0, max_delay_s: float = 5.0)
         figures["reports_match"] = f"{matching}/{runs}"
         recovered = 0
         messages: list[int] = []
+        seconds: list[float | None] = []
         for i in range(kills):
             done = interrupted_run(
-                scenario, folder / f"kill{i}", signal.SIGKILL, rng.uniform(1.0, 2 * max_delay_s)
+                scenario,
+                folder / f"kill{i}",
+                signal.SIGKILL,
+                rng.uniform(0.0, 2 * max_delay_s),
+                after_a_row=True,
             )
             answer, summary = report(done.out / "run.mcap", folder / f"kill-report{i}")
             recovered += answer.returncode == 0 and summary.get("log_cut_at_s") is not None
             messages.append(_message_count(done.out / "run.mcap"))
+            seconds.append(summary.get("log_cut_at_s"))
         figures["SIGKILL"] = {
             "reports_recovered": f"{recovered}/{kills}",
             "messages_recovered": sorted(messages),
+            "seconds_recovered": seconds,
         }
     return figures
 

@@ -36,7 +36,7 @@ from seahelm.logs.mcap_log import END_METADATA, RUN_METADATA, SCHEMA_PREFIX
 from seahelm.runner import Recorder, RunResult, finish
 from seahelm.scenario import Scenario
 
-__all__ = ["KILLED", "LoggedRun", "read_bag", "read_log", "read_mcap", "replay"]
+__all__ = ["KILLED", "LoggedRun", "read_bag", "read_log", "read_mcap", "replay", "stream_mcap"]
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _BAG_MAGIC = b"#ROSBAG V2.0\n"
@@ -83,7 +83,7 @@ def _decode(kind: type, data: bytes) -> Any:
         return msgspec.convert(_nan_for_null(obj), kind)
 
 
-def _stream(
+def stream_mcap(
     path: Path,
 ) -> tuple[dict[str, dict[str, str]], list[tuple[int, str, str, bytes]], bool]:
     """The metadata and messages (log time, topic, schema name, data) of an MCAP file in file
@@ -125,7 +125,7 @@ def read_mcap(path: Path) -> LoggedRun:
     from mcap.exceptions import McapError
 
     try:
-        meta, found, whole = _stream(path)
+        meta, found, whole = stream_mcap(path)
         if RUN_METADATA not in meta:
             raise SeahelmError(f"{path}: no {RUN_METADATA} metadata: not a seahelm run log")
         run = meta[RUN_METADATA]
