@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from seahelm.bench.signals import interrupted_run, report, write_scenario
+from seahelm.bench.signals import has_a_row, interrupted_run, report, write_scenario
 from seahelm.cli import app
 
 SCENARIO = Path(__file__).parents[1] / "data" / "boat-ahead.yaml"
@@ -26,6 +26,17 @@ SEED = int(os.environ.get("SEAHELM_SIGNAL_SEED", random.SystemRandom().randrange
 def _said(output: str) -> str:
     """What the console printed, its lines unwrapped."""
     return " ".join(output.split())
+
+
+def _first_row_at(data: bytes, probe: Path) -> int:
+    """The shortest prefix of a run.mcap's bytes that holds a control step (bisection: a longer
+    prefix holds every message of a shorter one)."""
+    lo, hi = 0, len(data)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        probe.write_bytes(data[:mid])
+        lo, hi = (lo, mid) if has_a_row(probe) else (mid + 1, hi)
+    return lo
 
 
 def _rows(folder: Path) -> np.ndarray:
@@ -45,7 +56,7 @@ def test_report_of_a_cut_copy_recovers_the_rows_up_to_the_cut(
     whole_run: Path, tmp_path: Path
 ) -> None:
     data = (whole_run / "run.mcap").read_bytes()
-    cut = random.Random(SEED).randrange(len(data) // 2, len(data) - 1)
+    cut = random.Random(SEED).randrange(_first_row_at(data, tmp_path / "probe.mcap"), len(data))
     (tmp_path / "run.mcap").write_bytes(data[:cut])
     why = f"seed {SEED}: cut at byte {cut} of {len(data)}"
     answer, summary = report(tmp_path / "run.mcap", tmp_path / "report")
@@ -53,9 +64,9 @@ def test_report_of_a_cut_copy_recovers_the_rows_up_to_the_cut(
     assert "cut short" in _said(answer.stderr), why
     assert summary["interrupted"] and summary["interrupted_by"] == "killed", why
     rows, full = _rows(tmp_path / "report"), _rows(whole_run)
-    assert 0 < len(rows) < len(full), why
+    assert 0 < len(rows) <= len(full), why  # (a cut in the summary section loses no message)
     assert np.array_equal(rows, full[: len(rows)]), why  # the run's own rows, up to the cut
-    assert rows[-1, 0] <= summary["log_cut_at_s"] < full[-1, 0], why
+    assert rows[-1, 0] <= summary["log_cut_at_s"], why
 
 
 def test_report_of_a_whole_log_is_not_cut(whole_run: Path, tmp_path: Path) -> None:

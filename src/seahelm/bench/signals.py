@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-__all__ = ["BOXED_GOAL", "Interrupted", "interrupted_run", "report", "run"]
+__all__ = ["BOXED_GOAL", "Interrupted", "has_a_row", "interrupted_run", "report", "run"]
 
 #: a goal the planner can never reach: inside a 40 x 40 m boat, and a run that never ends
 BOXED_GOAL: dict[str, Any] = {
@@ -114,7 +114,7 @@ def interrupted_run(
         deadline = time.monotonic() + timeout_s
         while not log.exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(POLL_S)
-        while after_a_row and not _has_a_row(log) and proc.poll() is None:
+        while after_a_row and not has_a_row(log) and proc.poll() is None:
             if time.monotonic() > deadline:
                 break
             time.sleep(0.05)
@@ -138,7 +138,7 @@ def interrupted_run(
     return Interrupted(sig.name, delay_s, proc.returncode, stop_s, summary_s, exit_s, out, output)
 
 
-def _has_a_row(path: Path) -> bool:
+def has_a_row(path: Path) -> bool:
     """Whether a streaming read of ``path`` finds a ``/seahelm/safety`` message (a row)."""
     from seahelm.logs.report import stream_mcap
     from seahelm.nodes import SAFETY
