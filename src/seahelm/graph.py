@@ -203,7 +203,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
         )
     mission = mission_plan(scenario)
     safety = SafetyNode(
-        safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz, sf.safe_speed
+        safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz, safe_speed=sf.safe_speed
     )
     pl = scenario.control.planner
     planner = SplinePlanner(

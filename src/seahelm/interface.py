@@ -17,7 +17,7 @@ every run converts both ways: the inner loop (:func:`force_message`), the simula
 (:func:`body_velocity`).
 
 How to check a vessel in one minute: command a pure positive n (``rostopic pub /force_control
-ros_clients/GeneralizedForce '{n: 50.0}' -r 10``): with ``force_n: starboard`` the bow must turn
+ros_clients/GeneralizedForce '{n: 20.0}' -r 10``): with ``force_n: starboard`` the bow must turn
 to starboard, the heading in ``/nav/pose`` increasing, and with ``twist_yaw_rate: starboard``
 ``/nav/twist``'s angular.z must be positive meanwhile.
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from seahelm.control.path_following import PathFollowingParams
-from seahelm.control.safe_speed import OFF, SafeSpeedParams, safe_speed_mps
+from seahelm.control.safe_speed import SafeSpeedParams, safe_speed_mps
 from seahelm.control.safety_filter import SafetyFilterParams
 from seahelm.messages import Header, ObstacleArray, Odometry, Twist, TwistStamped, Vector3
 from seahelm.nodes import CMD_NOMINAL, CMD_SAFE, OBSTACLES, SAFETY, STATE
@@ -21,7 +21,7 @@ RULE = SafeSpeedParams(blind_after_s=2.0, sight_m=100.0, unseen_speed_mps=1.5, d
 
 def test_no_cap_while_perception_speaks_or_with_the_rule_off() -> None:
     assert safe_speed_mps(1.9, 2.0, RULE) == math.inf
-    assert safe_speed_mps(1e6, 2.0, OFF) == math.inf
+    assert safe_speed_mps(1e6, 2.0, SafeSpeedParams(blind_after_s=0.0)) == math.inf
 
 
 @pytest.mark.parametrize("blind_s", [5.0, 12.0, 20.0, 27.0])

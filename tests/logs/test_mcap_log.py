@@ -204,6 +204,17 @@ def test_live_serves_foxglove_on_loopback_only_and_paces_the_run(tmp_path: Path)
     assert b"serverInfo" in reply + received or b"advertise" in received
 
 
+def _assert_same_figures(again: dict[str, Any], summary: dict[str, Any]) -> None:
+    """Every figure of ``summary`` but the wall-clock ones, to a bag's float rounding."""
+    for key, value in summary.items():
+        if key in WALL_CLOCK:
+            continue
+        if isinstance(value, float):
+            assert again[key] == pytest.approx(value, rel=1e-9, abs=1e-5), key
+        else:
+            assert again[key] == value, key
+
+
 def test_report_reads_a_ros1_bag_of_the_same_messages(tmp_path: Path) -> None:
     """A bag as `rosbag record` writes it: ROS types, wall-clock record times in publication
     order (the replay takes each message's own stamp)."""
@@ -235,13 +246,7 @@ def test_report_reads_a_ros1_bag_of_the_same_messages(tmp_path: Path) -> None:
     again = replay(read_log(bag, scenario))
     assert again.table.shape == result.table.shape
     np.testing.assert_allclose(again.table, result.table, rtol=1e-9, atol=1e-5)
-    for key, value in result.summary.items():
-        if key in WALL_CLOCK:
-            continue
-        if isinstance(value, float):
-            assert again.summary[key] == pytest.approx(value, rel=1e-9, abs=1e-5), key
-        else:
-            assert again.summary[key] == value, key
+    _assert_same_figures(again.summary, result.summary)
     assert again.summary["control_steps"] == len(again.table) > 100
     assert again.table[-1, COLUMNS.index("t_s")] == pytest.approx(scenario.duration_s - 0.1)
 
@@ -264,13 +269,7 @@ def test_report_reads_a_ros2_bag_of_the_same_messages(
     for log in (bag, file):
         again = replay(read_log(log, scenario))
         np.testing.assert_allclose(again.table, result.table, rtol=1e-9, atol=1e-5)
-        for key, value in result.summary.items():
-            if key in WALL_CLOCK:
-                continue
-            if isinstance(value, float):
-                assert again.summary[key] == pytest.approx(value, rel=1e-9, abs=1e-5), key
-            else:
-                assert again.summary[key] == value, key
+        _assert_same_figures(again.summary, result.summary)
         assert again.summary["control_steps"] == len(again.table) > 100
     with pytest.raises(SeahelmError, match="holds no scenario"):
         read_log(file)

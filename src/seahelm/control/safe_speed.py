@@ -25,7 +25,7 @@ from typing import Annotated, ClassVar
 
 from pydantic import ConfigDict, Field
 
-__all__ = ["OFF", "SafeSpeedParams", "safe_speed_mps"]
+__all__ = ["SafeSpeedParams", "safe_speed_mps"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,10 +39,6 @@ class SafeSpeedParams:
     sight_m: Annotated[float, Field(gt=0.0, le=1e4)] = 100.0
     unseen_speed_mps: Annotated[float, Field(ge=0.0, le=50.0)] = 1.5
     decel_mps2: Annotated[float, Field(gt=0.0, le=50.0)] = 0.2
-
-
-#: the rule switched off (a filter that sees no perception topic)
-OFF = SafeSpeedParams(blind_after_s=0.0)
 
 
 def safe_speed_mps(blind_s: float, surge_max_mps: float, params: SafeSpeedParams) -> float:

@@ -9,7 +9,7 @@ import numpy as np
 
 from seahelm.control.inner_loop import InnerLoopController
 from seahelm.control.path_following import PathFollowingParams, control_point
-from seahelm.control.safe_speed import OFF, SafeSpeedParams, safe_speed_mps
+from seahelm.control.safe_speed import SafeSpeedParams, safe_speed_mps
 from seahelm.control.safety_filter import (
     SafetyEllipse,
     SafetyFilterParams,
@@ -53,7 +53,8 @@ class SafetyNode(Node[_SafetyState]):
         axis_ratio: float,
         inflation_m: float,
         rate_hz: float = 10.0,
-        safe_speed: SafeSpeedParams = OFF,
+        *,
+        safe_speed: SafeSpeedParams,
     ) -> None:
         self.name = "safety_control"
         self.safe_speed = safe_speed
