@@ -92,8 +92,15 @@ def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
     )
 
 
-def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
-    """Every node of the closed loop for ``scenario``, simulator first."""
+def build_graph(
+    scenario: Scenario, perception: str | None = None, wall_clock: bool = False
+) -> Graph:
+    """Every node of the closed loop for ``scenario``, simulator first.
+
+    ``wall_clock``: the nodes step on the wall clock (running free), so a planner solve is
+    bounded by ``control.planner.max_solve_s`` of wall time; in simulated time it is bounded by
+    iterations only, and a run gives the same result on any machine under any load.
+    """
     v = scenario.vessel
     vessel = VesselParams(
         v.model,
@@ -212,7 +219,7 @@ def build_graph(scenario: Scenario, perception: str | None = None) -> Graph:
             intervals=pl.intervals,
             max_speed_mps=pl.max_speed_mps,
             max_accel_mps2=pl.max_accel_mps2,
-            max_solve_s=pl.max_solve_s,
+            max_solve_s=pl.max_solve_s if wall_clock else None,
         )
     )
     options = PlanningOptions(

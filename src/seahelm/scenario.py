@@ -308,6 +308,8 @@ class Planner(_Model):
     max_speed_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 1.6
     max_accel_mps2: Annotated[float, Field(gt=0.0, le=50.0)] = 0.15
     max_obstacles: Annotated[int, Field(ge=0, le=20)] = 5
+    # wall time [s] one solve may take when the nodes run free on the wall clock; a run in
+    # simulated time is bounded by iterations only (the same result on any machine)
     max_solve_s: Annotated[float, Field(gt=0.0, le=600.0)] = 2.0
 
 

@@ -125,3 +125,21 @@ def test_a_stop_request_ends_a_solve_at_its_next_iteration() -> None:
     assert stopped.iterations < whole.iterations
     again = planner.solve(prob)  # the request is gone: solves as before
     assert again.iterations == whole.iterations
+
+
+def test_wall_time_bounds_a_solve_only_when_asked() -> None:
+    """A tiny ``max_solve_s`` stops IPOPT; without one (simulated time) the same problem solves,
+    and a scenario's graph in simulated time carries none, whatever the scenario says."""
+    from seahelm.graph import build_graph
+    from seahelm.nodes.outer_loop import OuterLoopNode
+    from seahelm.scenario import load_scenario
+
+    prob = random_problem(np.random.default_rng(7), 1, PlannerParams())
+    assert _planner().solve(prob).usable
+    assert not SplinePlanner(PlannerParams(max_solve_s=1e-6)).solve(prob).usable
+
+    scenario = load_scenario("paper-single-obstacle")
+    for wall_clock, expected in ((False, None), (True, scenario.control.planner.max_solve_s)):
+        graph = build_graph(scenario, "oracle", wall_clock=wall_clock)
+        (outer,) = [n for n in graph.nodes if isinstance(n, OuterLoopNode)]
+        assert outer.planner.params.max_solve_s == expected

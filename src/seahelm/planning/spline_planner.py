@@ -69,9 +69,11 @@ class PlannerParams:
     """Shape of the NLP and the limits.
 
     One IPOPT solve is bounded by ``max_iterations`` (deterministic: the same problem gives the
-    same answer on any machine) and, as a safety net on an overloaded machine, by
-    ``max_solve_s`` of wall time (a run in which that fires is no longer reproducible). A run
-    asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends a solve at its next iteration.
+    same answer on any machine). ``max_solve_s`` bounds it by wall time as well, for a planner
+    that runs against the wall clock (the vessel-side nodes running free); ``None`` (a run in
+    simulated time) leaves it out, so that a run's result never depends on the machine's speed
+    or load. A run asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends a solve at its next
+    iteration.
     """
 
     degree: int = 3
@@ -81,7 +83,7 @@ class PlannerParams:
     samples_per_interval: int = 100
     max_iterations: int = 200
     tolerance: float = 1e-5
-    max_solve_s: float = 2.0
+    max_solve_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -328,9 +330,10 @@ class SplinePlanner:
             "ipopt.max_iter": p.max_iterations,
             "ipopt.tol": p.tolerance,
             "ipopt.acceptable_tol": 10 * p.tolerance,
-            "ipopt.max_wall_time": p.max_solve_s,
             "error_on_fail": False,
         }
+        if p.max_solve_s is not None:
+            common["ipopt.max_wall_time"] = p.max_solve_s
         warm: dict[str, Any] = {
             **common,
             "ipopt.warm_start_init_point": "yes",

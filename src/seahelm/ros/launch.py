@@ -122,7 +122,7 @@ def node_main(args: argparse.Namespace, transport: Transport) -> None:
     _watch_parent()
     sc = _scenario(args.scenario, args.duration)
     seed = sc.seed if args.seed is None else args.seed
-    graph = build_graph(sc, args.perception)
+    graph = build_graph(sc, args.perception, wall_clock=bool(args.free))
     names = [n.name for n in graph.nodes]
     if args.node == "simulator":
         remote = [n for n in names if n not in SIMULATOR_NODES]
