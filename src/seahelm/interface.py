@@ -22,8 +22,9 @@ to starboard, the heading in ``/nav/pose`` increasing, and with ``twist_yaw_rate
 ``/nav/twist``'s angular.z must be positive meanwhile.
 
 Njord's message and Gemini's gRPC carry the force as float32: ROS 1 and gRPC round it on the
-wire, an in-process run keeps float64 (rounding it there changed the bundled campaigns'
-figures by the chaos of the closed loop, not by anything the rounding means).
+wire, an in-process run keeps float64 (rounding it there would move the bundled campaigns'
+figures by the chaos of the closed loop, not by anything the rounding means:
+docs/decisions.md).
 """
 
 from __future__ import annotations

@@ -184,8 +184,7 @@ def test_the_detectors_boat_approached_from_100_m_is_ranged_at_any_frame_size(
     """Njord's 1920x1080 frames are tracked and ranged in the pipeline's 640-wide working frame
     (its pixel thresholds are that frame's): the boat is published in most frames from 75 m
     to 30 m and its ranges are within the 15 % of the 640x360 closed-loop camera tests
-    (tests/test_camera_loop.py). Tracked at full size with those thresholds, seed 0 was 21 %
-    off."""
+    (tests/test_camera_loop.py)."""
     ranges = _approach(camera, seed)
     near = [(r, t) for r, t in ranges if t < 75.0]
     assert len(near) >= 0.5 * 45.0 * camera.rate_hz  # about 45 s inside 75 m

@@ -150,7 +150,7 @@ def test_the_node_plans_halfway_when_the_horizon_fails(monkeypatch: pytest.Monke
 
 
 def test_a_goal_halfway_along_the_route_when_the_horizon_has_no_solution() -> None:
-    """paper-single-obstacle, camera, seed 2 (session 6): heading for a boat's grown footprint
+    """paper-single-obstacle, camera, seed 2: heading for a boat's grown footprint
     11 m ahead, the 120 m horizon's spline has no solution; halfway along the same route it has."""
     octagon = np.array([[560.3, 1.9], [553.5, 7.7], [543.1, 8.6], [535.4, 4.1], [534.7, -3.1],
                         [541.6, -8.8], [551.9, -9.8], [559.7, -5.3]])  # fmt: skip

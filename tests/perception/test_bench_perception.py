@@ -1,4 +1,4 @@
-"""`seahelm bench perception` on a short run: every figure of the issue, from real episodes."""
+"""`seahelm bench perception` on a short run: every figure it reports, from real episodes."""
 
 from __future__ import annotations
 

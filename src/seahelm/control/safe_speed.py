@@ -14,7 +14,7 @@ and the vessel must be able to stop within it at its braking deceleration ``dece
 
 The cap goes on the safety filter's upper surge bound (eq. 15's input box), so the command stays
 as close to the nominal one as the barriers allow; the boats the map still holds are avoided as
-before. It lifts as soon as perception speaks again.
+ever. It lifts as soon as perception speaks again.
 """
 
 from __future__ import annotations

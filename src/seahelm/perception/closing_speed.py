@@ -22,7 +22,7 @@ box cut by the image's edge or the searched rows stops growing. So the scale's l
 agree with the ranges' log-slope within ``k_sigma`` of their combined error (the ranges are
 biased, but not by the 20-40 % per 15 s of a merged box), and only a boat measured closing,
 by at least ``min_closing_mps`` and by ``k_sigma`` deviations, is reported: the map follows
-the others by their positions, as before. A window that measures nothing (too short, or its
+the others by their positions alone. A window that measures nothing (too short, or its
 box and ranges disagree: inside 20-30 m the near ranges fall faster than the box grows) keeps
 the last measurement for ``hold_s``, so a boat coming head on is reported until it passes; a
 window that measures the boat not closing ends it at once.
