@@ -1,9 +1,9 @@
 """`seahelm bench signals`: runs stopped by Ctrl-C, SIGTERM or SIGKILL at random times.
 
 Each run is ``seahelm run`` of :data:`BOXED_GOAL` (a goal inside a 40 x 40 m boat, duration
-1e7 s: the planner fails and solves again all run long, up to its 2 s limit each time), with the
-oracle or the camera perception drawn at random; the signal comes a random 0 to ``max_delay_s``
-seconds after the run's log appears. Figures per signal:
+1e7 s: the planner fails and solves again all run long, up to its iteration limit each time),
+with the oracle or the camera perception drawn at random; the signal comes a random 0 to
+``max_delay_s`` seconds after the run's log appears. Figures per signal:
 
 * ``stop_s``: from the signal to run.mcap being finished (its closing magic written), i.e. the
   run stopped and its log whole; ``summary_s``: to summary.json (and timeseries.csv) written;
