@@ -12,7 +12,7 @@ import seahelm.campaign
 from seahelm.cli import app
 
 
-class _Started(Exception):
+class _StartedError(Exception):
     pass
 
 
@@ -25,9 +25,9 @@ def test_jobs_are_capped_at_the_runs_and_the_cores(
     def fake(scenario: str, chosen: list[int], jobs: int, *args: Any) -> list[Any]:
         assert len(chosen) == runs
         asked.append(jobs)
-        raise _Started
+        raise _StartedError
 
     monkeypatch.setattr(seahelm.campaign, "run_campaign", fake)
     result = CliRunner().invoke(app, ["campaign", "open-water", "--seeds", seeds, "--jobs", "40"])
-    assert isinstance(result.exception, _Started), result.output
+    assert isinstance(result.exception, _StartedError), result.output
     assert asked == [min(40, runs, os.cpu_count() or 1)]
