@@ -253,7 +253,7 @@ def test_round_trip_through_genpy(kind: type) -> None:
 def test_round_trip_through_rclpy(kind: type) -> None:
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from seahelm.runtime.ros2 import Ros2Types
+    from seahelm.ros.ros2 import Ros2Types
 
     types = Ros2Types()
     ros = to_ros(SAMPLES[kind], types, ros2=True)

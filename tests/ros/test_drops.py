@@ -114,7 +114,7 @@ ROS2_SENDER = """
 import json, sys, time
 from std_msgs.msg import String
 from seahelm.ros.drops import DROPPED, DroppedMessages
-from seahelm.runtime.ros2 import Ros2Transport
+from seahelm.ros.ros2 import Ros2Transport
 
 transport = Ros2Transport("bad_goals")
 statuses = []
@@ -137,7 +137,7 @@ transport.close()
 
 ROS1_SENDER = """
 import json, sys, time
-from seahelm.runtime.ros1 import Ros1Transport, use_debian_messages
+from seahelm.ros.ros1 import Ros1Transport, use_debian_messages
 
 print("sent", flush=True)  # sent once a subscriber connects: the master comes with the run
 use_debian_messages()

@@ -22,7 +22,7 @@ def test_the_ros_inner_loop_sends_its_forces_by_apply_force(tmp_path: Path) -> N
     env = loopback_env("ros2", {**os.environ, "ROS_DOMAIN_ID": str(1 + (os.getpid() + 20) % 90)})
     with ForceServer(got.append) as server:
         node = subprocess.Popen(
-            [sys.executable, "-m", "seahelm.runtime.ros2", "inner_loop", "open-water", "--free",
+            [sys.executable, "-m", "seahelm.ros.ros2", "inner_loop", "open-water", "--free",
              "--wall-time", "--gemini", f"127.0.0.1:{server.port}"],
             env=env, cwd=tmp_path, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
@@ -41,7 +41,7 @@ def test_the_ros_inner_loop_sends_its_forces_by_apply_force(tmp_path: Path) -> N
 @pytest.mark.usefixtures("ros2")
 def test_only_the_inner_loop_running_free_sends_to_gemini(tmp_path: Path) -> None:
     done = subprocess.run(
-        [sys.executable, "-m", "seahelm.runtime.ros2", "outer_loop", "open-water", "--free",
+        [sys.executable, "-m", "seahelm.ros.ros2", "outer_loop", "open-water", "--free",
          "--gemini", "127.0.0.1:1"],
         cwd=tmp_path, capture_output=True, text=True, timeout=120,
     )  # fmt: skip

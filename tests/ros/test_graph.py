@@ -203,7 +203,7 @@ def _group(pid: int) -> int | None:
 
 NJORD_SUBSCRIBER = """
 import sys, time
-from seahelm.runtime.ros1 import use_debian_messages
+from seahelm.ros.ros1 import use_debian_messages
 
 use_debian_messages()
 from genpy.dynamic import generate_dynamic
@@ -314,7 +314,7 @@ def test_ros1_launch_file_runs_the_graph(tmp_path: Path) -> None:
 LATE_SUBSCRIBER = """
 from seahelm.messages import Header, Twist, TwistStamped, Vector3
 from seahelm.ros.convert import ros_type
-from seahelm.runtime.ros1 import Ros1Transport, use_debian_messages
+from seahelm.ros.ros1 import Ros1Transport, use_debian_messages
 
 use_debian_messages()
 import rospy
@@ -378,7 +378,7 @@ def test_ros2_vessel_side_runs_free_against_another_simulator(
         vessel = _vessel_side(procs, tmp_path / "vessel")
         sim = procs.start(
             "other-simulator",
-            [sys.executable, "-m", "seahelm.runtime.ros2", "simulator", SCENARIO,
+            [sys.executable, "-m", "seahelm.ros.ros2", "simulator", SCENARIO,
              "--perception", "oracle", "--duration", "10", "--pace", "2.0",
              "--out", str(tmp_path / "sim")],
         )  # fmt: skip
@@ -398,7 +398,7 @@ COUNT_FORCES = """
 import time
 from seahelm.messages import GeneralizedForce
 from seahelm.nodes import FORCE
-from seahelm.runtime.ros2 import Ros2Transport
+from seahelm.ros.ros2 import Ros2Transport
 
 transport = Ros2Transport("force_counter")
 got = []

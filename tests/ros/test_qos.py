@@ -38,7 +38,7 @@ FUSION = """
 import sys, time
 from seahelm.messages import PoseStamped
 from seahelm.nodes import POSE
-from seahelm.runtime.ros2 import Ros2Transport
+from seahelm.ros.ros2 import Ros2Transport
 
 transport = Ros2Transport("sensor_fusion", free=True)  # as `seahelm-node sensor_fusion --free`
 got = []

@@ -92,7 +92,7 @@ def test_launch_file_without_the_simulator_runs_the_nodes_free(
     assert "simulator" not in names and "outer_loop" in names and "inner_loop" in names
     for action in actions:
         cmd = action.kwargs["cmd"]
-        assert cmd[1:4] == ["-m", "seahelm.runtime.ros2", action.kwargs["name"]]
+        assert cmd[1:4] == ["-m", "seahelm.ros.ros2", action.kwargs["name"]]
         assert [a for a in cmd if a in ("--free", "--wall-time")] == ["--free", *clock]
         assert action.kwargs["on_exit"] is None
 

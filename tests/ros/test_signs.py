@@ -24,7 +24,7 @@ import sys, threading, time
 
 runtime = sys.argv[1]
 if runtime == "ros1":
-    from seahelm.runtime.ros1 import Ros1Transport, use_debian_messages
+    from seahelm.ros.ros1 import Ros1Transport, use_debian_messages
 
     use_debian_messages()
     import rospy
@@ -32,7 +32,7 @@ if runtime == "ros1":
     rospy.init_node("seahelm_simulator")
     transport = Ros1Transport()
 else:
-    from seahelm.runtime.ros2 import Ros2Transport
+    from seahelm.ros.ros2 import Ros2Transport
 
     transport = Ros2Transport("seahelm_simulator", free=True)
 from seahelm.graph import build_graph
@@ -53,7 +53,7 @@ import os, sys, time
 runtime, text = sys.argv[1], sys.argv[2]
 headings = []
 if runtime == "ros1":
-    from seahelm.runtime.ros1 import use_debian_messages
+    from seahelm.ros.ros1 import use_debian_messages
 
     use_debian_messages()
     from genpy.dynamic import generate_dynamic

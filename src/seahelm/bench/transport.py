@@ -7,7 +7,7 @@ included (what a node pays):
 - round-trip latency, median and p99 [ms], of a TwistStamped and of a 960x540 bgr8 Image,
   one message in flight at a time;
 - messages per second: TwistStamped round trips with ``burst`` (50) messages in flight, fewer
-  than the 100 that a ROS 2 topic of seahelm's keeps (see :mod:`seahelm.runtime.ros2`), repeated
+  than the 100 that a ROS 2 topic of seahelm's keeps (see :mod:`seahelm.ros.ros2`), repeated
   ``samples / 10`` times.
 
 ``inprocess`` is the executor's delivery (a function call, no copy, no serialization). A runtime
@@ -161,7 +161,7 @@ def _inprocess(samples: int) -> dict[str, Any]:
 def _child(runtime: str, role: str, samples: int) -> None:
     """``python -m seahelm.bench.transport RUNTIME echo|measure SAMPLES``."""
     if runtime == "ros1":
-        from seahelm.runtime.ros1 import Ros1Transport, use_debian_messages
+        from seahelm.ros.ros1 import Ros1Transport, use_debian_messages
 
         use_debian_messages()
         import rospy
@@ -169,7 +169,7 @@ def _child(runtime: str, role: str, samples: int) -> None:
         rospy.init_node(f"bench_{role}", disable_signals=True)
         transport: Any = Ros1Transport()
     else:
-        from seahelm.runtime.ros2 import Ros2Transport
+        from seahelm.ros.ros2 import Ros2Transport
 
         transport = Ros2Transport(f"bench_{role}")
     if role == "echo":

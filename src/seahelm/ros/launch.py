@@ -2,7 +2,7 @@
 
 For ``ros1`` and ``ros2`` this starts (and, whatever happens, stops) every process itself:
 a rosmaster for ROS 1 when none answers at ``ROS_MASTER_URI``, one process per
-vessel-side node (``python -m seahelm.runtime.ros1|ros2 NODE SCENARIO``) and the simulator
+vessel-side node (``python -m seahelm.ros.ros1|ros2 NODE SCENARIO``) and the simulator
 process, which drives the run in lock step and writes ``summary.json``, ``timeseries.csv``, the
 plots and ``run.mcap`` (the same as ``seahelm run``). Everything is bound to the loopback:
 ROS 1 with ROS_IP=ROS_HOSTNAME=127.0.0.1 and the master on 127.0.0.1 (a rosmaster, not
@@ -304,7 +304,7 @@ def graph_commands(
         raise SeahelmError("--pace: paces seahelm's simulator, which is left out")
     if not (use_sim_time or not simulator):
         raise SeahelmError("wall time: only without seahelm's simulator, which drives /clock")
-    module = f"seahelm.runtime.{runtime}"
+    module = f"seahelm.ros.{runtime}"
     common = [] if seed is None else ["--seed", str(seed)]
     common += ["--perception", perception] if perception else []
     free = [] if simulator and free_pace is None else ["--free"]
@@ -443,7 +443,7 @@ def missing_runtime(runtime: str) -> str | None:
         [
             sys.executable,
             "-c",
-            f"import seahelm.runtime.{runtime} as m; print(m.available() or '')",
+            f"import seahelm.ros.{runtime} as m; print(m.available() or '')",
         ],
         capture_output=True,
         text=True,

@@ -1,6 +1,6 @@
 """ROS 1 runtime: one unchanged seahelm node per rospy node, or the simulator.
 
-Run as ``python -m seahelm.runtime.ros1 NODE SCENARIO [--seed N] [--perception P] [--free]``
+Run as ``python -m seahelm.ros.ros1 NODE SCENARIO [--seed N] [--perception P] [--free]``
 (NODE a name of the graph: sensor_fusion, perception, obstacle_map, outer_loop, safety_control,
 inner_loop) or ``... simulator SCENARIO [--out DIR] [--duration S]`` (traffic, vessel_sim,
 sensors and camera in one rospy node that publishes ``/clock`` and drives the others in lock

@@ -1,6 +1,6 @@
 """ROS 2 runtime: one unchanged seahelm node per rclpy node, or the simulator.
 
-The same processes as :mod:`seahelm.runtime.ros1` (``python -m seahelm.runtime.ros2 NODE
+The same processes as :mod:`seahelm.ros.ros1` (``python -m seahelm.ros.ros2 NODE
 SCENARIO ...``), on the PyPI wheels ``ros-kilted-rclpy[fastrtps]`` and the kilted message
 wheels (the ``ros2`` extra). The wheels need no sourced workspace and no variable: a ``.pth``
 of theirs re-executes the venv's Python with LD_LIBRARY_PATH set to their libraries.
@@ -179,7 +179,7 @@ class Ros2Transport:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """A node of the graph, or the simulator, on ROS 2 (see :mod:`seahelm.runtime.ros1`)."""
+    """A node of the graph, or the simulator, on ROS 2 (see :mod:`seahelm.ros.ros1`)."""
     from seahelm.ros.launch import node_main, parse_node_args
 
     args: argparse.Namespace = parse_node_args(list(argv or sys.argv)[1:])
