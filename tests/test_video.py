@@ -11,7 +11,7 @@ import numpy as np
 
 from seahelm.geometry import rectangle_corners
 from seahelm.messages import CameraDetections, CameraTruth, Obstacle, ObstacleArray, Odometry
-from seahelm.sim.camera import CameraParams
+from seahelm.perception.camera_model import CameraParams
 from seahelm.video import annotate
 
 SCENARIO = Path(__file__).parent / "data" / "boat-ahead.yaml"  # 8 s, a boat 40 m ahead

@@ -484,7 +484,7 @@ def detector_train(
 ) -> None:
     """Train the detector on rendered frames and export it to ONNX (needs the train extra)."""
     try:
-        from seahelm.perception.detector_train import train
+        from seahelm.training.detector_train import train
     except ModuleNotFoundError as exc:
         raise SeahelmError(
             f"detector train: expected torch to be installed (pip install -e '.[train]'), "
@@ -519,9 +519,9 @@ def detector_eval(
 ) -> None:
     """COCO mAP (pycocotools), precision, recall and latency on held-out rendered frames, from
     a camera at that height and pitch, the detector searching the rows the graph gives it."""
+    from seahelm.perception.camera_model import CameraParams
     from seahelm.perception.detector import make_detector
-    from seahelm.perception.detector_eval import evaluate
-    from seahelm.sim.camera import CameraParams
+    from seahelm.training.detector_eval import evaluate
 
     base = CameraParams()
     camera = CameraParams(

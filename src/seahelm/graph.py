@@ -41,12 +41,12 @@ from seahelm.nodes.simulator import (
     TrafficNode,
     VesselSimNode,
 )
+from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.detector import OracleDetector, make_detector
 from seahelm.perception.oracle import OracleParams
 from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
 from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
-from seahelm.sim.camera import CameraParams
 from seahelm.sim.environment import EnvironmentParams
 from seahelm.sim.vessel import VesselParams, VesselState
 

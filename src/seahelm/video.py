@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from seahelm.geometry import obstacle_corners
 from seahelm.messages import CameraDetections, CameraTruth, Image, ObstacleArray, Odometry
 from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, GROUND_TRUTH
+from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics, project
 from seahelm.runtime.executor import Executor
-from seahelm.sim.camera import CameraParams, camera_pose, intrinsics, project
 
 __all__ = ["VideoRecorder", "annotate"]
 

@@ -12,9 +12,12 @@ import pytest
 from seahelm.messages import CameraTruth, Header, Image, Obstacle, Odometry
 from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, STATE
 from seahelm.nodes.camera_perception import CameraPerceptionNode
+from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.detector import OracleDetector, make_detector
 from seahelm.runtime.node import Inputs
-from seahelm.sim.camera import CameraParams, random_appearance, random_scene, render
+from seahelm.sim.boat_model import random_appearance
+from seahelm.sim.camera import render
+from seahelm.sim.sky_and_sea import random_scene
 from seahelm.sim.vessel import VesselState
 
 

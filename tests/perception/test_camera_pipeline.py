@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from seahelm.messages import Obstacle
+from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics
 from seahelm.perception.camera_pipeline import (
     BoatEstimate,
     CameraPipelineParams,
@@ -14,14 +15,9 @@ from seahelm.perception.camera_pipeline import (
     _extrude,
     perceive,
 )
-from seahelm.sim.camera import (
-    CameraParams,
-    camera_pose,
-    intrinsics,
-    random_appearance,
-    random_scene,
-    render,
-)
+from seahelm.sim.boat_model import random_appearance
+from seahelm.sim.camera import render
+from seahelm.sim.sky_and_sea import random_scene
 from seahelm.sim.vessel import VesselState
 
 

@@ -20,9 +20,9 @@ from seahelm.perception.detector import (
     nms,
     searched_rows,
 )
-from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
-from seahelm.perception.detector_eval import bottom_errors, overlapping, precision_recall
 from seahelm.perception.tracking import box_iou
+from seahelm.training.detector_data import HELDOUT_SEED0, make_sample, train_seeds
+from seahelm.training.detector_eval import bottom_errors, overlapping, precision_recall
 
 pytest.importorskip("onnxruntime")
 

@@ -12,17 +12,17 @@ import pytest
 
 from seahelm.graph import build_graph
 from seahelm.nodes.camera_perception import CameraPerceptionNode
+from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics, project
 from seahelm.perception.detector import (
     SEARCH_FORWARD_M,
     OnnxDetector,
     make_detector,
     search_rows,
 )
-from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample, make_samples
-from seahelm.perception.detector_eval import _matches, precision_recall
 from seahelm.perception.tracking import box_iou
 from seahelm.scenario import Scenario, load_scenario
-from seahelm.sim.camera import CameraParams, camera_pose, intrinsics, project
+from seahelm.training.detector_data import Sample, heldout_seeds, make_sample, make_samples
+from seahelm.training.detector_eval import _matches, precision_recall
 
 pytest.importorskip("onnxruntime")
 

@@ -8,17 +8,13 @@ import numpy as np
 import pytest
 
 from seahelm.messages import Obstacle
+from seahelm.perception.camera_model import CameraParams, intrinsics
 from seahelm.perception.camera_pipeline import CameraPipelineParams
 from seahelm.perception.triangulation import project
 from seahelm.perception.working_frame import working_frame, working_size
-from seahelm.sim.camera import (
-    CameraParams,
-    Frame,
-    intrinsics,
-    random_appearance,
-    random_scene,
-    render,
-)
+from seahelm.sim.boat_model import random_appearance
+from seahelm.sim.camera import Frame, render
+from seahelm.sim.sky_and_sea import random_scene
 from seahelm.sim.vessel import VesselState
 
 NJORD = CameraParams(width_px=1920, height_px=1080)

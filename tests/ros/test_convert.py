@@ -160,9 +160,10 @@ def test_generalized_force_is_njords_wire_format() -> None:
     assert from_ros(M.GeneralizedForce, njord.deserialize_ros1(wire, msg.__msgtype__)) == force
     ros2 = get_typestore(Stores.ROS2_KILTED)
     wrench = to_ros(force, RosbagsTypes(ros2), ros2=True)
-    assert ros2.serialize_cdr(wrench, "geometry_msgs/msg/Wrench").tobytes()[4:] == np.array(
-        values, "<f8"
-    ).tobytes()
+    assert (
+        ros2.serialize_cdr(wrench, "geometry_msgs/msg/Wrench").tobytes()[4:]
+        == np.array(values, "<f8").tobytes()
+    )
 
 
 @pytest.mark.usefixtures("genpy_available")

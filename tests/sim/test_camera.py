@@ -8,23 +8,19 @@ import pytest
 
 from seahelm.geometry import rectangle_corners
 from seahelm.messages import Obstacle
-from seahelm.sim import camera as cam
-from seahelm.sim.camera import (
-    BOAT_KINDS,
+from seahelm.perception.camera_model import (
     R_BC,
-    BoatAppearance,
     CameraParams,
-    SceneParams,
     back_project,
     camera_pose,
     horizon_row,
     intrinsics,
     project,
-    random_appearance,
-    random_scene,
-    render,
     sea_row,
 )
+from seahelm.sim.boat_model import BOAT_KINDS, BoatAppearance, boat_model, random_appearance
+from seahelm.sim.camera import render
+from seahelm.sim.sky_and_sea import SceneParams, background, random_scene
 from seahelm.sim.vessel import VesselState
 
 PARAMS = CameraParams()
@@ -181,8 +177,8 @@ def test_same_seed_same_image() -> None:
     boats = [(_boat(1, 60.0, -5.0, 1.0), RED), (_boat(2, 90.0, 20.0, 2.0), GREEN)]
     own = VesselState(12.0, -3.0, 0.2, 1.0, 0.0, 0.0)
     a = render(own, boats, PARAMS, SCENE, 5)
-    cam._background.cache_clear()
-    cam._model.cache_clear()
+    background.cache_clear()
+    boat_model.cache_clear()
     b = render(own, boats, PARAMS, SceneParams(seed=11), 5)
     assert np.array_equal(a.image, b.image) and np.array_equal(a.boxes, b.boxes)
     other = render(own, boats, PARAMS, SceneParams(seed=12), 5)

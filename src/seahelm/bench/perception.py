@@ -26,7 +26,7 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
   the camera's rendering included) over all episodes, on the one core;
 - ``camera``: the frames' size (``width_px x height_px``, default the scenario's 640x360; Njord's
   cameras publish 1920x1080);
-- ``map50``, ``map50_95``: :func:`seahelm.perception.detector_eval.evaluate` on the first
+- ``map50``, ``map50_95``: :func:`seahelm.training.detector_eval.evaluate` on the first
   ``heldout_images`` held-out frames at the camera's size (``seahelm detector eval`` uses 500);
 - ``footprint_iou_bound``: what a footprint without the boat's heading can reach: the mean IoU,
   over the episodes' boat shapes at uniform headings, of the rectangle aligned with the line of
@@ -54,8 +54,8 @@ from seahelm.messages import Image, Obstacle, ObstacleArray, Odometry
 from seahelm.nodes import CAMERA, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
 from seahelm.nodes.camera_perception import CameraPerceptionNode, camera_matrix
 from seahelm.nodes.simulator import CameraNode
+from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.camera_pipeline import CameraPipelineState, perceive
-from seahelm.perception.detector_eval import evaluate
 from seahelm.perception.tracking import track
 from seahelm.perception.triangulation import CameraPose
 from seahelm.perception.working_frame import working_frame
@@ -63,7 +63,7 @@ from seahelm.runner import footprint_scores
 from seahelm.runtime.executor import Executor
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.scenario import Scenario, load_scenario
-from seahelm.sim.camera import CameraParams
+from seahelm.training.detector_eval import evaluate
 
 __all__ = ["BINS", "iou_bound", "one_core", "run", "true_shape_at_estimate"]
 

@@ -38,6 +38,7 @@ from seahelm.messages import (
     Odometry,
 )
 from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, STATE
+from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics
 from seahelm.perception.camera_pipeline import (
     BoatEstimate,
     CameraPipelineParams,
@@ -48,7 +49,6 @@ from seahelm.perception.detector import Detector, OracleDetector
 from seahelm.perception.triangulation import CameraPose
 from seahelm.perception.working_frame import working_frame
 from seahelm.runtime.node import Inputs, Node, Step
-from seahelm.sim.camera import CameraParams, camera_pose, intrinsics
 
 __all__ = ["CameraPerceptionNode", "camera_matrix", "rectangle_of"]
 

@@ -28,15 +28,10 @@ from seahelm.messages import (
     TwistStamped,
 )
 from seahelm.nodes import CAMERA, CAMERA_TRUTH, FORCE, GROUND_TRUTH, POSE, TRUE_OBSTACLES, TWIST
+from seahelm.perception.camera_model import CameraParams
 from seahelm.runtime.node import Inputs, Node, Step
-from seahelm.sim.camera import (
-    BoatAppearance,
-    CameraParams,
-    SceneParams,
-    random_appearance,
-    random_scene,
-    render,
-)
+from seahelm.sim.boat_model import BoatAppearance, random_appearance
+from seahelm.sim.camera import render
 from seahelm.sim.environment import EnvironmentParams, GustState, step_gusts
 from seahelm.sim.sensors import (
     GnssBias,
@@ -46,6 +41,7 @@ from seahelm.sim.sensors import (
     measure_twist,
     walk_bias,
 )
+from seahelm.sim.sky_and_sea import SceneParams, random_scene
 from seahelm.sim.vessel import VesselParams, VesselState, clamp_force, step_vessel
 
 __all__ = ["CameraNode", "SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]

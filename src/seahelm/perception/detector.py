@@ -5,7 +5,7 @@ Every detector returns an array of shape (n, 6), float64, in pixel coordinates o
 by decreasing confidence. Label 0 is "boat", the only class.
 
 - :class:`OnnxDetector`: the trained single-stage grid detector (``seahelm.models``, trained by
-  :mod:`seahelm.perception.detector_train`) run with onnxruntime on the CPU. No torch here.
+  :mod:`seahelm.training.detector_train`) run with onnxruntime on the CPU. No torch here.
 - :class:`OracleDetector`: ground-truth boxes with pixel noise and misses, for tests.
 - :func:`make_detector`: ``"model"`` (the committed model) or a path to an ``.onnx`` file: one with
   the same input/output format, or an Ultralytics detector exported to ONNX (YOLOv8/YOLO11, or
@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.errors import SeahelmError, UnknownNameError
-from seahelm.sim.camera import CameraParams, sea_row
+from seahelm.perception.camera_model import CameraParams, sea_row
 
 __all__ = [
     "INPUT_H",
@@ -89,9 +89,10 @@ def search_rows(
     camera: CameraParams, width_px: int, height_px: int, forward_m: float = SEARCH_FORWARD_M
 ) -> int:
     """The rows a detector for ``camera`` must search in a ``width_px x height_px`` image from
-    it: those down to the flat sea ``forward_m`` ahead (:func:`seahelm.sim.camera.sea_row`),
-    with the camera's field of view, mount height and pitch and the image's own size (an image
-    of another size than the configured one has its own focal length and principal point).
+    it: those down to the flat sea ``forward_m`` ahead
+    (:func:`~seahelm.perception.camera_model.sea_row`), with the camera's field of view, mount
+    height and pitch and the image's own size (an image of another size
+    than the configured one has its own focal length and principal point).
 
     The one place the graph (:func:`seahelm.graph.build_graph`) and ``seahelm detector eval``
     take the detector's search from: give :class:`OnnxDetector` the ``camera``.

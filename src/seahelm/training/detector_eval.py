@@ -9,7 +9,7 @@ at the detector's own operating threshold (greedy matching by score, IoU >= 0.5,
 ignore boxes discarded). Latency: median wall time of ``detect`` per image (including pre- and
 post-processing) at the operating threshold, with the detector's thread setting.
 
-The frames are those of :func:`~seahelm.perception.detector_data.make_sample` from a camera
+The frames are those of :func:`~seahelm.training.detector_data.make_sample` from a camera
 (default: the 640x360 camera 1.5 m above the water); give the detector the same camera
 (``make_detector(name, camera=camera)``) to evaluate it as the graph runs it, searching the
 rows down to the sea 6 m ahead of that camera (``seahelm detector eval --camera-height 3``).
@@ -37,10 +37,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.detector import Detector
-from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample
 from seahelm.perception.tracking import box_iou
-from seahelm.sim.camera import CameraParams
+from seahelm.training.detector_data import Sample, heldout_seeds, make_sample
 
 __all__ = ["bottom_errors", "evaluate", "overlapping", "precision_recall"]
 

@@ -37,7 +37,7 @@ from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
 from seahelm.perception.detector import INPUT_H, INPUT_W, letterbox
-from seahelm.perception.detector_data import make_sample, train_seeds
+from seahelm.training.detector_data import make_sample, train_seeds
 
 __all__ = ["TRAIN_INPUT_H", "BoatNet", "export_onnx", "train"]
 

@@ -25,7 +25,10 @@ from numpy.typing import NDArray
 
 from seahelm.geometry import polygon_signed_distance, rectangle_corners
 from seahelm.messages import Obstacle
-from seahelm.sim.camera import CameraParams, random_appearance, random_scene, render
+from seahelm.perception.camera_model import CameraParams
+from seahelm.sim.boat_model import random_appearance
+from seahelm.sim.camera import render
+from seahelm.sim.sky_and_sea import random_scene
 
 __all__ = [
     "HELDOUT_SEED0",
