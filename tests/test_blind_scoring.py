@@ -16,7 +16,8 @@ from seahelm.geometry import GeodeticOrigin
 from seahelm.messages import Header, Point, PoseStamped
 from seahelm.nodes import POSE, TWIST
 from seahelm.nodes.fusion import FusionNode
-from seahelm.runner import run_scenario, write_results
+from seahelm.results import write_results
+from seahelm.runner import run_scenario
 from seahelm.runtime.node import Inputs
 from seahelm.scenario import parse_scenario
 
@@ -54,7 +55,7 @@ def test_a_vessel_that_never_localises_is_scored_from_the_truth(
 
 
 def test_a_summary_holds_no_nan_or_infinity() -> None:
-    from seahelm.runner import finite_figures
+    from seahelm.summary import finite_figures
 
     figures = finite_figures({"a": 1.0, "b": math.nan, "c": {"d": math.inf}, "e": None})
     assert figures["a"] == 1.0 and figures["b"] is None and figures["c"] == {"d": None}

@@ -15,9 +15,10 @@ import pytest
 import yaml
 
 from seahelm.nodes import POSE
-from seahelm.runner import COLUMNS, RunResult, run_scenario
+from seahelm.runner import RunResult, run_scenario
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario, bundled_scenarios, load_scenario, parse_scenario
+from seahelm.summary import COLUMNS
 
 # Three seeds per scenario here: the acceptance's ten (seeds 0-9) took about six of the suite's
 # ten minutes on two cores, so they are a campaign,

@@ -11,9 +11,10 @@ import pytest
 from seahelm.messages import PoseStamped
 from seahelm.nodes import POSE
 from seahelm.nodes.simulator import SensorsNode
-from seahelm.runner import COLUMNS, run_scenario
+from seahelm.runner import run_scenario
 from seahelm.runtime.node import Inputs, Step
 from seahelm.scenario import load_scenario
+from seahelm.summary import COLUMNS
 
 
 def test_nan_measurements_are_survived(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -105,7 +105,8 @@ def _run(
     from seahelm.interrupt import exit_code
     from seahelm.logs.mcap_log import RunLog
     from seahelm.nodes.simulator import CameraNode
-    from seahelm.runner import run_scenario, write_results
+    from seahelm.results import write_results
+    from seahelm.runner import run_scenario
     from seahelm.runtime.executor import Executor
     from seahelm.video import VideoRecorder
 
@@ -186,7 +187,7 @@ def report(
 ) -> None:
     """Re-create summary.json, timeseries.csv and the plots of a run from its log."""
     from seahelm.logs.report import read_log, replay
-    from seahelm.runner import write_results
+    from seahelm.results import write_results
 
     run = read_log(log, None if scenario is None else load_scenario(scenario), seed)
     result = replay(run)

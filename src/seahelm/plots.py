@@ -14,7 +14,8 @@ from matplotlib.patches import Ellipse, Polygon
 
 from seahelm.geometry import obstacle_corners
 from seahelm.planning.path import PathEvaluator
-from seahelm.runner import COLUMNS, RunResult
+from seahelm.runner import RunResult
+from seahelm.summary import COLUMNS
 
 __all__ = ["plot_control", "plot_trajectory"]
 

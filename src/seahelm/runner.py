@@ -2,27 +2,25 @@
 
 :func:`run_scenario` builds the graph (seahelm.graph), hosts it on the deterministic executor
 and records one row per control step (10 Hz by default) of true state, estimate, commands,
-forces, barrier values, clearance and path error. The run ends at ``duration_s`` or 10 s after
-the last waypoint is reached. An exception inside a node (a bug: every expected fault has its
-own fallback) ends the run early with ``fault`` set in the summary; what was recorded until
-then is kept and written. A run asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends at
-the end of that tick, its summary ``interrupted`` and ``interrupted_by`` the signal's name,
-every figure up to there. Every figure of the summary is a function of the scenario and the
-seed, except ``wall_time_s`` and ``real_time_factor``.
+forces, barrier values, clearance and path error (the columns of
+:data:`seahelm.summary.COLUMNS`). The run loop (:func:`seahelm.run_loop.run_loop`, shared with
+the lock-step ROS run) ends it at ``duration_s`` or 10 s after the last waypoint is reached. An
+exception inside a node (a bug: every expected fault has its own fallback) ends the run early
+with ``fault`` set in the summary; what was recorded until then is kept and written. A run
+asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends at the end of that tick, its summary
+``interrupted`` and ``interrupted_by`` the signal's name, every figure up to there.
+:func:`finish` turns what the :class:`Recorder` saw into the summary (:mod:`seahelm.summary`).
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from seahelm import interrupt
 from seahelm.control.path_following import control_point
 from seahelm.control.safety_filter import SafetyEllipse, barrier
 from seahelm.geometry import (
@@ -30,7 +28,6 @@ from seahelm.geometry import (
     polygon_iou,
     polygon_signed_distance,
     rectangle_corners,
-    wrap_angle,
 )
 from seahelm.graph import Graph, build_graph
 from seahelm.interface import body_force
@@ -60,48 +57,13 @@ from seahelm.nodes import (
     STATE,
     TRUE_OBSTACLES,
 )
-from seahelm.nodes.outer_loop import MissionPlan
+from seahelm.run_loop import run_loop
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario
+from seahelm.summary import COLUMNS, berth_errors, finite_figures, planner_figures, summarize
 
-__all__ = [
-    "COLUMNS",
-    "Recorder",
-    "RunResult",
-    "finish",
-    "footprint_scores",
-    "run_scenario",
-    "write_results",
-]
+__all__ = ["Recorder", "RunResult", "finish", "footprint_scores", "run_scenario"]
 
-COLUMNS = (
-    "t_s",
-    "x_true_m",
-    "y_true_m",
-    "yaw_true_rad",
-    "surge_true_mps",
-    "sway_true_mps",
-    "yaw_rate_true_rps",
-    "x_est_m",
-    "y_est_m",
-    "yaw_est_rad",
-    "surge_est_mps",
-    "yaw_rate_est_rps",
-    "surge_nominal_mps",
-    "yaw_rate_nominal_rps",
-    "surge_cmd_mps",
-    "yaw_rate_cmd_rps",
-    "surge_force_n",
-    "yaw_moment_nm",
-    "safety_active",
-    "barrier_min_est",
-    "barrier_min_true",
-    "clearance_m",
-    "path_error_m",
-    "gamma",
-    "waypoints_reached",
-)
-SETTLE_S = 10.0
 EXACT_CLEARANCE_M = 50.0  # clearance is exact below this, a lower bound above
 
 
@@ -303,55 +265,6 @@ class Recorder:
         )
 
 
-def _rms(values: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.square(values)))) if values.size else 0.0
-
-
-def _finite(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
-
-
-def summarize(
-    scenario: Scenario,
-    mission: MissionPlan,
-    seed: int,
-    table: np.ndarray,
-    true_reached: int,
-    wall_time_s: float,
-    paths: int,
-) -> dict[str, Any]:
-    """The figures of ``summary.json`` from a recorded table."""
-    col = {name: table[:, i] for i, name in enumerate(COLUMNS)}
-    sim_time = float(col["t_s"][-1]) if len(table) else 0.0
-    total = len(mission.waypoints_world_m)
-    moving = col["waypoints_reached"] < total
-    min_clearance = float(col["clearance_m"].min()) if len(table) else math.inf
-    dx = col["x_est_m"] - col["x_true_m"]
-    dy = col["y_est_m"] - col["y_true_m"]
-    return {
-        "scenario": scenario.name,
-        "seed": seed,
-        "sim_time_s": round(sim_time, 6),
-        "wall_time_s": round(wall_time_s, 3),
-        "real_time_factor": round(sim_time / wall_time_s, 1) if wall_time_s > 0 else None,
-        "goals_reached": true_reached,
-        "goals_total": total,
-        "all_goals_reached": true_reached == total,
-        "collision": bool(min_clearance <= 0.0),
-        "min_clearance_m": _finite(min_clearance),
-        "path_error_rms_m": _rms(col["path_error_m"][moving]),
-        "path_error_max_m": float(col["path_error_m"][moving].max()) if moving.any() else 0.0,
-        "surge_error_rms_mps": _rms(col["surge_cmd_mps"] - col["surge_true_mps"]),
-        "yaw_rate_error_rms_rps": _rms(col["yaw_rate_cmd_rps"] - col["yaw_rate_true_rps"]),
-        "safety_filter_active_fraction": float(col["safety_active"].mean()) if len(table) else 0.0,
-        "barrier_min_est": _finite(float(col["barrier_min_est"].min())) if len(table) else None,
-        "barrier_min_true": _finite(float(col["barrier_min_true"].min())) if len(table) else None,
-        "fusion_position_rms_m": _rms(np.hypot(dx, dy)),
-        "paths_planned": paths,
-        "control_steps": len(table),
-    }
-
-
 def run_scenario(
     scenario: Scenario,
     seed: int | None = None,
@@ -369,26 +282,8 @@ def run_scenario(
         executor.tap(topic, callback)
     if observe is not None:
         observe(graph, executor)
-    duration = scenario.duration_s
-    ticks_per_second = round(1.0 / executor.tick_s)
-    interrupted: list[str] = []  # the signal that ended the run before its end
-
-    def stop() -> bool:
-        if progress is not None and executor.tick % ticks_per_second == 0:
-            progress(executor.time_s, duration)
-        if (by := interrupt.requested()) is not None:
-            interrupted.append(by)
-            return True
-        return rec.finished_at is not None and executor.time_s >= rec.finished_at + SETTLE_S
-
-    start = time.perf_counter()
-    fault = None
-    try:
-        executor.run(duration, stop)
-    except Exception as exc:  # a bug in a node: keep everything recorded up to here
-        fault = f"{type(exc).__name__} at t={executor.time_s:.2f} s: {exc}"
-    wall = time.perf_counter() - start
-    return finish(rec, scenario, seed, wall, fault, interrupted[0] if interrupted else None)
+    end = run_loop(executor, scenario.duration_s, lambda: rec.finished_at, progress)
+    return finish(rec, scenario, seed, end.wall_s, end.fault, end.interrupted_by)
 
 
 def finish(
@@ -420,21 +315,13 @@ def finish(
         summary["collision"] = bool(least <= 0.0)
     if not len(table) and rec.blind_steps and fault is None:
         fault = "never localised: no state estimate (/seahelm/state) in the whole run"
-    solve_ms = [s.solve_ms for s in rec.planner]
     summary["detections"] = rec.detections
     summary["obstacles_mapped"] = len(rec.mapped)
     summary["footprint_iou_mean"] = float(np.mean(rec.footprint_iou)) if rec.footprint_iou else None
     summary["range_error_pct_mean"] = (
         float(np.mean(rec.range_error_pct)) if rec.range_error_pct else None
     )
-    summary["replans"] = sum(s.usable for s in rec.planner)
-    summary["planner_solve_ms_median"] = float(np.median(solve_ms)) if solve_ms else None
-    summary["planner_solve_ms_max"] = float(np.max(solve_ms)) if solve_ms else None
-    summary["planner_failures"] = sum(not s.usable for s in rec.planner)
-    summary["planner_fallbacks"] = {
-        kind: sum(s.fallback == kind for s in rec.planner)
-        for kind in ("shorter", "kept", "static", "hold")
-    }
+    summary.update(planner_figures(rec.planner))
     if graph.mission.berth_yaw_rad is not None and len(table):
         summary.update(berth_errors(table, graph.mission))
     fusion: FusionStatus = rec.latest.get(FUSION, FusionStatus(0.0, 0, 0, 0))
@@ -452,73 +339,3 @@ def finish(
     return RunResult(
         summary, table, rec.paths, obstacles, ellipses, graph.mission.waypoints_world_m
     )
-
-
-def finite_figures(summary: dict[str, Any]) -> dict[str, Any]:
-    """``summary`` with every non-finite figure (not JSON) as ``null``, and why in
-    ``not_computed`` (figure -> reason)."""
-    reasons: dict[str, str] = {}
-
-    def clean(key: str, value: Any) -> Any:
-        if isinstance(value, dict):
-            return {k: clean(f"{key}.{k}", v) for k, v in value.items()}
-        if isinstance(value, float) and not math.isfinite(value):
-            reasons[key] = f"not a finite number ({value})"
-            return None
-        return value
-
-    out = {k: clean(k, v) for k, v in summary.items()}
-    if reasons:
-        out["not_computed"] = reasons
-    return out
-
-
-def berth_errors(table: np.ndarray, mission: MissionPlan) -> dict[str, float]:
-    """Final position, heading and speed errors against the berth, at the end of the run."""
-    last = table[-1]
-    bx, by = mission.waypoints_world_m[-1]
-    yaw = float(last[COLUMNS.index("yaw_true_rad")])
-    assert mission.berth_yaw_rad is not None
-    heading_error = math.degrees(abs(wrap_angle(yaw - mission.berth_yaw_rad)))
-    return {
-        "final_position_error_m": math.hypot(
-            last[COLUMNS.index("x_true_m")] - bx, last[COLUMNS.index("y_true_m")] - by
-        ),
-        "final_heading_error_deg": heading_error,
-        "final_speed_mps": math.hypot(
-            last[COLUMNS.index("surge_true_mps")], last[COLUMNS.index("sway_true_mps")]
-        ),
-    }
-
-
-def write_results(result: RunResult, out: Path, force_limit: float) -> None:
-    """``summary.json``, ``timeseries.csv``, ``trajectory.png`` and ``control.png`` in ``out``
-    (``seahelm run``, ``seahelm graph`` and ``seahelm report`` write the same files). Each is
-    written beside its place and renamed into it: whatever ends the process, a file is there
-    whole or not at all. The figures come first, the plots (seconds) last."""
-    import json
-
-    out.mkdir(parents=True, exist_ok=True)
-
-    def whole(name: str, write: Callable[[Path], object]) -> None:
-        part = out / f".{name}.part{Path(name).suffix}"  # the suffix tells savefig the format
-        write(part)
-        part.replace(out / name)
-
-    whole(
-        "timeseries.csv",
-        lambda path: np.savetxt(
-            path,
-            result.table,
-            delimiter=",",
-            header=",".join(COLUMNS),
-            comments="",
-            fmt="%.6g",
-        ),
-    )
-    summary = json.dumps(result.summary, indent=2, allow_nan=False) + "\n"
-    whole("summary.json", lambda path: path.write_text(summary))
-    from seahelm.plots import plot_control, plot_trajectory  # matplotlib: after the figures
-
-    whole("trajectory.png", lambda path: plot_trajectory(result, path))  # the slow part
-    whole("control.png", lambda path: plot_control(result, path, force_limit))

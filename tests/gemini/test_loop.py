@@ -13,9 +13,10 @@ from seahelm.cli import app
 from seahelm.gemini import ForceServer, GeminiLoop, forward_forces, serve_forces
 from seahelm.graph import Graph
 from seahelm.nodes import FORCE
-from seahelm.runner import COLUMNS, RunResult, run_scenario
+from seahelm.runner import RunResult, run_scenario
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario, parse_scenario
+from seahelm.summary import COLUMNS
 
 # one leg of 40 m in calm water: about 50 s simulated
 SHORT = {

@@ -23,9 +23,10 @@ from seahelm.errors import SeahelmError
 from seahelm.graph import Graph
 from seahelm.logs.mcap_log import RunLog
 from seahelm.logs.report import read_log, replay
-from seahelm.runner import COLUMNS, Recorder, run_scenario
+from seahelm.runner import Recorder, run_scenario
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import load_scenario
+from seahelm.summary import COLUMNS
 
 SCENARIO = Path(__file__).parents[1] / "data" / "boat-ahead.yaml"
 # what seahelm.runner.Recorder reads, lossless, and the Foxglove views

@@ -20,8 +20,8 @@ from seahelm.messages import MissionGoal
 from seahelm.nodes import GOAL
 from seahelm.ros.convert import ConversionError, from_json
 from seahelm.ros.drops import DROPPED, DropCounter, DroppedMessages, TopicCount
+from seahelm.ros.host import NodeHost
 from seahelm.ros.launch import loopback_env, run_graph
-from seahelm.ros.lockstep import NodeHost
 from seahelm.runtime.node import Inputs, Node, Step
 
 from .conftest import free_port

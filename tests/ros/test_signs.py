@@ -36,7 +36,8 @@ else:
 
     transport = Ros2Transport("seahelm_simulator", free=True)
 from seahelm.graph import build_graph
-from seahelm.ros.lockstep import NodeHost, node_rng, run_free
+from seahelm.ros.host import NodeHost, node_rng
+from seahelm.ros.lockstep import run_free
 from seahelm.scenario import load_scenario
 
 nodes = build_graph(load_scenario("open-water"), "oracle").nodes

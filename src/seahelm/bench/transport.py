@@ -33,7 +33,7 @@ import numpy as np
 from seahelm.errors import SeahelmError
 from seahelm.messages import Header, Image, Twist, TwistStamped, Vector3
 from seahelm.ros.convert import ConversionError
-from seahelm.ros.lockstep import Transport
+from seahelm.ros.host import Transport
 
 __all__ = ["LocalTransport", "measure", "run"]
 

@@ -3,7 +3,7 @@
 A message that :func:`seahelm.ros.convert.from_ros` refuses (malformed JSON, a field of the
 wrong type or shape, a non-finite value where a node would consume it) is dropped by the
 transport's subscription (:func:`receiver`), which hands the :class:`ConversionError` to the
-subscriber's ``on_drop``. The :class:`~seahelm.ros.lockstep.NodeHost` counts it per topic in
+subscriber's ``on_drop``. The :class:`~seahelm.ros.host.NodeHost` counts it per topic in
 its :class:`DropCounter` and counts it as received, so that the lock step, which waits for a
 number of messages, goes on. Each drop is one line on stderr (the process's log,
 ``OUT/logs/NODE.log``), at most one a second per topic; a line says how many went unlogged

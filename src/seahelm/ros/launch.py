@@ -36,17 +36,16 @@ from seahelm.graph import build_graph
 from seahelm.logs.mcap_log import RunLog
 from seahelm.messages import GeneralizedForce
 from seahelm.nodes import FORCE
+from seahelm.results import write_results
+from seahelm.ros.host import NodeHost, Transport, node_rng
 from seahelm.ros.lockstep import (
     SIMULATOR_NODES,
     Coordinator,
-    NodeHost,
-    Transport,
-    node_rng,
     run_coordinated,
     run_free,
     serve_lockstep,
 )
-from seahelm.runner import Recorder, run_scenario, write_results
+from seahelm.runner import Recorder, run_scenario
 from seahelm.scenario import Scenario, load_scenario
 
 __all__ = [

@@ -1,9 +1,6 @@
-"""Hosting seahelm nodes on a middleware, and the lock-step that makes a ROS run equal the
-in-process one.
+"""The lock-step that makes a ROS run equal the in-process one, and free-running nodes.
 
-A :class:`NodeHost` holds one unchanged :class:`~seahelm.runtime.node.Node`: it subscribes the
-node's inputs and publishes its outputs through a :class:`Transport` (rospy or rclpy), and
-steps it when told to. It can run two ways:
+A node's :class:`~seahelm.ros.host.NodeHost` can run two ways:
 
 - **free** (against Njord's simulator or a vessel): :func:`run_free` steps the node at its
   ``rate_hz`` on the middleware's clock (ROS time: ``/clock`` under use_sim_time) with whatever
@@ -12,17 +9,13 @@ steps it when told to. It can run two ways:
   :class:`Coordinator`. For every tick of the in-process executor it publishes ``/clock`` and
   then asks each node due at that tick, in the executor's order, to step
   (:class:`StepRequest` on ``/seahelm/sync/step``) and waits for its answer (:class:`StepDone`
-  on ``/seahelm/sync/done``, which lists the topics it published). A request carries, for every
-  input of the node, how many messages have been published on it so far; the node waits until
-  it has received them all before stepping. Each node therefore sees exactly the messages it
-  would see in the executor, and the run is the in-process run up to the rounding of header
-  stamps to nanoseconds and of yaw through a quaternion.
-
-Every node draws from the same child generator as in the executor (one per node, spawned from
-the run's seed in graph order).
-
-A message that cannot be read (:mod:`seahelm.ros.drops`) is dropped, counted and logged, and
-counts as received: the lock step goes on, and the node steps without it.
+  on ``/seahelm/sync/done``, which lists the topics it published); :func:`serve_lockstep` is
+  the node's side. A request carries, for every input of the node, how many messages have been
+  published on it so far; the node waits until it has received them all before stepping. Each
+  node therefore sees exactly the messages it would see in the executor, and the run is the
+  in-process run up to the rounding of header stamps to nanoseconds and of yaw through a
+  quaternion. :func:`run_coordinated` drives the coordinator with the run loop of in-process
+  runs (:func:`seahelm.run_loop.run_loop`) and scores it the same way.
 """
 
 from __future__ import annotations
@@ -30,18 +23,17 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
-import numpy as np
-
-from seahelm.errors import SeahelmError
 from seahelm.ros.convert import ConversionError
 from seahelm.ros.drops import DROPPED, DropCounter, DroppedMessages
-from seahelm.runner import SETTLE_S, Recorder, RunResult, finish
+from seahelm.ros.host import LockstepError, NodeHost, Transport, node_rng
+from seahelm.run_loop import run_loop
+from seahelm.runner import Recorder, RunResult, finish
 from seahelm.runtime.executor import Executor
-from seahelm.runtime.node import Inputs, Node
+from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
 
 __all__ = [
@@ -49,11 +41,9 @@ __all__ = [
     "SYNC_DONE",
     "SYNC_STEP",
     "Coordinator",
-    "NodeHost",
     "StepDone",
     "StepRequest",
-    "Transport",
-    "node_rng",
+    "run_coordinated",
     "run_free",
     "serve_lockstep",
 ]
@@ -65,10 +55,6 @@ SIMULATOR_NODES = frozenset({"traffic", "vessel_sim", "sensors", "camera"})
 READY = -1  # StepDone.tick of "subscribed and connected, waiting for the first step"
 _DROPPED = object()  # in a tapped topic's queue: a message that came but could not be read
 STOP = -1  # StepRequest.tick that ends a node
-
-
-class LockstepError(SeahelmError):
-    """A node of a ROS run did not answer, or failed."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,121 +75,6 @@ class StepDone:
     tick: int
     published: tuple[str, ...]
     fault: str
-
-
-class Transport(Protocol):
-    """What a runtime (rospy, rclpy) offers the hosts: seahelm messages in and out."""
-
-    def publisher(self, topic: str, kind: type) -> Callable[[Any], None]: ...
-
-    def subscribe(
-        self,
-        topic: str,
-        kind: type,
-        callback: Callable[[Any], None],
-        on_drop: Callable[[ConversionError], None] | None = None,
-    ) -> None:
-        """``callback(message)`` for each message on ``topic``; ``on_drop(error)`` instead for
-        one that cannot be converted to ``kind`` (:func:`seahelm.ros.drops.receiver`)."""
-        ...
-
-    def publishers(self, topic: str) -> int:
-        """How many publishers this process's subscription of ``topic`` is connected to."""
-        ...
-
-    def publish_clock(self, t_s: float) -> None: ...
-
-    def now_s(self) -> float:
-        """The middleware's clock (ROS time)."""
-        ...
-
-    def ok(self) -> bool: ...
-
-
-def node_rng(seed: int, index: int, count: int) -> np.random.Generator:
-    """The generator the executor gives node ``index`` of ``count`` for ``seed``."""
-    return np.random.default_rng(np.random.SeedSequence(seed).spawn(count)[index])
-
-
-class NodeHost:
-    """One node, its state and its ports on a transport.
-
-    Inputs in ``local`` are delivered by the caller (:meth:`deliver`) instead of subscribed.
-    A message that cannot be read is counted in ``drops`` and as received; the totals go out
-    on :data:`~seahelm.ros.drops.DROPPED` at the next step after they changed.
-    """
-
-    def __init__(
-        self,
-        node: Node[Any],
-        rng: np.random.Generator,
-        transport: Transport,
-        local: Iterable[str] = (),
-    ) -> None:
-        self.node = node
-        self.state = node.initial_state(rng)
-        self._cond = threading.Condition()
-        self.received = {topic: 0 for topic in node.inputs}
-        self._pending: dict[str, list[Any]] = {topic: [] for topic in node.inputs}
-        self._latest: dict[str, Any] = {topic: None for topic in node.inputs}
-        self.drops = DropCounter(node.name)
-        local = set(local)
-        for topic, kind in node.inputs.items():
-            if topic not in local:
-                transport.subscribe(topic, kind, self._callback(topic), self._on_drop(topic))
-        self._publish = {
-            topic: transport.publisher(topic, kind) for topic, kind in node.outputs.items()
-        }
-        self._publish_drops = transport.publisher(DROPPED, DroppedMessages)
-
-    def _callback(self, topic: str) -> Callable[[Any], None]:
-        return lambda msg: self.deliver(topic, msg)
-
-    def _on_drop(self, topic: str) -> Callable[[ConversionError], None]:
-        return lambda error: self.dropped(topic, error)
-
-    def dropped(self, topic: str, error: ConversionError) -> None:
-        """A message on ``topic`` that could not be read: counted, logged, and received."""
-        self.drops.drop(topic, error)
-        with self._cond:
-            self.received[topic] += 1
-            self._cond.notify_all()
-
-    def send(self, topic: str, send: Callable[[Any], None]) -> None:
-        """Hand what the node publishes on ``topic`` to ``send`` instead of the transport."""
-        self._publish[topic] = send
-
-    def deliver(self, topic: str, msg: Any) -> None:
-        with self._cond:
-            self._pending[topic].append(msg)
-            self._latest[topic] = msg
-            self.received[topic] += 1
-            self._cond.notify_all()
-
-    def step(
-        self, t_s: float, expect: Mapping[str, int] | None = None, timeout_s: float = 60.0
-    ) -> dict[str, Any]:
-        """Step once ``expect`` arrived; publish and return the outputs (topic -> message)."""
-        with self._cond:
-            if expect and not self._cond.wait_for(
-                lambda: all(self.received[t] >= n for t, n in expect.items()), timeout_s
-            ):
-                missing = {t: (self.received[t], n) for t, n in expect.items()}
-                raise LockstepError(
-                    f"{self.node.name}: inputs did not arrive in {timeout_s:.0f} s "
-                    f"(received, expected): {missing}"
-                )
-            new = {topic: tuple(msgs) for topic, msgs in self._pending.items()}
-            for msgs in self._pending.values():
-                msgs.clear()
-            latest = dict(self._latest)
-        if (status := self.drops.status(t_s)) is not None:
-            self._publish_drops(status)
-        result = self.node.step(t_s, self.state, Inputs(new, latest))
-        self.state = result.state
-        for topic, msg in result.outputs.items():
-            self._publish[topic](msg)
-        return dict(result.outputs)
 
 
 def run_free(host: NodeHost, transport: Transport, inputs_published: Iterable[str] = ()) -> None:
@@ -328,6 +199,10 @@ class Coordinator:
         self.tick = 0
 
     @property
+    def tick_s(self) -> float:
+        return self.executor.tick_s
+
+    @property
     def time_s(self) -> float:
         return self.tick * self.executor.tick_s
 
@@ -439,34 +314,20 @@ class Coordinator:
 def run_coordinated(
     coordinator: Coordinator,
     scenario: Scenario,
-    graph_recorder: Recorder,
+    recorder: Recorder,
     seed: int,
     duration_s: float,
     progress: Callable[[float, float], None] | None = None,
 ) -> RunResult:
-    """Drive the run like :func:`seahelm.runner.run_scenario` and score it the same way."""
-    rec = graph_recorder
-    for topic, callback in rec.taps().items():
+    """Drive the run with the in-process run loop and score it the same way; the remote nodes
+    are told to stop whatever happens."""
+    for topic, callback in recorder.taps().items():
         coordinator.tap(topic, callback)
     coordinator.wait_ready()
-    end = round(duration_s / coordinator.executor.tick_s)
-    ticks_per_second = round(1.0 / coordinator.executor.tick_s)
-    start = time.perf_counter()
-    fault = None
     try:
-        while coordinator.tick < end:
-            if coordinator.pace is not None:
-                time.sleep(
-                    max(0.0, start + coordinator.time_s / coordinator.pace - time.perf_counter())
-                )
-            coordinator.spin_once()
-            if progress is not None and coordinator.tick % ticks_per_second == 0:
-                progress(coordinator.time_s, duration_s)
-            if rec.finished_at is not None and coordinator.time_s >= rec.finished_at + SETTLE_S:
-                break
-    except Exception as exc:  # a failed or silent node: keep what was recorded, as in-process
-        fault = f"{type(exc).__name__} at t={coordinator.time_s:.2f} s: {exc}"
+        end = run_loop(
+            coordinator, duration_s, lambda: recorder.finished_at, progress, coordinator.pace
+        )
     finally:
         coordinator.stop_nodes()
-    wall = time.perf_counter() - start
-    return finish(rec, scenario, seed, wall, fault)
+    return finish(recorder, scenario, seed, end.wall_s, end.fault, end.interrupted_by)
