@@ -191,7 +191,7 @@ class Ros1Transport:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """A node of the graph, or the simulator, on ROS 1 (see the module's docstring)."""
-    from seahelm.ros.launch import node_main, parse_node_args
+    from seahelm.ros.node_process import node_main, parse_node_args
 
     use_debian_messages()
     import rospy
@@ -207,6 +207,6 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    from seahelm.ros.launch import exit_on_error
+    from seahelm.ros.node_process import exit_on_error
 
     exit_on_error(main)

@@ -180,7 +180,7 @@ class Ros2Transport:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """A node of the graph, or the simulator, on ROS 2 (see :mod:`seahelm.ros.ros1`)."""
-    from seahelm.ros.launch import node_main, parse_node_args
+    from seahelm.ros.node_process import node_main, parse_node_args
 
     args: argparse.Namespace = parse_node_args(list(argv or sys.argv)[1:])
     simulator = args.node == "simulator"
@@ -196,6 +196,6 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    from seahelm.ros.launch import exit_on_error
+    from seahelm.ros.node_process import exit_on_error
 
     exit_on_error(main)
