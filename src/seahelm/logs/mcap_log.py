@@ -37,13 +37,10 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, Protocol
 
-import cv2
 import foxglove
 import msgspec
 import numpy as np
 from foxglove.channels import (
-    CompressedImageChannel,
-    ImageAnnotationsChannel,
     LocationFixChannel,
     PoseInFrameChannel,
     SceneUpdateChannel,
@@ -51,42 +48,37 @@ from foxglove.channels import (
 from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 from foxglove.messages import (
     Color,
-    CompressedImage,
-    ImageAnnotations,
     LinePrimitive,
     LinePrimitiveLineType,
     LocationFix,
-    Point2,
     Point3,
-    PointsAnnotation,
-    PointsAnnotationType,
-    Pose,
     PoseInFrame,
-    Quaternion,
     SceneEntity,
     SceneUpdate,
-    Timestamp,
-    Vector3,
 )
 from foxglove.websocket import WebSocketServer
 
 from seahelm.errors import SeahelmError
 from seahelm.geometry import obstacle_corners
 from seahelm.graph import Graph
+from seahelm.logs.camera_view import CAMERA_VIEW_HZ, CameraView
+from seahelm.logs.foxglove_marks import (
+    ESTIMATE_COLOUR,
+    TRUE_COLOUR,
+    WORLD,
+    log_ns,
+    loop_line,
+    planar_pose,
+    timestamp,
+)
 from seahelm.logs.ros_channels import Ros2Channels
 from seahelm.messages import (
     BSplinePath,
-    CameraDetections,
-    CameraTruth,
-    Image,
     ObstacleArray,
     Odometry,
     PoseStamped,
 )
 from seahelm.nodes import (
-    CAMERA,
-    CAMERA_DETECTIONS,
-    CAMERA_TRUTH,
     GROUND_TRUTH,
     OBSTACLES,
     PATH,
@@ -113,23 +105,14 @@ __all__ = [
 
 VIEW_RATE_HZ = 5.0  # the /viz/ poses, per simulated second
 SCENE_RATE_HZ = 1.0  # the /viz/obstacles scene
-CAMERA_VIEW_HZ = 1.0  # camera frames and their annotations
 BATCH = 4096  # messages held back and written together: a tight loop, in the CPU's caches
 CHECKPOINT_S = 1.0  # wall time between two chunks written out: what a killed run can lose
-CAMERA_VIEW_SCALE = 0.5  # of the camera's resolution
-JPEG_QUALITY = 75
-#: the full-size frames for ROS replay (sensor_msgs/CompressedImage): raw bgr8 frames made
-#: run.mcap 16 times larger (open-water, camera: 11.3 -> 176.6 MB)
-ROS_JPEG_QUALITY = 90
 PATH_SAMPLES = 200
 ELLIPSE_SAMPLES = 36
-WORLD = "world"  # the scenario's local East-North-Up frame
 RUN_METADATA = "seahelm.run"
 END_METADATA = "seahelm.end"
 SCHEMA_PREFIX = "seahelm."
 
-_TRUE_COLOUR = Color(r=0.85, g=0.1, b=0.1, a=1.0)
-_ESTIMATE_COLOUR = Color(r=1.0, g=0.6, b=0.0, a=1.0)
 _ELLIPSE_COLOUR = Color(r=0.6, g=0.2, b=0.8, a=1.0)
 _PATH_COLOUR = Color(r=0.5, g=0.5, b=0.5, a=1.0)
 _THETA = np.linspace(0.0, 2.0 * math.pi, ELLIPSE_SAMPLES, endpoint=False)
@@ -148,32 +131,6 @@ def _plain(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     raise NotImplementedError(f"cannot log a {type(value).__name__}")
-
-
-def _ns(t_s: float) -> int:
-    return round(t_s * 1e9)
-
-
-def _stamp(t_s: float) -> Timestamp:
-    ns = _ns(t_s)
-    return Timestamp(ns // 1_000_000_000, ns % 1_000_000_000)
-
-
-def _pose(x_m: float, y_m: float, yaw_rad: float) -> Pose:
-    return Pose(
-        position=Vector3(x=x_m, y=y_m, z=0.0),
-        orientation=Quaternion(z=math.sin(0.5 * yaw_rad), w=math.cos(0.5 * yaw_rad)),
-    )
-
-
-def _loop(points_xy: Any, colour: Color) -> LinePrimitive:
-    return LinePrimitive(
-        type=LinePrimitiveLineType.LineLoop,
-        thickness=2.0,
-        scale_invariant=True,
-        points=[Point3(x=x, y=y, z=0.0) for x, y in np.asarray(points_xy).tolist()],
-        color=colour,
-    )
 
 
 class Taps(Protocol):
@@ -236,8 +193,6 @@ class RunLog:
         self.live_rate = live_rate
         self._wall0: float | None = None
         self._latest: dict[str, Any] = {}
-        self._next: dict[str, float] = {}
-        self._frame_stamp_s: float | None = None
         self._pending: list[tuple[Callable[[float, Any], None], float, Any]] = []
         self._checkpoint_due = time.perf_counter() + CHECKPOINT_S
         self._graph: Graph | None = None
@@ -308,14 +263,8 @@ class RunLog:
         if self.server is not None:
             executor.tap(GROUND_TRUTH, self._pace)
         executor.tap(GROUND_TRUTH, self._checkpoint)
-        cameras = [n for n in graph.nodes if isinstance(n, CameraNode)]
-        if cameras:
-            self._image = CompressedImageChannel("/viz/camera/image", context=self.context)
-            self._boxes = ImageAnnotationsChannel("/viz/camera/annotations", context=self.context)
-            self._ros_image = ros.compressed_image(CAMERA + "/compressed")
-            executor.tap(CAMERA, self._on_image)
-            executor.tap(CAMERA_TRUTH, self._keep(CAMERA_TRUTH))
-            executor.tap(CAMERA_DETECTIONS, self._on_detections)
+        if any(isinstance(n, CameraNode) for n in graph.nodes):
+            CameraView(self.context, ros, executor)
 
     def _lossless(
         self,
@@ -374,18 +323,6 @@ class RunLog:
             self._flush()
             self.writer.flush()
 
-    def _keep(self, topic: str) -> Any:
-        def callback(t_s: float, msg: Any) -> None:
-            self._latest[topic] = msg
-
-        return callback
-
-    def _due(self, key: str, t_s: float, rate_hz: float) -> bool:
-        if t_s < self._next.get(key, -math.inf):
-            return False
-        self._next[key] = t_s + 1.0 / rate_hz - 1e-6
-        return True
-
     def _pace(self, t_s: float, msg: Odometry) -> None:
         """Live: hold the run back to ``live_rate`` simulated seconds per wall-clock second."""
         self._flush()
@@ -397,26 +334,26 @@ class RunLog:
             time.sleep(ahead)
 
     def _on_truth(self, t_s: float, msg: Odometry) -> None:
-        pose = _pose(msg.x_world_m, msg.y_world_m, msg.yaw_rad)
+        pose = planar_pose(msg.x_world_m, msg.y_world_m, msg.yaw_rad)
         self._true_pose.log(
-            PoseInFrame(timestamp=_stamp(t_s), frame_id=WORLD, pose=pose), log_time=_ns(t_s)
+            PoseInFrame(timestamp=timestamp(t_s), frame_id=WORLD, pose=pose), log_time=log_ns(t_s)
         )
 
     def _on_estimate(self, t_s: float, msg: Odometry) -> None:
-        pose = _pose(msg.x_world_m, msg.y_world_m, msg.yaw_rad)
+        pose = planar_pose(msg.x_world_m, msg.y_world_m, msg.yaw_rad)
         self._est_pose.log(
-            PoseInFrame(timestamp=_stamp(t_s), frame_id=WORLD, pose=pose), log_time=_ns(t_s)
+            PoseInFrame(timestamp=timestamp(t_s), frame_id=WORLD, pose=pose), log_time=log_ns(t_s)
         )
 
     def _on_fix(self, t_s: float, msg: PoseStamped) -> None:
         # Njord's /nav/pose: position.x latitude, position.y longitude [deg]
         fix = LocationFix(
-            timestamp=_stamp(msg.header.stamp_s),
+            timestamp=timestamp(msg.header.stamp_s),
             frame_id="gnss",
             latitude=msg.position.x,
             longitude=msg.position.y,
         )
-        self._gnss.log(fix, log_time=_ns(t_s))
+        self._gnss.log(fix, log_time=log_ns(t_s))
 
     def _on_path(self, t_s: float, msg: BSplinePath) -> None:
         points = PathEvaluator.from_message(msg).sample(PATH_SAMPLES)
@@ -427,15 +364,15 @@ class RunLog:
             points=[Point3(x=float(x), y=float(y), z=0.0) for x, y in points],
             color=_PATH_COLOUR,
         )
-        entity = SceneEntity(timestamp=_stamp(t_s), frame_id=WORLD, id="path", lines=[line])
-        self._path.log(SceneUpdate(entities=[entity]), log_time=_ns(t_s))
+        entity = SceneEntity(timestamp=timestamp(t_s), frame_id=WORLD, id="path", lines=[line])
+        self._path.log(SceneUpdate(entities=[entity]), log_time=log_ns(t_s))
 
     def _on_obstacles(self, t_s: float, msg: ObstacleArray) -> None:
         if self._graph is None:
             return
         true: ObstacleArray | None = self._latest.get(TRUE_OBSTACLES)
         true_obstacles = true.obstacles if true is not None else ()
-        stamp = _stamp(t_s)
+        stamp = timestamp(t_s)
         ellipses = self._graph.safety.ellipses_for(msg)
         ellipse_lines = []
         for e in ellipses:
@@ -444,66 +381,20 @@ class RunLog:
             xy = np.column_stack(
                 [e.center_world_m[0] + c * a - s * b, e.center_world_m[1] + s * a + c * b]
             )
-            ellipse_lines.append(_loop(xy, _ELLIPSE_COLOUR))
+            ellipse_lines.append(loop_line(xy, _ELLIPSE_COLOUR))
         entities = [
             SceneEntity(
                 timestamp=stamp,
                 frame_id=WORLD,
                 id="true",
-                lines=[_loop(obstacle_corners(o), _TRUE_COLOUR) for o in true_obstacles],
+                lines=[loop_line(obstacle_corners(o), TRUE_COLOUR) for o in true_obstacles],
             ),
             SceneEntity(
                 timestamp=stamp,
                 frame_id=WORLD,
                 id="estimated",
-                lines=[_loop(obstacle_corners(o), _ESTIMATE_COLOUR) for o in msg.obstacles],
+                lines=[loop_line(obstacle_corners(o), ESTIMATE_COLOUR) for o in msg.obstacles],
             ),
             SceneEntity(timestamp=stamp, frame_id=WORLD, id="ellipses", lines=ellipse_lines),
         ]
-        self._obstacles.log(SceneUpdate(entities=entities), log_time=_ns(t_s))
-
-    def _on_image(self, t_s: float, msg: Image) -> None:
-        if not self._due(CAMERA, t_s, CAMERA_VIEW_HZ):
-            return
-        ok, full = cv2.imencode(".jpg", msg.data, [cv2.IMWRITE_JPEG_QUALITY, ROS_JPEG_QUALITY])
-        if ok:
-            self._ros_image(t_s, msg, full.tobytes())
-        small = cv2.resize(
-            msg.data, None, fx=CAMERA_VIEW_SCALE, fy=CAMERA_VIEW_SCALE, interpolation=cv2.INTER_AREA
-        )
-        ok, jpeg = cv2.imencode(".jpg", small, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
-        if not ok:
-            return
-        self._image.log(
-            CompressedImage(
-                timestamp=_stamp(msg.header.stamp_s),
-                frame_id=msg.header.frame_id,
-                data=jpeg.tobytes(),
-                format="jpeg",
-            ),
-            log_time=_ns(t_s),
-        )
-        self._frame_stamp_s = msg.header.stamp_s
-
-    def _on_detections(self, t_s: float, msg: CameraDetections) -> None:
-        """On the frame last logged: the true boxes (red) and the detector's (orange)."""
-        if msg.stamp_s != self._frame_stamp_s:
-            return
-        truth: CameraTruth | None = self._latest.get(CAMERA_TRUTH)
-        stamp = _stamp(msg.stamp_s)
-        k = CAMERA_VIEW_SCALE
-        true_boxes = truth.boxes_px if truth is not None and truth.stamp_s == msg.stamp_s else ()
-        marks = [self._box(stamp, box * k, _TRUE_COLOUR) for box in true_boxes]
-        marks += [self._box(stamp, box[:4] * k, _ESTIMATE_COLOUR) for box in msg.boxes_px]
-        self._boxes.log(ImageAnnotations(timestamp=stamp, points=marks), log_time=_ns(t_s))
-
-    @staticmethod
-    def _box(stamp: Timestamp, box: Any, colour: Color) -> PointsAnnotation:
-        x0, y0, x1, y1 = (float(v) for v in box)
-        return PointsAnnotation(
-            timestamp=stamp,
-            type=PointsAnnotationType.LineLoop,
-            points=[Point2(x=x, y=y) for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))],
-            outline_color=colour,
-            thickness=2.0,
-        )
+        self._obstacles.log(SceneUpdate(entities=entities), log_time=log_ns(t_s))
