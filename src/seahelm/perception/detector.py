@@ -89,10 +89,9 @@ def search_rows(
     camera: CameraParams, width_px: int, height_px: int, forward_m: float = SEARCH_FORWARD_M
 ) -> int:
     """The rows a detector for ``camera`` must search in a ``width_px x height_px`` image from
-    it: those down to the flat sea ``forward_m`` ahead
-    (:func:`~seahelm.perception.camera_model.sea_row`), with the camera's field of view, mount
-    height and pitch and the image's own size (an image of another size
-    than the configured one has its own focal length and principal point).
+    it: those down to the flat sea ``forward_m`` ahead (:func:`.camera_model.sea_row`),
+    with the camera's field of view, mount height and pitch and the image's own size (an image
+    of another size than the configured one has its own focal length and principal point).
 
     The one place the graph (:func:`seahelm.graph.build_graph`) and ``seahelm detector eval``
     take the detector's search from: give :class:`OnnxDetector` the ``camera``.

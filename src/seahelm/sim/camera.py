@@ -156,6 +156,37 @@ def _draw_boat(
     return polys
 
 
+def _visible_boxes(
+    ids: NDArray[np.uint8],
+    drawn: list[tuple[int, list[NDArray[np.int32]], FloatArray, bool]],
+    w: int,
+    h: int,
+) -> list[tuple[int, FloatArray, float]]:
+    """(boat, box of its visible part, visible fraction) of each drawn boat seen at all: the box
+    from the id buffer where the boat is occluded or cut by the image border."""
+    rows: list[tuple[int, FloatArray, float]] = []
+    for rank, (i, polys, box, cut) in enumerate(drawn):
+        c0, r0 = int(max(0, math.floor(box[0]) - 1)), int(max(0, math.floor(box[1]) - 1))
+        c1, r1 = int(min(w, math.ceil(box[2]) + 2)), int(min(h, math.ceil(box[3]) + 2))
+        vis = ids[r0:r1, c0:c1] == i + 1
+        n_vis = n_all = int(np.count_nonzero(vis))
+        if n_vis == 0:
+            continue
+        if any(b[0] <= box[2] and box[0] <= b[2] and b[1] <= box[3] and box[1] <= b[3]
+               for _, _, b, _ in drawn[rank + 1 :]):  # fmt: skip
+            mask = np.zeros_like(vis, dtype=np.uint8)
+            off = np.array([c0, r0], dtype=np.int32) << _SHIFT
+            for p in polys:
+                cv2.fillConvexPoly(mask, p - off, (1,), cv2.LINE_8, _SHIFT)
+            n_all = max(n_vis, int(np.count_nonzero(mask)))
+        if n_vis < n_all or cut:  # occluded or cut by the image border: from the id buffer
+            cols, rws = np.flatnonzero(vis.any(0)) + c0, np.flatnonzero(vis.any(1)) + r0
+            lo = np.maximum(box[:2], [cols[0] - 0.5, rws[0] - 0.5])
+            box = np.concatenate([lo, np.minimum(box[2:], [cols[-1] + 0.5, rws[-1] + 0.5])])
+        rows.append((i, box, n_vis / n_all))
+    return rows
+
+
 def render(
     own: PlanarPose,
     boats: Sequence[tuple[Obstacle, BoatAppearance]],
@@ -186,26 +217,7 @@ def render(
             box = np.concatenate([np.maximum(lo, 0.0), np.minimum(hi, [w - 1, h - 1])])
             if box[0] <= box[2] and box[1] <= box[3]:
                 drawn.append((i, polys, box, bool(lo.min() < 0 or hi[0] > w - 1 or hi[1] > h - 1)))
-    rows: list[tuple[int, FloatArray, float]] = []
-    for rank, (i, polys, box, cut) in enumerate(drawn):
-        c0, r0 = int(max(0, math.floor(box[0]) - 1)), int(max(0, math.floor(box[1]) - 1))
-        c1, r1 = int(min(w, math.ceil(box[2]) + 2)), int(min(h, math.ceil(box[3]) + 2))
-        vis = ids[r0:r1, c0:c1] == i + 1
-        n_vis = n_all = int(np.count_nonzero(vis))
-        if n_vis == 0:
-            continue
-        if any(b[0] <= box[2] and box[0] <= b[2] and b[1] <= box[3] and box[1] <= b[3]
-               for _, _, b, _ in drawn[rank + 1 :]):  # fmt: skip
-            mask = np.zeros_like(vis, dtype=np.uint8)
-            off = np.array([c0, r0], dtype=np.int32) << _SHIFT
-            for p in polys:
-                cv2.fillConvexPoly(mask, p - off, (1,), cv2.LINE_8, _SHIFT)
-            n_all = max(n_vis, int(np.count_nonzero(mask)))
-        if n_vis < n_all or cut:  # occluded or cut by the image border: from the id buffer
-            cols, rws = np.flatnonzero(vis.any(0)) + c0, np.flatnonzero(vis.any(1)) + r0
-            lo = np.maximum(box[:2], [cols[0] - 0.5, rws[0] - 0.5])
-            box = np.concatenate([lo, np.minimum(box[2:], [cols[-1] + 0.5, rws[-1] + 0.5])])
-        rows.append((i, box, n_vis / n_all))
+    rows = _visible_boxes(ids, drawn, w, h)
     rows.sort(key=lambda r: r[0])
     sel = [r[0] for r in rows]
     fp = np.array([feet[i] for i in sel]).reshape(-1, 4, 2)
