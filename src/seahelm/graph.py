@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from seahelm.control.inner_loop import NominalModel, make_inner_loop
+from seahelm.control.inner_loop import NominalModel
+from seahelm.control.inner_loop_registry import make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safety_filter import SafetyFilterParams, hull_radius_about
 from seahelm.errors import UnknownNameError

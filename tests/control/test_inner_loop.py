@@ -18,18 +18,15 @@ import numpy as np
 import pytest
 
 from seahelm.control.inner_loop import (
-    INNER_LOOP_CONTROLLERS,
     InnerLoopController,
     InnerLoopOutput,
-    MRACController,
     MRACParams,
-    MRACState,
     NominalModel,
-    PIController,
     PIParams,
-    PIState,
-    make_inner_loop,
 )
+from seahelm.control.inner_loop_registry import INNER_LOOP_CONTROLLERS, make_inner_loop
+from seahelm.control.mrac import MRACController, MRACState
+from seahelm.control.pi_baseline import PIController, PIState
 from seahelm.errors import ScenarioError, UnknownNameError
 from seahelm.sim.vessel import VesselParams, VesselState, step_vessel
 
