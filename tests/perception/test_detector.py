@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.perception.boxes import box_iou
 from seahelm.perception.detector import (
     Detector,
     DetectorFileError,
@@ -22,7 +23,6 @@ from seahelm.perception.detector import (
 )
 from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
 from seahelm.perception.detector_eval import bottom_errors, overlapping, precision_recall
-from seahelm.perception.tracking import box_iou
 
 pytest.importorskip("onnxruntime")
 

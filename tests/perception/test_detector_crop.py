@@ -12,6 +12,7 @@ import pytest
 
 from seahelm.graph import build_graph
 from seahelm.nodes.camera_perception import CameraPerceptionNode
+from seahelm.perception.boxes import box_iou
 from seahelm.perception.detector import (
     SEARCH_FORWARD_M,
     OnnxDetector,
@@ -20,7 +21,6 @@ from seahelm.perception.detector import (
 )
 from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample, make_samples
 from seahelm.perception.detector_eval import _matches, precision_recall
-from seahelm.perception.tracking import box_iou
 from seahelm.scenario import Scenario, load_scenario
 from seahelm.sim.camera import CameraParams, camera_pose, intrinsics, project
 

@@ -12,14 +12,9 @@ import numpy as np
 import pytest
 from numpy.typing import ArrayLike, NDArray
 
-from seahelm.perception.tracking import (
-    TrackerOutput,
-    TrackerParams,
-    TrackerState,
-    box_iou,
-    to_gray,
-    track,
-)
+from seahelm.perception.boxes import box_iou
+from seahelm.perception.grayscale import to_gray
+from seahelm.perception.tracking import TrackerOutput, TrackerParams, TrackerState, track
 
 H, W = 360, 640
 BACKGROUND = 90.0

@@ -37,9 +37,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from seahelm.perception.boxes import box_iou
 from seahelm.perception.detector import Detector
 from seahelm.perception.detector_data import Sample, heldout_seeds, make_sample
-from seahelm.perception.tracking import box_iou
 from seahelm.sim.camera import CameraParams
 
 __all__ = ["bottom_errors", "evaluate", "overlapping", "precision_recall"]

@@ -36,30 +36,28 @@ anew with the previous grayscale image and a frame counter.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any
 
-import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
+from seahelm.perception.boxes import box_iou, clip_detections, inside_box
+from seahelm.perception.features import extract_features, lucas_kanade
+from seahelm.perception.grayscale import GrayImage, to_gray
+from seahelm.perception.tracks import Track, append_observations, with_extracted
+
 __all__ = [
-    "Track",
     "TrackUpdate",
     "TrackerOutput",
     "TrackerParams",
     "TrackerState",
-    "box_iou",
-    "to_gray",
     "track",
 ]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
-GrayImage = NDArray[np.uint8]
 
 _MIN_FOR_GATE = 5  # features needed before the median-flow gate is applied
 
@@ -116,43 +114,6 @@ class TrackerParams:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class Track:
-    """One boat: its box and the pixel histories of its live features.
-
-    ``box`` is (4,) [xmin, ymin, xmax, ymax] at the tracker's current frame. ``frames`` (h,)
-    are consecutive frame indices ending at the current frame; ``features`` (n, h, 2) holds
-    feature i at frame ``frames[j]`` in ``features[i, j]``, NaN before it was extracted (a
-    feature is dropped for good once rejected, so each row is a NaN prefix followed by
-    observations). ``age`` counts the frames since the track started (0 at birth), ``missed``
-    the consecutive frames without an associated detection.
-    """
-
-    id: int
-    box: FloatArray
-    frames: IntArray
-    features: FloatArray
-    age: int
-    missed: int
-    confidence: float
-    label: int
-
-    @property
-    def points(self) -> FloatArray:
-        """(n, 2) the features' pixels in the current frame."""
-        return np.asarray(self.features[:, -1, :], dtype=np.float64)
-
-    @property
-    def observed(self) -> BoolArray:
-        """(n, h) whether feature i was tracked in frame ``frames[j]``."""
-        return np.asarray(~np.isnan(self.features[:, :, 0]))
-
-    def history(self, i: int) -> tuple[IntArray, FloatArray]:
-        """Feature i as (frame indices (m,), pixels (m, 2)) over the frames it was tracked."""
-        seen = self.observed[i]
-        return self.frames[seen], np.asarray(self.features[i, seen, :], dtype=np.float64)
-
-
-@dataclass(frozen=True, slots=True, eq=False)
 class TrackerState:
     """What the tracker carries from frame to frame; ``frame_index`` is that of ``gray``."""
 
@@ -198,147 +159,130 @@ class TrackerOutput:
         return self.state.frame_index
 
 
-def to_gray(image: NDArray[np.uint8]) -> GrayImage:
-    """A uint8 grayscale view of a grayscale, BGR or BGRA image."""
-    img = np.asarray(image)
-    if img.dtype != np.uint8:
-        raise ValueError(f"images must be uint8, got {img.dtype}")
-    if img.ndim == 2:
-        return np.array(img, dtype=np.uint8, copy=True, order="C")  # the state keeps it
-    if img.ndim == 3 and img.shape[2] == 1:
-        return np.array(img[:, :, 0], dtype=np.uint8, copy=True, order="C")
-    if img.ndim == 3 and img.shape[2] == 3:
-        return np.asarray(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
-    if img.ndim == 3 and img.shape[2] == 4:
-        return np.asarray(cv2.cvtColor(img, cv2.COLOR_BGRA2GRAY), dtype=np.uint8)
-    raise ValueError(f"unsupported image shape {img.shape}")
+def _flow_per_track(
+    prev: GrayImage | None, gray: GrayImage, tracks: tuple[Track, ...], params: TrackerParams
+) -> tuple[list[FloatArray], list[BoolArray], list[BoolArray]]:
+    """Steps 1-2: forward-backward Lucas-Kanade, batched over every feature of every track.
 
-
-def box_iou(a: ArrayLike, b: ArrayLike) -> FloatArray:
-    """Intersection over union (n, m) of boxes a (n, 4) and b (m, 4) [xmin, ymin, xmax, ymax]."""
-    a_ = np.asarray(a, dtype=np.float64).reshape(-1, 4)
-    b_ = np.asarray(b, dtype=np.float64).reshape(-1, 4)
-    ix = np.minimum(a_[:, None, 2], b_[None, :, 2]) - np.maximum(a_[:, None, 0], b_[None, :, 0])
-    iy = np.minimum(a_[:, None, 3], b_[None, :, 3]) - np.maximum(a_[:, None, 1], b_[None, :, 1])
-    inter = np.clip(ix, 0.0, None) * np.clip(iy, 0.0, None)
-    area_a = (a_[:, 2] - a_[:, 0]) * (a_[:, 3] - a_[:, 1])
-    area_b = (b_[:, 2] - b_[:, 0]) * (b_[:, 3] - b_[:, 1])
-    union = area_a[:, None] + area_b[None, :] - inter
-    return np.asarray(np.where(union > 0.0, inter / np.where(union > 0.0, union, 1.0), 0.0))
-
-
-def _detections(
-    detections: ArrayLike, shape: tuple[int, int], min_conf: float
-) -> tuple[FloatArray, IntArray]:
-    """(m, 6) detections clipped to the image, without empty or low-confidence boxes, and
-    their rows (m,) in the input."""
-    d = np.asarray(detections, dtype=np.float64)
-    if d.size == 0:
-        return np.empty((0, 6)), np.empty(0, dtype=np.int64)
-    d = d.reshape(-1, 6).copy()
-    h, w = shape
-    d[:, [0, 2]] = np.clip(d[:, [0, 2]], 0.0, float(w))
-    d[:, [1, 3]] = np.clip(d[:, [1, 3]], 0.0, float(h))
-    ok = (d[:, 2] > d[:, 0]) & (d[:, 3] > d[:, 1]) & (d[:, 4] >= min_conf)
-    return np.asarray(d[ok]), np.flatnonzero(ok).astype(np.int64)
-
-
-def _inside(points: FloatArray, box: FloatArray, margin: float) -> BoolArray:
-    return np.asarray(
-        (points[:, 0] >= box[0] - margin)
-        & (points[:, 0] <= box[2] + margin)
-        & (points[:, 1] >= box[1] - margin)
-        & (points[:, 1] <= box[3] + margin)
-    )
-
-
-def _extract(
-    gray: GrayImage, box: FloatArray, existing: FloatArray, wanted: int, p: TrackerParams
-) -> FloatArray:
-    """Up to ``wanted`` new Shi-Tomasi features inside ``box``, away from ``existing``."""
-    h, w = gray.shape
-    x0, y0 = max(math.floor(box[0]), 0), max(math.floor(box[1]), 0)
-    x1, y1 = min(math.ceil(box[2]), w), min(math.ceil(box[3]), h)
-    if wanted <= 0 or x1 - x0 < p.block_size or y1 - y0 < p.block_size:
-        return np.empty((0, 2))
-    roi = gray[y0:y1, x0:x1]
-    mask = np.full(roi.shape, 255, dtype=np.uint8)
-    radius = max(round(p.min_distance_px), 1)
-    for px, py in existing:
-        cv2.circle(mask, (round(px) - x0, round(py) - y0), radius, 0, -1)
-    corners = cv2.goodFeaturesToTrack(
-        roi, wanted, p.quality_level, p.min_distance_px, mask=mask, blockSize=p.block_size
-    )
-    if corners is None:
-        return np.empty((0, 2))
-    pts = np.asarray(corners, dtype=np.float64).reshape(-1, 2) + np.array([x0, y0], dtype=float)
-    return np.asarray(pts[_inside(pts, box, 0.0)])
-
-
-def _lucas_kanade(
-    prev: GrayImage, gray: GrayImage, p0: NDArray[np.float32], p: TrackerParams
-) -> tuple[FloatArray, BoolArray, BoolArray]:
-    """Forward t-1 -> t and backward t -> t-1 LK for all points.
-
-    Returns s(t) (N, 2), whether the forward call tracked the point (N,), and whether it
-    passed the forward-backward check (N,).
+    Per track: s(t) (n, 2), whether it passed the forward-backward check (n,), whether the
+    forward call tracked it (n,).
     """
-    crit = (
-        cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT,
-        p.lk_max_iterations,
-        p.lk_epsilon_px,
-    )
-
-    def lk(a: GrayImage, b: GrayImage, pts: NDArray[np.float32]) -> tuple[Any, Any]:
-        moved, status, _ = cv2.calcOpticalFlowPyrLK(
-            a,
-            b,
-            pts,
-            None,
-            winSize=(p.lk_window_px, p.lk_window_px),
-            maxLevel=p.lk_max_level,
-            criteria=crit,
-            minEigThreshold=p.lk_min_eigen_threshold,
-        )
-        return moved, status
-
-    pts0 = p0.reshape(-1, 1, 2)
-    p1, st1 = lk(prev, gray, pts0)
-    p0b, st2 = lk(gray, prev, p1)
-    fwd = np.asarray(p1, dtype=np.float64).reshape(-1, 2)
-    back = np.asarray(p0b, dtype=np.float64).reshape(-1, 2)
-    fb = np.linalg.norm(back - pts0.reshape(-1, 2), axis=1)
-    tracked = (np.asarray(st1).reshape(-1) == 1) & np.all(np.isfinite(fwd), axis=1)
-    ok = tracked & (np.asarray(st2).reshape(-1) == 1) & (fb <= p.fb_threshold_px)
-    return fwd, np.asarray(tracked), np.asarray(ok)
-
-
-def _append(
-    track_: Track, kept: BoolArray, new_px: FloatArray, frame: int, max_history: int
-) -> tuple[IntArray, FloatArray]:
-    """The track's (frames, features) with this frame's kept observations appended."""
-    n = int(kept.sum())
-    old = track_.features[kept]
-    feats = np.concatenate([old, new_px.reshape(n, 1, 2)], axis=1)
-    frames = np.append(track_.frames, np.int64(frame))
-    feats, frames = feats[:, -max_history:], frames[-max_history:]
-    if n > 0:
-        seen_any = np.any(~np.isnan(feats[:, :, 0]), axis=0)
-        first = int(np.argmax(seen_any))
-        feats, frames = feats[:, first:], frames[first:]
+    counts = [t.features.shape[0] for t in tracks]
+    total = sum(counts)
+    if prev is not None and total > 0:
+        p0_all = np.concatenate([t.features[:, -1, :] for t in tracks]).astype(np.float32)
+        fwd_all, tracked_all, ok_all = lucas_kanade(prev, gray, p0_all, params)
     else:
-        feats, frames = feats[:, -1:], frames[-1:]
-    return frames, feats
+        fwd_all = np.full((total, 2), np.nan)
+        tracked_all = np.zeros(total, dtype=bool)
+        ok_all = np.zeros(total, dtype=bool)
+    splits = np.cumsum(counts)[:-1] if counts else np.empty(0, dtype=np.int64)
+    fwd_per = np.split(fwd_all, splits)
+    ok_per = np.split(ok_all, splits)
+    tracked_per = np.split(tracked_all, splits)
+    return fwd_per, ok_per, tracked_per
 
 
-def _with_extracted(
-    frames: IntArray, feats: FloatArray, extracted: FloatArray
-) -> tuple[IntArray, FloatArray]:
-    if extracted.shape[0] == 0:
-        return frames, feats
-    rows = np.full((extracted.shape[0], frames.shape[0], 2), np.nan)
-    rows[:, -1, :] = extracted
-    return frames, np.concatenate([feats, rows], axis=0)
+def _predict_boxes(
+    tracks: tuple[Track, ...],
+    fwd_per: list[FloatArray],
+    ok_per: list[BoolArray],
+    params: TrackerParams,
+) -> FloatArray:
+    """The previous boxes moved by the median flow of the consistent features (n, 4).
+
+    Applies the median-flow gate to ``ok_per`` in place.
+    """
+    predicted = np.empty((len(tracks), 4))
+    for i, t in enumerate(tracks):
+        shift = np.zeros(2)
+        ok = ok_per[i]
+        if ok.any():
+            flow = fwd_per[i] - t.features[:, -1, :]
+            shift = np.median(flow[ok], axis=0)
+            if params.flow_outlier_factor is not None and int(ok.sum()) >= _MIN_FOR_GATE:
+                dev = np.linalg.norm(flow - shift, axis=1)
+                spread = params.flow_outlier_factor * float(np.median(dev[ok]))
+                ok_per[i] = ok & (dev <= max(params.flow_outlier_min_px, spread))
+        predicted[i] = t.box + np.tile(shift, 2)
+    return predicted
+
+
+def _associate(predicted: FloatArray, dets: FloatArray, params: TrackerParams) -> dict[int, int]:
+    """Track index -> detection index: Hungarian on IoU between predicted boxes and detections."""
+    match: dict[int, int] = {}
+    if len(predicted) and dets.shape[0]:
+        iou = box_iou(predicted, dets[:, :4])
+        rows, cols = linear_sum_assignment(-iou)
+        for r, c in zip(rows, cols, strict=True):
+            if iou[r, c] >= params.iou_match_threshold:
+                match[int(r)] = int(c)
+    return match
+
+
+def _carry(
+    t: Track,
+    det: FloatArray | None,
+    det_row: int | None,
+    predicted_box: FloatArray,
+    flows: tuple[FloatArray, BoolArray, BoolArray],
+    missed: int,
+    gray: GrayImage,
+    frame: int,
+    params: TrackerParams,
+) -> tuple[Track, TrackUpdate]:
+    """A live track into this frame: its box, the features Algorithm 1 keeps, new features."""
+    if det is not None:
+        box, conf, label = det[:4].copy(), float(det[4]), int(det[5])
+    else:
+        box, conf, label = predicted_box.copy(), t.confidence, t.label
+    fwd, ok, tracked = flows
+    kept = ok & inside_box(fwd, box, params.inside_margin_px)
+    kept_px = fwd[kept]
+    shown = np.where(tracked[:, None], fwd, t.features[:, -1, :])
+    flow = np.linalg.norm(kept_px - t.features[kept, -1, :], axis=1)
+    sum_flow = float(flow.sum())
+    mean_flow = sum_flow / kept_px.shape[0] if kept_px.shape[0] else 0.0
+    frames, feats = append_observations(t, kept, kept_px, frame, params.max_history)
+    extracted = np.empty((0, 2))
+    if kept_px.shape[0] < params.min_features:
+        wanted = params.max_features - kept_px.shape[0]
+        extracted = extract_features(gray, box, kept_px, wanted, params)
+        frames, feats = with_extracted(frames, feats, extracted)
+    update = TrackUpdate(
+        track_id=t.id,
+        kept_px=kept_px,
+        rejected_px=np.asarray(shown[~kept]),
+        extracted_px=extracted,
+        sum_flow_px=sum_flow,
+        mean_flow_px=mean_flow,
+        parallax=bool(kept_px.shape[0] > 0 and mean_flow >= params.min_mean_flow_px),
+        detection_index=det_row,
+        new=False,
+    )
+    return Track(t.id, box, frames, feats, t.age + 1, missed, conf, label), update
+
+
+def _start(
+    track_id: int, det: FloatArray, det_row: int, gray: GrayImage, frame: int, p: TrackerParams
+) -> tuple[Track, TrackUpdate]:
+    """A new track from an unmatched detection, with its first features."""
+    box = det[:4].copy()
+    extracted = extract_features(gray, box, np.empty((0, 2)), p.max_features, p)
+    feats = extracted.reshape(-1, 1, 2).copy()
+    frames = np.array([frame], dtype=np.int64)
+    update = TrackUpdate(
+        track_id=track_id,
+        kept_px=np.empty((0, 2)),
+        rejected_px=np.empty((0, 2)),
+        extracted_px=extracted,
+        sum_flow_px=0.0,
+        mean_flow_px=0.0,
+        parallax=False,
+        detection_index=det_row,
+        new=True,
+    )
+    return Track(track_id, box, frames, feats, 0, 0, float(det[4]), int(det[5])), update
 
 
 def track(
@@ -357,47 +301,12 @@ def track(
     frame = state.frame_index + 1
     looked = detections is not None
     boxes = np.zeros((0, 6)) if detections is None else detections
-    dets, det_rows = _detections(boxes, (gray.shape[0], gray.shape[1]), params.min_confidence)
+    dets, det_rows = clip_detections(boxes, (gray.shape[0], gray.shape[1]), params.min_confidence)
     tracks = state.tracks
     prev = state.gray if state.gray is not None and state.gray.shape == gray.shape else None
-
-    # 1-2. forward-backward Lucas-Kanade, batched over every feature of every track
-    counts = [t.features.shape[0] for t in tracks]
-    total = sum(counts)
-    if prev is not None and total > 0:
-        p0_all = np.concatenate([t.features[:, -1, :] for t in tracks]).astype(np.float32)
-        fwd_all, tracked_all, ok_all = _lucas_kanade(prev, gray, p0_all, params)
-    else:
-        fwd_all = np.full((total, 2), np.nan)
-        tracked_all = np.zeros(total, dtype=bool)
-        ok_all = np.zeros(total, dtype=bool)
-    splits = np.cumsum(counts)[:-1] if counts else np.empty(0, dtype=np.int64)
-    fwd_per = np.split(fwd_all, splits)
-    ok_per = np.split(ok_all, splits)
-    tracked_per = np.split(tracked_all, splits)
-
-    # predicted boxes: the previous box moved by the median flow of the consistent features
-    predicted = np.empty((len(tracks), 4))
-    for i, t in enumerate(tracks):
-        shift = np.zeros(2)
-        ok = ok_per[i]
-        if ok.any():
-            flow = fwd_per[i] - t.features[:, -1, :]
-            shift = np.median(flow[ok], axis=0)
-            if params.flow_outlier_factor is not None and int(ok.sum()) >= _MIN_FOR_GATE:
-                dev = np.linalg.norm(flow - shift, axis=1)
-                spread = params.flow_outlier_factor * float(np.median(dev[ok]))
-                ok_per[i] = ok & (dev <= max(params.flow_outlier_min_px, spread))
-        predicted[i] = t.box + np.tile(shift, 2)
-
-    # association: Hungarian on IoU between predicted boxes and detections
-    match: dict[int, int] = {}
-    if len(tracks) and dets.shape[0]:
-        iou = box_iou(predicted, dets[:, :4])
-        rows, cols = linear_sum_assignment(-iou)
-        for r, c in zip(rows, cols, strict=True):
-            if iou[r, c] >= params.iou_match_threshold:
-                match[int(r)] = int(c)
+    fwd_per, ok_per, tracked_per = _flow_per_track(prev, gray, tracks, params)
+    predicted = _predict_boxes(tracks, fwd_per, ok_per, params)
+    match = _associate(predicted, dets, params)
 
     new_tracks: list[Track] = []
     updates: list[TrackUpdate] = []
@@ -408,37 +317,12 @@ def track(
         if missed > params.max_missed:
             dropped.append(t.id)
             continue
-        if det_i is not None:
-            box, conf, label = dets[det_i, :4].copy(), float(dets[det_i, 4]), int(dets[det_i, 5])
-        else:
-            box, conf, label = predicted[i].copy(), t.confidence, t.label
-        fwd, ok = fwd_per[i], ok_per[i]
-        kept = ok & _inside(fwd, box, params.inside_margin_px)
-        kept_px = fwd[kept]
-        shown = np.where(tracked_per[i][:, None], fwd, t.features[:, -1, :])
-        flow = np.linalg.norm(kept_px - t.features[kept, -1, :], axis=1)
-        sum_flow = float(flow.sum())
-        mean_flow = sum_flow / kept_px.shape[0] if kept_px.shape[0] else 0.0
-        frames, feats = _append(t, kept, kept_px, frame, params.max_history)
-        extracted = np.empty((0, 2))
-        if kept_px.shape[0] < params.min_features:
-            wanted = params.max_features - kept_px.shape[0]
-            extracted = _extract(gray, box, kept_px, wanted, params)
-            frames, feats = _with_extracted(frames, feats, extracted)
-        new_tracks.append(Track(t.id, box, frames, feats, t.age + 1, missed, conf, label))
-        updates.append(
-            TrackUpdate(
-                track_id=t.id,
-                kept_px=kept_px,
-                rejected_px=np.asarray(shown[~kept]),
-                extracted_px=extracted,
-                sum_flow_px=sum_flow,
-                mean_flow_px=mean_flow,
-                parallax=bool(kept_px.shape[0] > 0 and mean_flow >= params.min_mean_flow_px),
-                detection_index=None if det_i is None else int(det_rows[det_i]),
-                new=False,
-            )
-        )
+        det = None if det_i is None else dets[det_i]
+        det_row = None if det_i is None else int(det_rows[det_i])
+        flows = (fwd_per[i], ok_per[i], tracked_per[i])
+        carried, update = _carry(t, det, det_row, predicted[i], flows, missed, gray, frame, params)
+        new_tracks.append(carried)
+        updates.append(update)
 
     # unmatched detections start new tracks
     next_id = state.next_id
@@ -446,26 +330,9 @@ def track(
     for j in range(dets.shape[0]):
         if j in matched:
             continue
-        box = dets[j, :4].copy()
-        extracted = _extract(gray, box, np.empty((0, 2)), params.max_features, params)
-        feats = extracted.reshape(-1, 1, 2).copy()
-        frames = np.array([frame], dtype=np.int64)
-        new_tracks.append(
-            Track(next_id, box, frames, feats, 0, 0, float(dets[j, 4]), int(dets[j, 5]))
-        )
-        updates.append(
-            TrackUpdate(
-                track_id=next_id,
-                kept_px=np.empty((0, 2)),
-                rejected_px=np.empty((0, 2)),
-                extracted_px=extracted,
-                sum_flow_px=0.0,
-                mean_flow_px=0.0,
-                parallax=False,
-                detection_index=int(det_rows[j]),
-                new=True,
-            )
-        )
+        started, update = _start(next_id, dets[j], int(det_rows[j]), gray, frame, params)
+        new_tracks.append(started)
+        updates.append(update)
         next_id += 1
 
     new_state = TrackerState(tuple(new_tracks), gray, next_id, frame)

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.perception.tracking import to_gray
+from seahelm.perception.grayscale import to_gray
 
 __all__ = ["WorkingFrame", "working_frame", "working_size"]
 
