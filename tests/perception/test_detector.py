@@ -18,11 +18,11 @@ from seahelm.perception.detector import (
     default_model_path,
     letterbox,
     make_detector,
-    nms,
     searched_rows,
 )
 from seahelm.perception.detector_data import HELDOUT_SEED0, make_sample, train_seeds
 from seahelm.perception.detector_eval import bottom_errors, overlapping, precision_recall
+from seahelm.perception.nms import nms
 
 pytest.importorskip("onnxruntime")
 

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.perception.nms import merge_windows
 from seahelm.sim.camera import CameraParams, sea_row
 
 __all__ = [
@@ -39,7 +40,6 @@ __all__ = [
     "default_model_path",
     "letterbox",
     "make_detector",
-    "nms",
     "search_rows",
     "searched_rows",
 ]
@@ -98,24 +98,6 @@ def search_rows(
     """
     sized = replace(camera, width_px=int(width_px), height_px=int(height_px))
     return max(0, math.ceil(sea_row(sized, forward_m) + 0.5))
-
-
-def nms(boxes: FloatArray, scores: FloatArray, iou_threshold: float) -> NDArray[np.int64]:
-    """Greedy non-maximum suppression (vectorised numpy): indices kept, by decreasing score."""
-    order = np.argsort(-scores, kind="stable")
-    boxes = np.asarray(boxes, dtype=np.float64)
-    area = np.maximum(boxes[:, 2] - boxes[:, 0], 0) * np.maximum(boxes[:, 3] - boxes[:, 1], 0)
-    keep: list[int] = []
-    while order.size:
-        i = int(order[0])
-        keep.append(i)
-        rest = order[1:]
-        iw = np.minimum(boxes[i, 2], boxes[rest, 2]) - np.maximum(boxes[i, 0], boxes[rest, 0])
-        ih = np.minimum(boxes[i, 3], boxes[rest, 3]) - np.maximum(boxes[i, 1], boxes[rest, 1])
-        inter = np.maximum(iw, 0) * np.maximum(ih, 0)
-        iou = inter / np.maximum(area[i] + area[rest] - inter, 1e-9)
-        order = rest[iou <= iou_threshold]
-    return np.asarray(keep, dtype=np.int64)
 
 
 class Detector(abc.ABC):
@@ -307,32 +289,8 @@ class OnnxDetector(Detector):
         if self._end_to_end and len(windows) == 1:  # the one-to-one head has no duplicates
             keep = np.argsort(-det[:, 4], kind="stable")
         else:
-            keep = _merge(det[:, :4], det[:, 4], np.concatenate(cut), self.iou_threshold)
+            keep = merge_windows(det[:, :4], det[:, 4], np.concatenate(cut), self.iou_threshold)
         return np.column_stack([det[keep], np.full(len(keep), float(BOAT))])
-
-
-def _merge(
-    boxes: FloatArray, scores: FloatArray, cut: NDArray[np.bool_], iou_threshold: float
-) -> NDArray[np.int64]:
-    """NMS over the boxes of all windows: the whole boxes (by decreasing score) before those
-    cut by a window's inner edge, and a cut box is dropped when half of it lies inside a box
-    kept before it (the same boat, whole in the next window)."""
-    if not cut.any():
-        return nms(boxes, scores, iou_threshold)
-    whole, parts = np.where(~cut)[0], np.where(cut)[0]
-    keep = list(whole[nms(boxes[whole], scores[whole], iou_threshold)]) if len(whole) else []
-    for i in parts[nms(boxes[parts], scores[parts], iou_threshold)]:
-        if keep:
-            k = boxes[keep]
-            iw = np.minimum(boxes[i, 2], k[:, 2]) - np.maximum(boxes[i, 0], k[:, 0])
-            ih = np.minimum(boxes[i, 3], k[:, 3]) - np.maximum(boxes[i, 1], k[:, 1])
-            inter = np.maximum(iw, 0) * np.maximum(ih, 0)
-            area = max((boxes[i, 2] - boxes[i, 0]) * (boxes[i, 3] - boxes[i, 1]), 1e-9)
-            if np.any(inter >= 0.5 * area):
-                continue
-        keep.append(int(i))
-    order = np.argsort(-scores[keep], kind="stable")
-    return np.asarray(keep, dtype=np.int64)[order]
 
 
 class OracleDetector(Detector):
