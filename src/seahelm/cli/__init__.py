@@ -1,0 +1,54 @@
+"""The ``seahelm`` command line: run scenarios, list them, benchmark.
+
+A user mistake (bad scenario file, unknown name) prints one line ``seahelm: error: ...`` and
+exits with code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from seahelm.cli import bench
+from seahelm.cli.campaign import campaign
+from seahelm.cli.detector import detector_eval, detector_train
+from seahelm.cli.graph import graph
+from seahelm.cli.report import report
+from seahelm.cli.run import run
+from seahelm.cli.scenarios import scenarios
+from seahelm.errors import SeahelmError
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="seahelm: autonomous surface vessel navigation.",
+)
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks that print figures.")
+app.add_typer(bench_app, name="bench")
+detector_app = typer.Typer(no_args_is_help=True, help="The boat detector: train and evaluate.")
+app.add_typer(detector_app, name="detector")
+app.command()(run)
+app.command()(report)
+app.command()(graph)
+app.command()(campaign)
+app.command()(scenarios)
+bench_app.command("loop")(bench.bench_loop)
+bench_app.command("safety")(bench.bench_safety)
+bench_app.command("planner")(bench.bench_planner)
+bench_app.command("signals")(bench.bench_signals)
+bench_app.command("perception")(bench.bench_perception)
+bench_app.command("transport")(bench.bench_transport)
+detector_app.command("train")(detector_train)
+detector_app.command("eval")(detector_eval)
+
+
+def main() -> None:
+    """Entry point: usage errors exit 2 (click's own), user mistakes exit 2 with one line."""
+    try:
+        app()
+    except SeahelmError as exc:
+        print(f"seahelm: error: {exc}", file=sys.stderr)
+        sys.exit(2)

@@ -1,0 +1,118 @@
+"""``seahelm bench ...``: benchmarks that print figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from seahelm.scenario import load_scenario
+
+__all__ = [
+    "bench_loop",
+    "bench_perception",
+    "bench_planner",
+    "bench_safety",
+    "bench_signals",
+    "bench_transport",
+]
+
+
+def bench_loop(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    scenario: str = "paper-single-obstacle",
+    perception: Annotated[
+        str | None, typer.Option(help="camera or oracle (default: the scenario's)")
+    ] = None,
+) -> None:
+    """Closed-loop speed: simulated seconds per wall-clock second (with run.mcap, as `run`)."""
+    import tempfile
+
+    from seahelm.logs.mcap_log import RunLog
+    from seahelm.runner import run_scenario
+
+    sc = load_scenario(scenario)
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        RunLog(Path(tmp) / "run.mcap", sc, sc.seed, perception) as log,
+    ):
+        s = run_scenario(sc, perception=perception, observe=log.attach).summary
+    figures = {k: s[k] for k in ("scenario", "sim_time_s", "wall_time_s", "real_time_factor")}
+    figures["perception"] = perception or sc.perception.kind
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def bench_safety(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    samples: int = 2000,
+) -> None:
+    """Safety-filter QP solve time on random states."""
+    from seahelm.bench.safety import run as run_bench
+
+    figures = run_bench(samples=samples)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def bench_planner(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    problems: int = 100,
+    seed: int = 0,
+) -> None:
+    """Spline planner: cold and warm solves on a seeded suite, and SLSQP on the same NLP."""
+    from seahelm.bench.planner import run as run_bench
+
+    figures = run_bench(seed=seed, problems=problems)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def bench_signals(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    runs: Annotated[int, typer.Option(min=1, help="runs stopped by SIGINT or SIGTERM")] = 20,
+    kills: Annotated[int, typer.Option(min=0, help="runs killed by SIGKILL")] = 4,
+    seed: int = 0,
+    max_delay: Annotated[
+        float, typer.Option(min=0.0, help="the latest signal after the run's start [s]")
+    ] = 5.0,
+) -> None:
+    """Ctrl-C, SIGTERM and SIGKILL at random times: time to stop, readable logs, reports."""
+    from seahelm.bench.signals import run as run_bench
+
+    figures = run_bench(runs=runs, kills=kills, seed=seed, max_delay_s=max_delay)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def bench_perception(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    episodes: Annotated[int, typer.Option(min=1, help="boats passed (one per episode)")] = 8,
+    duration: Annotated[float, typer.Option(min=5.0, help="seconds per episode")] = 360.0,
+    heldout: Annotated[int, typer.Option(min=10, help="held-out frames for the mAP")] = 200,
+    seed: int = 0,
+    search_every: Annotated[
+        int, typer.Option(min=1, max=30, help="no boat ranged: the detector on 1 frame in N")
+    ] = 2,
+    width: Annotated[int, typer.Option(min=64, max=4096, help="camera image width [px]")] = 640,
+    height: Annotated[int, typer.Option(min=48, max=4096, help="camera image height [px]")] = 360,
+) -> None:
+    """Camera perception on one core: stage times, real-time factor, detector mAP, range and
+    footprint errors (Njord's cameras: --width 1920 --height 1080)."""
+    from seahelm.bench.perception import one_core
+    from seahelm.bench.perception import run as run_bench
+
+    one_core()
+    figures = run_bench(
+        seed, episodes, duration, heldout, search_every=search_every, camera_px=(width, height)
+    )
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def bench_transport(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    samples: Annotated[int, typer.Option(min=10, help="round trips per message type")] = 200,
+) -> None:
+    """Round-trip latency (TwistStamped, 960x540 Image) and messages/s: inprocess, ros1, ros2."""
+    from seahelm.bench.transport import run as run_bench
+
+    figures = run_bench(samples=samples)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))

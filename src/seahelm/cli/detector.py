@@ -1,0 +1,76 @@
+"""``seahelm detector train|eval``: the boat detector."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from seahelm.cli.console import console
+from seahelm.errors import SeahelmError
+
+__all__ = ["detector_eval", "detector_train"]
+
+
+def detector_train(
+    seed: Annotated[int, typer.Option(help="seed of the weights, batch order, augmentation")] = 0,
+    images: Annotated[int, typer.Option(help="training frames (seeds 0..images-1)")] = 3000,
+    epochs: int = 40,
+    threads: Annotated[int, typer.Option(help="torch threads (results depend on it)")] = 1,
+    out: Annotated[
+        Path | None, typer.Option(help="ONNX file (default: the packaged model)")
+    ] = None,
+) -> None:
+    """Train the detector on rendered frames and export it to ONNX (needs the train extra)."""
+    try:
+        from seahelm.perception.detector_train import train
+    except ModuleNotFoundError as exc:
+        raise SeahelmError(
+            f"detector train: expected torch to be installed (pip install -e '.[train]'), "
+            f"got no module {exc.name!r}"
+        ) from None
+    from seahelm.perception.detector import default_model_path
+
+    figures = train(
+        out or default_model_path(),
+        seed=seed,
+        train_images=images,
+        epochs=epochs,
+        threads=threads,
+        log=lambda line: console.print(line),
+    )
+    print(json.dumps(figures, indent=2))
+
+
+def detector_eval(
+    model: Annotated[
+        str, typer.Option(help="'model' (the packaged one) or an .onnx path")
+    ] = "model",
+    images: Annotated[int, typer.Option(help="held-out frames")] = 500,
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    camera_height: Annotated[
+        float, typer.Option(min=0.1, help="camera mount height above the water [m]")
+    ] = 1.5,
+    camera_pitch: Annotated[float, typer.Option(help="camera pitch, down positive [deg]")] = 0.0,
+    width: Annotated[int, typer.Option(min=64, help="image width [px]")] = 640,
+    height: Annotated[int, typer.Option(min=48, help="image height [px]")] = 360,
+) -> None:
+    """COCO mAP (pycocotools), precision, recall and latency on held-out rendered frames, from
+    a camera at that height and pitch, the detector searching the rows the graph gives it."""
+    from seahelm.perception.detector import make_detector
+    from seahelm.perception.detector_eval import evaluate
+    from seahelm.sim.camera import CameraParams
+
+    base = CameraParams()
+    camera = CameraParams(
+        width,
+        height,
+        base.hfov_deg,
+        base.rate_hz,
+        (base.x_body_m[0], base.x_body_m[1], camera_height),
+        camera_pitch,
+    )
+    figures = evaluate(make_detector(model, camera=camera), n_images=images, camera=camera)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
