@@ -36,7 +36,14 @@ from numpy.typing import NDArray
 
 from seahelm.geometry import convex_hull
 from seahelm.perception.closing_speed import Closing, ClosingParams, ScaleSample, update_closing
-from seahelm.perception.tracking import TrackerOutput, TrackerParams, TrackerState, track
+from seahelm.perception.tracking import (
+    TrackerOutput,
+    TrackerParams,
+    TrackerState,
+    TrackUpdate,
+    track,
+)
+from seahelm.perception.tracks import Track
 from seahelm.perception.triangulation import (
     CameraPose,
     FootprintParams,
@@ -221,6 +228,72 @@ def _extrude(
     return convex_hull(np.vstack([polygon, polygon + extra * away]))
 
 
+def _outline(
+    t: Track,
+    update: TrackUpdate,
+    static: bool,
+    poses: dict[int, CameraPose],
+    pose: CameraPose,
+    K: FloatArray,
+    params: CameraPipelineParams,
+) -> tuple[FloatArray | None, FloatArray, float]:
+    """A detected boat's footprint (None when neither eq. 2 nor the waterline gives one), its
+    triangulated points and the standard deviation of its near edge's range."""
+    camera = pose[1][:2]
+    wl = waterline(t.box, pose, K, params.box_bottom_std_px)
+    polygon, points, std = None, np.zeros((0, 3)), math.inf
+    if static and len(t.frames) >= 2 and len(t.features) >= params.min_points and update.parallax:
+        views = [poses[f] for f in t.frames]
+        tri = triangulate_batch(t.features, views, K, params.triangulation, observed=t.observed)
+        near = waterline_range(t.box, pose, K, params.waterline_margin_px)
+        ranges = np.hypot(*(tri.points_world_m[:, :2] - camera).T)
+        keep = tri.valid & (ranges >= near)
+        fp = None
+        if int(keep.sum()) >= params.min_points:
+            fp = footprint(tri.points_world_m[keep], params.max_boat_length_m, params.footprint)
+        if fp is not None:
+            points = tri.points_world_m[keep][fp.inliers]
+            polygon = fp.polygon_world_m
+            parallax = float(np.median(tri.parallax_rad[keep][fp.inliers]))
+            los = fp.centre_world_m - camera
+            los /= max(float(np.hypot(*los)), 1e-9)
+            near_tri = float(np.min((polygon - camera) @ los))
+            std = near_tri * params.pose_angle_std_rad / max(parallax, 1e-6)
+            if wl is not None:  # inverse-variance fusion of the near edge's range
+                w = wl.range_std_m**2 / (wl.range_std_m**2 + std**2)
+                near = near_tri + (1.0 - w) * (wl.range_m - near_tri)
+                polygon = polygon + (near - near_tri) * los
+                std = 1.0 / math.sqrt(1.0 / wl.range_std_m**2 + 1.0 / std**2)
+                # the box's edges bound the boat's bearings: its near face spans them
+                face = camera + (wl.face_world_m - camera) * (near / wl.range_m)
+                polygon = convex_hull(np.vstack([polygon, face]))
+    if polygon is None and wl is not None:
+        polygon, std = wl.face_world_m, wl.range_std_m
+    return polygon, points, std
+
+
+def _closing(
+    track_id: int,
+    sample: ScaleSample,
+    stamp_s: float,
+    state: CameraPipelineState,
+    params: CameraPipelineParams,
+) -> tuple[tuple[ScaleSample, ...], Closing | None, tuple[float, float] | None]:
+    """The track's scale samples in the window with this one, its closing speed (or None) and
+    the velocity along the line of sight it gives in the world frame."""
+    samples = (*state.scales.get(track_id, ()), sample)
+    kept = tuple(s for s in samples if stamp_s - s.stamp_s <= params.closing.window_s)
+    closing = update_closing(kept, state.closing.get(track_id), params.closing)
+    velocity = None
+    if closing is not None:
+        bearing = sample.bearing_rad
+        velocity = (
+            closing.v_los_mps * math.cos(bearing),
+            closing.v_los_mps * math.sin(bearing),
+        )
+    return kept, closing, velocity
+
+
 def perceive(
     state: CameraPipelineState,
     image: NDArray[np.uint8],
@@ -242,7 +315,7 @@ def perceive(
     live = [f for t in tracked.state.tracks for f in t.frames]
     oldest = min(live, default=tracked.frame_index)
     poses = {f: p for f, p in poses.items() if f >= oldest}
-    estimates = []
+    estimates: list[BoatEstimate] = []
     passes: dict[int, int] = {}  # this frame's: a track that fails the gate starts again
     scales = dict(state.scales)  # a live track's samples, kept while it is missed
     closings = dict(state.closing)
@@ -252,41 +325,8 @@ def perceive(
             if detections is None and t.id in state.passes:
                 passes[t.id] = state.passes[t.id]
             continue
-        wl = waterline(t.box, pose, K, params.box_bottom_std_px)
-        polygon, points, std = None, np.zeros((0, 3)), math.inf
         static = t.id not in state.closing  # eq. 2 holds for static points only
-        if (
-            static
-            and len(t.frames) >= 2
-            and len(t.features) >= params.min_points
-            and update.parallax
-        ):
-            views = [poses[f] for f in t.frames]
-            tri = triangulate_batch(t.features, views, K, params.triangulation, observed=t.observed)
-            near = waterline_range(t.box, pose, K, params.waterline_margin_px)
-            ranges = np.hypot(*(tri.points_world_m[:, :2] - camera).T)
-            keep = tri.valid & (ranges >= near)
-            fp = None
-            if int(keep.sum()) >= params.min_points:
-                fp = footprint(tri.points_world_m[keep], params.max_boat_length_m, params.footprint)
-            if fp is not None:
-                points = tri.points_world_m[keep][fp.inliers]
-                polygon = fp.polygon_world_m
-                parallax = float(np.median(tri.parallax_rad[keep][fp.inliers]))
-                los = fp.centre_world_m - camera
-                los /= max(float(np.hypot(*los)), 1e-9)
-                near_tri = float(np.min((polygon - camera) @ los))
-                std = near_tri * params.pose_angle_std_rad / max(parallax, 1e-6)
-                if wl is not None:  # inverse-variance fusion of the near edge's range
-                    w = wl.range_std_m**2 / (wl.range_std_m**2 + std**2)
-                    near = near_tri + (1.0 - w) * (wl.range_m - near_tri)
-                    polygon = polygon + (near - near_tri) * los
-                    std = 1.0 / math.sqrt(1.0 / wl.range_std_m**2 + 1.0 / std**2)
-                    # the box's edges bound the boat's bearings: its near face spans them
-                    face = camera + (wl.face_world_m - camera) * (near / wl.range_m)
-                    polygon = convex_hull(np.vstack([polygon, face]))
-        if polygon is None and wl is not None:
-            polygon, std = wl.face_world_m, wl.range_std_m
+        polygon, points, std = _outline(t, update, static, poses, pose, K, params)
         if polygon is None:
             continue
         polygon = _extrude(polygon, camera, params.hidden_depth_ratio, params.min_depth_m)
@@ -303,26 +343,28 @@ def perceive(
             if passes[t.id] < params.confirm_frames:
                 continue
         sample = _scale_sample(stamp_s, t.box, pose, K, r)
-        samples = (*state.scales.get(t.id, ()), sample)
-        scales[t.id] = tuple(s for s in samples if stamp_s - s.stamp_s <= params.closing.window_s)
-        closing = update_closing(scales[t.id], state.closing.get(t.id), params.closing)
-        velocity = None
+        scales[t.id], closing, velocity = _closing(t.id, sample, stamp_s, state, params)
         closings.pop(t.id, None)
         if closing is not None:
             closings[t.id] = closing
-            bearing = sample.bearing_rad
-            velocity = (
-                closing.v_los_mps * math.cos(bearing),
-                closing.v_los_mps * math.sin(bearing),
-            )
         estimates.append(BoatEstimate(t.id, polygon, centre, points, r, std, velocity))
+    new_state = _next_state(state, tracked, poses, estimates, passes, scales, closings)
+    return PerceptionOutput(new_state, tuple(estimates), tracked)
+
+
+def _next_state(
+    state: CameraPipelineState,
+    tracked: TrackerOutput,
+    poses: dict[int, CameraPose],
+    estimates: list[BoatEstimate],
+    passes: dict[int, int],
+    scales: dict[int, tuple[ScaleSample, ...]],
+    closings: dict[int, Closing],
+) -> CameraPipelineState:
+    """The pipeline's state after this frame: what it keeps of the live tracks only."""
     live_ids = {t.id for t in tracked.state.tracks}
     published = frozenset(state.published & live_ids | {e.track_id for e in estimates})
     passes = {k: n for k, n in passes.items() if k not in published}
     scales = {k: v for k, v in scales.items() if k in live_ids}
     closings = {k: c for k, c in closings.items() if k in live_ids}
-    return PerceptionOutput(
-        CameraPipelineState(tracked.state, poses, published, passes, scales, closings),
-        tuple(estimates),
-        tracked,
-    )
+    return CameraPipelineState(tracked.state, poses, published, passes, scales, closings)
