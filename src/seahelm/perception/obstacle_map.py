@@ -114,6 +114,59 @@ def _finite(ob: Obstacle) -> bool:
     return all(map(math.isfinite, (*fields, ob.vx_world_mps, ob.vy_world_mps)))
 
 
+def _corrected(
+    old: MapEntry,
+    ob: Obstacle,
+    key: int,
+    aliases: frozenset[int],
+    t_s: float,
+    *,
+    gain: float,
+    velocity_gain: float,
+    moving_min_mps: float,
+    moving_min_age_s: float,
+    own_xy: tuple[float, float],
+    shrink_gain: float | None,
+    velocity_min_range_m: float,
+) -> MapEntry:
+    """The entry ``old`` predicted to ``t_s`` and corrected towards the detection ``ob`` (the
+    alpha-beta filter of :func:`update_map`, with its rules for the published velocity)."""
+    o, dt, p = old.obstacle, t_s - old.seen_s, _predicted(old, t_s)
+    px, py = p.x_world_m, p.y_world_m
+    rx, ry = ob.x_world_m - px, ob.y_world_m - py
+    x, y = px + gain * rx, py + gain * ry
+    vx, vy = o.vx_world_mps, o.vy_world_mps
+    if dt > 0.0 and math.dist((ob.x_world_m, ob.y_world_m), own_xy) >= velocity_min_range_m:
+        vx += velocity_gain * rx / dt
+        vy += velocity_gain * ry / dt
+    speed = math.hypot(ob.vx_world_mps, ob.vy_world_mps)
+    if speed > 0.0:  # measured along its direction: replaces the filter's component
+        wx, wy = ob.vx_world_mps / speed, ob.vy_world_mps / speed
+        along = vx * wx + vy * wy
+        vx, vy = vx + ob.vx_world_mps - along * wx, vy + ob.vy_world_mps - along * wy
+    los = math.atan2(y - own_xy[1], x - own_xy[0])
+    moving = speed > 0.0 or (
+        t_s - old.first_seen_s >= moving_min_age_s
+        and abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
+    )
+    return MapEntry(
+        replace(
+            ob,
+            id=key,
+            x_world_m=x,
+            y_world_m=y,
+            length_m=_toward(o.length_m, ob.length_m, gain, shrink_gain),
+            width_m=_toward(o.width_m, ob.width_m, gain, shrink_gain),
+            vx_world_mps=vx,
+            vy_world_mps=vy,
+        ),
+        t_s,
+        old.first_seen_s,
+        aliases,
+        moving,
+    )
+
+
 def update_map(
     entries: Mapping[int, MapEntry],
     detections: Sequence[Obstacle],
@@ -187,39 +240,19 @@ def update_map(
             first = t_s if old is None or fresh else old.first_seen_s
             out[key] = MapEntry(replace(ob, id=key), t_s, first, aliases)
             continue
-        o, dt, p = old.obstacle, t_s - old.seen_s, _predicted(old, t_s)
-        px, py = p.x_world_m, p.y_world_m
-        rx, ry = ob.x_world_m - px, ob.y_world_m - py
-        x, y = px + gain * rx, py + gain * ry
-        vx, vy = o.vx_world_mps, o.vy_world_mps
-        if dt > 0.0 and math.dist((ob.x_world_m, ob.y_world_m), own_xy) >= velocity_min_range_m:
-            vx += velocity_gain * rx / dt
-            vy += velocity_gain * ry / dt
-        speed = math.hypot(ob.vx_world_mps, ob.vy_world_mps)
-        if speed > 0.0:  # measured along its direction: replaces the filter's component
-            wx, wy = ob.vx_world_mps / speed, ob.vy_world_mps / speed
-            along = vx * wx + vy * wy
-            vx, vy = vx + ob.vx_world_mps - along * wx, vy + ob.vy_world_mps - along * wy
-        los = math.atan2(y - own_xy[1], x - own_xy[0])
-        moving = speed > 0.0 or (
-            t_s - old.first_seen_s >= moving_min_age_s
-            and abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
-        )
-        out[key] = MapEntry(
-            replace(
-                ob,
-                id=key,
-                x_world_m=x,
-                y_world_m=y,
-                length_m=_toward(o.length_m, ob.length_m, gain, shrink_gain),
-                width_m=_toward(o.width_m, ob.width_m, gain, shrink_gain),
-                vx_world_mps=vx,
-                vy_world_mps=vy,
-            ),
-            t_s,
-            old.first_seen_s,
+        out[key] = _corrected(
+            old,
+            ob,
+            key,
             aliases,
-            moving,
+            t_s,
+            gain=gain,
+            velocity_gain=velocity_gain,
+            moving_min_mps=moving_min_mps,
+            moving_min_age_s=moving_min_age_s,
+            own_xy=own_xy,
+            shrink_gain=shrink_gain,
+            velocity_min_range_m=velocity_min_range_m,
         )
     return out
 

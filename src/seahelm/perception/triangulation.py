@@ -35,6 +35,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from seahelm.perception.multiview import linear_system, ray_parallax, reprojection_error
+
 __all__ = [
     "R_BC_FORWARD",
     "CameraPose",
@@ -199,6 +201,32 @@ def project(points_world_m: ArrayLike, pose: CameraPose, K: ArrayLike) -> FloatA
     return project_with_depth(points_world_m, pose, K)[0]
 
 
+def _reasons(
+    enough: BoolArray,
+    parallax: FloatArray,
+    finite: BoolArray,
+    depth_ok: BoolArray,
+    reproj: FloatArray,
+    p: TriangulationParams,
+) -> list[str]:
+    """Why each feature's point is kept (``OK``) or not, the first failed check of each."""
+    reasons: list[str] = []
+    for i in range(len(enough)):
+        if not enough[i]:
+            reasons.append(TOO_FEW_VIEWS)
+        elif parallax[i] < p.min_parallax_rad:
+            reasons.append(LOW_PARALLAX)
+        elif not finite[i]:
+            reasons.append(AT_INFINITY)
+        elif not depth_ok[i]:
+            reasons.append(BEHIND_CAMERA)
+        elif not reproj[i] <= p.max_reprojection_error_px:
+            reasons.append(REPROJECTION)
+        else:
+            reasons.append(OK)
+    return reasons
+
+
 def triangulate_batch(
     pixels: ArrayLike,
     poses: Sequence[CameraPose],
@@ -229,25 +257,7 @@ def triangulate_batch(
     origin = (obs.astype(np.float64) @ C) / np.maximum(n_obs, 1)[:, None]  # (n, 3)
     Cc = C[None, :, :] - origin[:, None, :]  # (n, k, 3)
 
-    s = np.concatenate([np.where(obs[..., None], px, 0.0), np.ones((n, k, 1))], axis=2)
-    rays_cam = s @ np.linalg.inv(Km).T  # K^-1 s, third component 1
-    d = np.einsum("kij,nkj->nki", R, rays_cam)  # d_j = R_C(t_j) K^-1 s(t_j)
-    d = np.where(obs[..., None], d, 0.0)
-
-    A = np.zeros((n, k, 3, 4 + k))
-    A[:, :, :, 0:3] = -np.eye(3)
-    idx = np.arange(k)
-    A[:, idx, :, 3 + idx] = d.transpose(1, 0, 2)  # (k, n, 3) block for lambda_j
-    A[:, :, :, 3 + k] = Cc
-    miss_n, miss_k = np.nonzero(~obs)
-    A[miss_n, miss_k] = 0.0
-    # an unseen view becomes the row c lambda_j = 0, with c above every singular value of the
-    # rest of A, so that it leaves the smallest singular vector alone
-    c = 1.0 + np.sqrt(np.einsum("nkij,nkij->n", A, A))
-    A[miss_n, miss_k, 0, 3 + miss_k] = c[miss_n]
-    A = A.reshape(n, 3 * k, 4 + k)
-
-    n_obs = obs.sum(axis=1)
+    A, d = linear_system(px, obs, R, Cc, Km)
     enough = n_obs >= 2
     theta = np.full((n, 4 + k), np.nan)
     if np.any(enough):
@@ -259,45 +269,16 @@ def triangulate_batch(
     point = theta[:, 0:3] + origin
     depths = np.where(obs, theta[:, 3 : 3 + k], np.nan)
 
-    # parallax: the largest angle between two viewing rays
-    norms = np.linalg.norm(d, axis=2, keepdims=True)
-    u = d / np.where(norms > 0.0, norms, 1.0)
-    cos = np.einsum("nki,nli->nkl", u, u)
-    both = obs[:, :, None] & obs[:, None, :]
-    cos = np.where(both, cos, 1.0)
-    parallax = np.arccos(np.clip(cos.min(axis=(1, 2)), -1.0, 1.0))
-
-    # reprojection error: the largest over the observed views
-    cam = np.einsum("kji,nkj->nki", R, point[:, None, :] - C[None])  # R_WC^T (p - x_C)
-    hom = cam @ Km.T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        proj = hom[..., :2] / hom[..., 2:3]
-    err = np.linalg.norm(proj - px, axis=2)
-    err = np.where(obs, err, 0.0)
-    reproj = np.where(finite, err.max(axis=1), np.nan)
-    reproj = np.where(np.isfinite(reproj), reproj, np.inf)
+    parallax = ray_parallax(d, obs)
+    reproj = reprojection_error(point, px, obs, finite, R, C, Km)
     dep = np.where(obs, depths, np.nan)
     depth_ok = np.all(
         ~obs | ((np.nan_to_num(dep, nan=-np.inf) > p.min_depth_m) & (dep <= p.max_depth_m)),
         axis=1,
     )
 
-    reasons: list[str] = []
-    valid = np.zeros(n, dtype=bool)
-    for i in range(n):
-        if not enough[i]:
-            reasons.append(TOO_FEW_VIEWS)
-        elif parallax[i] < p.min_parallax_rad:
-            reasons.append(LOW_PARALLAX)
-        elif not finite[i]:
-            reasons.append(AT_INFINITY)
-        elif not depth_ok[i]:
-            reasons.append(BEHIND_CAMERA)
-        elif not reproj[i] <= p.max_reprojection_error_px:
-            reasons.append(REPROJECTION)
-        else:
-            reasons.append(OK)
-            valid[i] = True
+    reasons = _reasons(enough, parallax, finite, depth_ok, reproj, p)
+    valid = np.array([reason == OK for reason in reasons], dtype=bool).reshape(n)
     return TriangulationBatch(
         points_world_m=np.asarray(point),
         depths_m=np.asarray(depths),
