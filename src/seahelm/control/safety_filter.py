@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import daqp
 import numpy as np
@@ -203,6 +204,66 @@ def _stop(n: int, clipped: bool, hs: tuple[float, ...] | None = None) -> SafetyR
     return SafetyResult(0.0, 0.0, True, clipped, hs if hs is not None else (math.nan,) * n, "stop")
 
 
+def _constraints(
+    ellipses: Sequence[SafetyEllipse],
+    px: float,
+    py: float,
+    c: float,
+    s: float,
+    e1: float,
+    e2: float,
+    p: SafetyFilterParams,
+) -> tuple[list[tuple[float, float]], list[float], list[float]] | None:
+    """The rows a_i, the bounds b_i and the barrier values h_i of eq. 15, one per ellipse;
+    None when one of them is not finite."""
+    # M = R_B(psi) Delta; a_i = M^T g_i
+    m12, m22 = -c * e2 - s * e1, c * e1 - s * e2
+    alpha, dist = p.alpha_per_s, p.disturbance_bound_mps
+    rows: list[tuple[float, float]] = []
+    lows: list[float] = []
+    hs: list[float] = []
+    for el in ellipses:
+        cx, cy, h11, h12, h22, ovx, ovy = el._k
+        dx, dy = px - cx, py - cy
+        gx, gy = h11 * dx + h12 * dy, h12 * dx + h22 * dy  # H d
+        h = dx * gx + dy * gy - 1.0
+        gx, gy = 2.0 * gx, 2.0 * gy
+        a1, a2 = c * gx + s * gy, m12 * gx + m22 * gy
+        b = gx * ovx + gy * ovy - alpha * h  # the obstacle's motion: + grad h^T v_i
+        if dist > 0.0:
+            b += dist * math.hypot(gx, gy)
+        if not math.isfinite(a1 + a2 + b):
+            return None
+        rows.append((a1, a2))
+        lows.append(b)
+        hs.append(h)
+    return rows, lows, hs
+
+
+def _solve(
+    rows: list[tuple[float, float]], lows: list[float], vn: float, wn: float, p: SafetyFilterParams
+) -> tuple[Any, int, str]:
+    """The QP of eq. 15 by daqp, or when infeasible its least-violation relaxation: the solution
+    x = [v, w, ...], daqp's exit flag and the status ("optimal" or "relaxed")."""
+    n = len(lows)
+    vmin, vmax, wmax = p.surge_min_mps, p.surge_max_mps, p.yaw_rate_max_rps
+    A = np.array(rows)
+    bu = np.array([vmax, wmax] + [_INF] * n)
+    bl = np.array([vmin, -wmax, *lows])
+    x, _, flag, _ = daqp.solve(_EYE2, np.array([-vn, -wn]), A, bu, bl)
+    status = "optimal"
+    if flag != 1:  # infeasible: least-violation relaxation with one slack per row
+        Hs = np.diag([1.0, 1.0] + [p.slack_weight] * n)
+        As = np.hstack([A, np.eye(n)])
+        f = np.zeros(n + 2)
+        f[0], f[1] = -vn, -wn
+        bu_s = np.array([vmax, wmax] + [_INF] * (2 * n))
+        bl_s = np.array([vmin, -wmax] + [0.0] * n + lows)
+        x, _, flag, _ = daqp.solve(Hs, f, As, bu_s, bl_s)
+        status = "relaxed"
+    return x, int(flag), status
+
+
 def filter_command(
     surge_nominal_mps: float,
     yaw_rate_nominal_rps: float,
@@ -239,49 +300,16 @@ def filter_command(
     clipped = vc != vn or wc != wn
     if not math.isfinite(vn + wn + px + py + e1 + e2 + c + s):
         return _stop(n, False)
-    # M = R_B(psi) Delta; a_i = M^T g_i
-    m12, m22 = -c * e2 - s * e1, c * e1 - s * e2
-    alpha, dist = p.alpha_per_s, p.disturbance_bound_mps
-    rows: list[tuple[float, float]] = []
-    lows: list[float] = []
-    hs: list[float] = []
-    safe = True
-    for el in ellipses:
-        cx, cy, h11, h12, h22, ovx, ovy = el._k
-        dx, dy = px - cx, py - cy
-        gx, gy = h11 * dx + h12 * dy, h12 * dx + h22 * dy  # H d
-        h = dx * gx + dy * gy - 1.0
-        gx, gy = 2.0 * gx, 2.0 * gy
-        a1, a2 = c * gx + s * gy, m12 * gx + m22 * gy
-        b = gx * ovx + gy * ovy - alpha * h  # the obstacle's motion: + grad h^T v_i
-        if dist > 0.0:
-            b += dist * math.hypot(gx, gy)
-        if not math.isfinite(a1 + a2 + b):
-            return _stop(n, clipped)
-        rows.append((a1, a2))
-        lows.append(b)
-        hs.append(h)
-        if a1 * vc + a2 * wc < b:
-            safe = False
+    constraints = _constraints(ellipses, px, py, c, s, e1, e2, p)
+    if constraints is None:
+        return _stop(n, clipped)
+    rows, lows, hs = constraints
     hs_t = tuple(hs)
-    if safe:
+    if not any(a1 * vc + a2 * wc < b for (a1, a2), b in zip(rows, lows, strict=True)):
         return SafetyResult(vc, wc, False, clipped, hs_t, "bypass")
     vmin, vmax, wmax = p.surge_min_mps, p.surge_max_mps, p.yaw_rate_max_rps
     try:
-        A = np.array(rows)
-        bu = np.array([vmax, wmax] + [_INF] * n)
-        bl = np.array([vmin, -wmax, *lows])
-        x, _, flag, _ = daqp.solve(_EYE2, np.array([-vn, -wn]), A, bu, bl)
-        status = "optimal"
-        if flag != 1:  # infeasible: least-violation relaxation with one slack per row
-            Hs = np.diag([1.0, 1.0] + [p.slack_weight] * n)
-            As = np.hstack([A, np.eye(n)])
-            f = np.zeros(n + 2)
-            f[0], f[1] = -vn, -wn
-            bu_s = np.array([vmax, wmax] + [_INF] * (2 * n))
-            bl_s = np.array([vmin, -wmax] + [0.0] * n + lows)
-            x, _, flag, _ = daqp.solve(Hs, f, As, bu_s, bl_s)
-            status = "relaxed"
+        x, flag, status = _solve(rows, lows, vn, wn, p)
         v, w = float(x[0]), float(x[1])
     except Exception:  # solver failure of any kind -> stop, never raise
         return _stop(n, clipped, hs_t)
