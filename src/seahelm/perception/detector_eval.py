@@ -167,6 +167,20 @@ def _coco(samples: Sequence[Sample], detections: Sequence[FloatArray]) -> tuple[
     return float(ev.stats[1]), float(ev.stats[0])
 
 
+def _latencies_s(
+    detector: Detector, samples: list[Sample], warmup: int, latency_images: int
+) -> list[float]:
+    """Seconds per ``detect`` on each of the first ``latency_images`` samples, after ``warmup``."""
+    for smp in samples[:warmup]:
+        detector.detect(smp.image)
+    times = []
+    for smp in samples[: max(latency_images, 1)]:
+        t0 = time.perf_counter()
+        detector.detect(smp.image)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
 def evaluate(
     detector: Detector,
     seeds: Iterable[int] | None = None,
@@ -202,13 +216,7 @@ def evaluate(
     precision, recall, tp, fp, fn = precision_recall(op, [s.boxes for s in samples],
                                                      [s.ignore for s in samples])  # fmt: skip
     recall_overlapping, n_overlapping = _recall_overlapping(op, [s.boxes for s in samples])
-    for smp in samples[:warmup]:
-        detector.detect(smp.image)
-    times = []
-    for smp in samples[: max(latency_images, 1)]:
-        t0 = time.perf_counter()
-        detector.detect(smp.image)
-        times.append(time.perf_counter() - t0)
+    times = _latencies_s(detector, samples, warmup, latency_images)
     return {
         "detector": detector.name,
         "images": len(samples),

@@ -231,6 +231,70 @@ def export_onnx(net: BoatNet, out_path: str | Path) -> int:
     return out_path.stat().st_size
 
 
+def _lr_at(step: int, lr: float, warm: int, total: int) -> float:
+    """The learning rate at ``step``: a linear warm-up over ``warm`` steps, then cosine decay."""
+    if step < warm:
+        return lr * (step + 1) / warm
+    return lr * (0.02 + 0.98 * 0.5 * (1 + math.cos(math.pi * (step - warm) / (total - warm))))
+
+
+def _batch(
+    imgs: np.ndarray,
+    boxes: list[np.ndarray],
+    ignores: list[np.ndarray],
+    idx: np.ndarray,
+    rng: np.random.Generator,
+    hg: int,
+    wg: int,
+) -> tuple[Any, Any, Any, Any]:
+    """One augmented batch (images scaled to [0, 1], RGB, NCHW) and its grid targets."""
+    bi, bb, bg = [], [], []
+    for k in idx:
+        im, b, g = _augment(imgs[k], boxes[k], ignores[k], rng)
+        bi.append(im)
+        bb.append(b)
+        bg.append(g)
+    x = torch.from_numpy(np.stack(bi)[..., ::-1].copy()).permute(0, 3, 1, 2).float()
+    gain = torch.from_numpy(rng.uniform(0.65, 1.35, (len(idx), 1, 1, 1))).float()
+    col = torch.from_numpy(rng.uniform(0.9, 1.1, (len(idx), 3, 1, 1))).float()
+    off = torch.from_numpy(rng.uniform(-25, 25, (len(idx), 1, 1, 1))).float()
+    mean = x.mean(dim=(1, 2, 3), keepdim=True)
+    x = ((x - mean) * gain * col + mean + off).clamp(0, 255) / 255.0
+    tbox, pos, weight = (torch.from_numpy(a) for a in _targets(bb, bg, hg, wg))
+    return x, tbox, pos, weight
+
+
+def _loss(net: BoatNet, x: Any, tbox: Any, pos: Any, weight: Any) -> tuple[Any, Any, Any]:
+    """The training loss (5 GIoU + objectness), the GIoU loss and the IoUs of the positives."""
+    raw = net(x)
+    logits, pbox = decode(raw)
+    npos = max(int(pos.sum()), 1)
+    if pos.any():
+        iou, giou = _giou(pbox[pos], tbox[pos])
+        l_box = (1.0 - giou).sum() / npos
+    else:
+        iou = torch.zeros(0)
+        l_box = raw.sum() * 0.0
+    tobj = torch.zeros_like(logits)
+    tobj[pos] = iou.detach().clamp(0.0, 1.0)
+    l_obj = (F.binary_cross_entropy_with_logits(logits, tobj, reduction="none")
+             * weight).sum() / npos  # fmt: skip
+    loss = 5.0 * l_box + l_obj
+    return loss, l_box, iou
+
+
+def _step(net: BoatNet, opt: Any, batch: tuple[Any, Any, Any, Any], lr_now: float) -> list[float]:
+    """One optimiser step at learning rate ``lr_now``: [loss, GIoU loss, mean IoU] of the batch."""
+    for g_ in opt.param_groups:
+        g_["lr"] = lr_now
+    loss, l_box, iou = _loss(net, *batch)
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+    opt.step()
+    return [loss.item(), l_box.item(), iou.mean().item() if len(iou) else 0.0]
+
+
 def train(
     out_path: str | Path,
     seed: int = 0,
@@ -262,11 +326,6 @@ def train(
     total = steps_per_epoch * epochs
     warm = min(300, total // 10)
 
-    def lr_at(step: int) -> float:
-        if step < warm:
-            return lr * (step + 1) / warm
-        return lr * (0.02 + 0.98 * 0.5 * (1 + math.cos(math.pi * (step - warm) / (total - warm))))
-
     hg, wg = TRAIN_INPUT_H // STRIDE, INPUT_W // STRIDE
     step, t1 = 0, time.perf_counter()
     figures: dict[str, float] = {}
@@ -276,45 +335,14 @@ def train(
         sums = np.zeros(3)
         for it in range(steps_per_epoch):
             idx = order[it * batch_size : (it + 1) * batch_size]
-            bi, bb, bg = [], [], []
-            for k in idx:
-                im, b, g = _augment(imgs[k], boxes[k], ignores[k], rng)
-                bi.append(im)
-                bb.append(b)
-                bg.append(g)
-            x = torch.from_numpy(np.stack(bi)[..., ::-1].copy()).permute(0, 3, 1, 2).float()
-            gain = torch.from_numpy(rng.uniform(0.65, 1.35, (len(idx), 1, 1, 1))).float()
-            col = torch.from_numpy(rng.uniform(0.9, 1.1, (len(idx), 3, 1, 1))).float()
-            off = torch.from_numpy(rng.uniform(-25, 25, (len(idx), 1, 1, 1))).float()
-            mean = x.mean(dim=(1, 2, 3), keepdim=True)
-            x = ((x - mean) * gain * col + mean + off).clamp(0, 255) / 255.0
-            tbox, pos, weight = (torch.from_numpy(a) for a in _targets(bb, bg, hg, wg))
-            for g_ in opt.param_groups:
-                g_["lr"] = lr_at(step)
-            raw = net(x)
-            logits, pbox = decode(raw)
-            npos = max(int(pos.sum()), 1)
-            if pos.any():
-                iou, giou = _giou(pbox[pos], tbox[pos])
-                l_box = (1.0 - giou).sum() / npos
-            else:
-                iou = torch.zeros(0)
-                l_box = raw.sum() * 0.0
-            tobj = torch.zeros_like(logits)
-            tobj[pos] = iou.detach().clamp(0.0, 1.0)
-            l_obj = (F.binary_cross_entropy_with_logits(logits, tobj, reduction="none")
-                     * weight).sum() / npos  # fmt: skip
-            loss = 5.0 * l_box + l_obj
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            nn.utils.clip_grad_norm_(net.parameters(), 10.0)
-            opt.step()
+            batch = _batch(imgs, boxes, ignores, idx, rng, hg, wg)
+            sums += _step(net, opt, batch, _lr_at(step, lr, warm, total))
             step += 1
-            sums += [loss.item(), l_box.item(), iou.mean().item() if len(iou) else 0.0]
         sums /= max(steps_per_epoch, 1)
+        lr_now = _lr_at(step - 1, lr, warm, total)
         log(
             f"epoch {epoch + 1}/{epochs} loss {sums[0]:.3f} giou-loss {sums[1]:.3f} "
-            f"iou {sums[2]:.3f} lr {lr_at(step - 1):.2e} {time.perf_counter() - t1:.0f} s"
+            f"iou {sums[2]:.3f} lr {lr_now:.2e} {time.perf_counter() - t1:.0f} s"
         )
         figures = {"loss": float(sums[0]), "box_loss": float(sums[1]), "train_iou": float(sums[2])}
     t_train = time.perf_counter() - t1
