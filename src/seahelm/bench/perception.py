@@ -55,6 +55,7 @@ from seahelm.nodes import CAMERA, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
 from seahelm.nodes.camera_perception import CameraPerceptionNode, camera_matrix
 from seahelm.nodes.simulator import CameraNode
 from seahelm.perception.camera_pipeline import CameraPipelineState, perceive
+from seahelm.perception.detector import Detector
 from seahelm.perception.detector_eval import evaluate
 from seahelm.perception.tracking import track
 from seahelm.perception.triangulation import CameraPose
@@ -197,9 +198,6 @@ def run(
             _stage_times(seeing, frames, detector_ms, tracker_ms, estimation_ms)
         if progress is not None:
             progress(f"episode {e + 1}/{episodes}")
-    assert detector is not None
-    heldout = evaluate(detector, n_images=heldout_images, latency_images=0, camera=camera)
-    all_ious = [v for vs in ious.values() for v in vs]
     return {
         "render_ms": _median(render_ms),
         "detector_ms": _median(detector_ms),
@@ -209,8 +207,35 @@ def run(
         "perception_step_p95_ms": round(float(np.percentile(step_ms, 95)), 3) if step_ms else None,
         "real_time_factor": round(episodes * duration_s / max(loop_s, 1e-9), 2),
         "camera": f"{camera.width_px}x{camera.height_px}",
+        **_map_figures(detector, heldout_images, camera),
+        **_scores(errors, ious, bounds),
+        "episodes": episodes,
+        "duration_s": duration_s,
+        "start_m": start_m,
+        "heldout_images": heldout_images,
+        "seed": seed,
+        "search_every": search_every,
+    }
+
+
+def _map_figures(
+    detector: Detector | None, heldout_images: int, camera: CameraParams
+) -> dict[str, float]:
+    """The detector's COCO mAP on held-out frames rendered by ``camera``."""
+    assert detector is not None
+    heldout = evaluate(detector, n_images=heldout_images, latency_images=0, camera=camera)
+    return {
         "map50": round(float(heldout["map50"]), 4),
         "map50_95": round(float(heldout["map50_95"]), 4),
+    }
+
+
+def _scores(
+    errors: dict[str, list[float]], ious: dict[str, list[float]], bounds: dict[str, list[float]]
+) -> dict[str, Any]:
+    """Range errors and footprint IoUs, overall and by range bin, and their bounds."""
+    all_ious = [v for vs in ious.values() for v in vs]
+    return {
         "range_error_pct": {k: _mean(v) for k, v in errors.items()},
         "footprint_iou": _mean(all_ious),
         "footprint_iou_by_range": {k: _mean(v) for k, v in ious.items()},
@@ -218,12 +243,6 @@ def run(
         "footprint_iou_range_bound": _mean([v for vs in bounds.values() for v in vs]),
         "footprint_iou_range_bound_by_range": {k: _mean(v) for k, v in bounds.items()},
         "scored_outputs": {k: len(v) for k, v in errors.items()},
-        "episodes": episodes,
-        "duration_s": duration_s,
-        "start_m": start_m,
-        "heldout_images": heldout_images,
-        "seed": seed,
-        "search_every": search_every,
     }
 
 

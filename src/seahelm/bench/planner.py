@@ -122,6 +122,41 @@ def _block(results: list[PlanResult]) -> dict[str, float]:
     }
 
 
+def _constraints(g_fun: Any, par: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> list[Any]:
+    """SLSQP's equality and two inequality groups of ``lbg <= g(z) <= ubg`` with Jacobians."""
+    eq = np.flatnonzero(lbg == ubg)
+    lo = np.flatnonzero((lbg != ubg) & np.isfinite(lbg))
+    hi = np.flatnonzero((lbg != ubg) & np.isfinite(ubg))
+    memo: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def cons(z: np.ndarray, par: np.ndarray = par, memo: dict[bytes, Any] = memo) -> Any:
+        """g and its Jacobian, evaluated once per iterate for the three constraint groups."""
+        key = z.tobytes()
+        if key not in memo:
+            memo.clear()
+            gv, jv = g_fun(z, par)
+            memo[key] = (np.asarray(gv, dtype=float).reshape(-1), np.asarray(jv, dtype=float))
+        return memo[key]
+
+    return [
+        {
+            "type": "eq",
+            "fun": lambda z, i=eq: cons(z)[0][i] - lbg[i],
+            "jac": lambda z, i=eq: cons(z)[1][i],
+        },
+        {
+            "type": "ineq",
+            "fun": lambda z, i=lo: cons(z)[0][i] - lbg[i],
+            "jac": lambda z, i=lo: cons(z)[1][i],
+        },
+        {
+            "type": "ineq",
+            "fun": lambda z, i=hi: ubg[i] - cons(z)[0][i],
+            "jac": lambda z, i=hi: -cons(z)[1][i],
+        },
+    ]
+
+
 def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str, float]:
     """The same NLP through SLSQP: CasADi evaluates f, g and their exact Jacobians."""
     built = planner._built[(3, 0, 4)]
@@ -132,9 +167,6 @@ def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str,
     f_fun = ca.Function("f", [x, p], [out[0], ca.gradient(out[0], x)])
     g_fun = ca.Function("g", [x, p], [out[1], ca.jacobian(out[1], x)])
     lbg, ubg = built.lbg, built.ubg
-    eq = np.flatnonzero(lbg == ubg)
-    lo = np.flatnonzero((lbg != ubg) & np.isfinite(lbg))
-    hi = np.flatnonzero((lbg != ubg) & np.isfinite(ubg))
     times, ok, verified = [], 0, 0
     for prob in problems:
         par = planner._parameters(prob)
@@ -144,34 +176,7 @@ def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str,
             fv, gv = f_fun(z, par)
             return float(fv), np.asarray(gv, dtype=float).reshape(-1)
 
-        memo: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-
-        def cons(z: np.ndarray, par: np.ndarray = par, memo: dict[bytes, Any] = memo) -> Any:
-            """g and its Jacobian, evaluated once per iterate for the three constraint groups."""
-            key = z.tobytes()
-            if key not in memo:
-                memo.clear()
-                gv, jv = g_fun(z, par)
-                memo[key] = (np.asarray(gv, dtype=float).reshape(-1), np.asarray(jv, dtype=float))
-            return memo[key]
-
-        constraints = [
-            {
-                "type": "eq",
-                "fun": lambda z, i=eq: cons(z)[0][i] - lbg[i],
-                "jac": lambda z, i=eq: cons(z)[1][i],
-            },
-            {
-                "type": "ineq",
-                "fun": lambda z, i=lo: cons(z)[0][i] - lbg[i],
-                "jac": lambda z, i=lo: cons(z)[1][i],
-            },
-            {
-                "type": "ineq",
-                "fun": lambda z, i=hi: ubg[i] - cons(z)[0][i],
-                "jac": lambda z, i=hi: -cons(z)[1][i],
-            },
-        ]
+        constraints = _constraints(g_fun, par, lbg, ubg)
         t0 = time.perf_counter()
         res = minimize(
             fg,
