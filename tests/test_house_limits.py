@@ -19,7 +19,13 @@ MAX_NODE_LINES = 150
 MAX_FUNCTION_LINES = 60
 
 # "path relative to src/seahelm" or "path::Qualified.name" -> the reason it may exceed its limit.
-ALLOWED: dict[str, str] = {}
+ALLOWED: dict[str, str] = {
+    "perception/obstacle_map.py::update_map": (
+        "its docstring, 39 of its lines, states each rule of the map's filter (association, "
+        "velocity gating, closing velocity) for callers; the code itself is 34 lines, the "
+        "correction of an entry being _corrected"
+    ),
+}
 
 
 @dataclass(frozen=True)
