@@ -5,7 +5,8 @@
                                                   │
     sensor_fusion ─ /seahelm/state ─┬─ obstacle_map ─ /seahelm/obstacles ─┐
     perception ─ /seahelm/detections┘                                     │
-    outer_loop ─ /seahelm/cmd_vel_nominal ─ safety_control ─ /seahelm/cmd_vel ─ inner_loop
+    path_planner ─ /seahelm/path ─ path_follower ─ /seahelm/cmd_vel_nominal ─ safety_control
+    safety_control ─ /seahelm/cmd_vel ─ inner_loop
                                                                   /force_control ─ vessel_sim
 
 This module is where scenario units become internal ones: headings in degrees clockwise from
@@ -20,9 +21,10 @@ from typing import Any
 
 import numpy as np
 
+from seahelm.control.berthing import BerthingParams
 from seahelm.control.inner_loop import NominalModel, make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
-from seahelm.control.safety_filter import SafetyFilterParams, hull_radius_about
+from seahelm.control.safety_filter import SafetyFilterParams
 from seahelm.errors import UnknownNameError
 from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
@@ -32,7 +34,8 @@ from seahelm.nodes import CAMERA
 from seahelm.nodes.camera_perception import CameraPerceptionNode
 from seahelm.nodes.control import InnerLoopNode, SafetyNode
 from seahelm.nodes.fusion import FusionNode
-from seahelm.nodes.outer_loop import MissionPlan, OuterLoopNode, PlanningOptions
+from seahelm.nodes.path_follower import PathFollowerNode
+from seahelm.nodes.path_planner import PathPlannerNode
 from seahelm.nodes.perception import MapNode, OraclePerceptionNode
 from seahelm.nodes.simulator import (
     CameraNode,
@@ -43,9 +46,12 @@ from seahelm.nodes.simulator import (
 )
 from seahelm.perception.detector import OracleDetector, make_detector
 from seahelm.perception.oracle import OracleParams
+from seahelm.planning.keep_out import KeepOut, hull_radius_about
+from seahelm.planning.mission import ArrivalParams, MissionPlan
+from seahelm.planning.replanning import ReplanningParams
 from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
 from seahelm.runtime.node import Node
-from seahelm.scenario import Scenario
+from seahelm.scenario import PathFollowing, Planner, Scenario
 from seahelm.sim.camera import CameraParams
 from seahelm.sim.environment import EnvironmentParams
 from seahelm.sim.vessel import VesselParams, VesselState
@@ -74,6 +80,7 @@ class Graph:
     safety: SafetyNode
     mission: MissionPlan
     signs: BoundarySigns
+    keep_out: KeepOut
 
 
 def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
@@ -146,7 +153,7 @@ def build_graph(
         gnss_bias_walk_m_per_sqrt_s=s.gnss.bias_walk_m_per_sqrt_s,
     )
     pf = scenario.control.path_following
-    follower = PathFollowingParams(pf.eps_m[0], pf.eps_m[1], pf.kp, pf.k_e)
+    follower = path_following_params(pf)
     sf = scenario.control.safety
     safety_params = SafetyFilterParams(
         alpha_per_s=sf.alpha_per_s,
@@ -156,6 +163,7 @@ def build_graph(
         disturbance_bound_mps=sf.disturbance_bound_mps,
     )
     inflation = hull_radius_about(np.array(pf.eps_m), v.length_m, v.width_m) + sf.margin_m
+    keep_out = KeepOut(sf.axis_ratio, inflation)
     il = scenario.control.inner_loop
     nominal = NominalModel(
         il.nominal_mass_kg,
@@ -209,24 +217,17 @@ def build_graph(
             MapNode(),
         )
     mission = mission_plan(scenario)
-    safety = SafetyNode(
-        safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz, safe_speed=sf.safe_speed
-    )
+    safety = SafetyNode(safety_params, follower, keep_out, pf.rate_hz, safe_speed=sf.safe_speed)
     pl = scenario.control.planner
-    planner = SplinePlanner(
-        PlannerParams(
-            degree=pl.degree,
-            intervals=pl.intervals,
-            max_speed_mps=pl.max_speed_mps,
-            max_accel_mps2=pl.max_accel_mps2,
-            max_solve_s=pl.max_solve_s if wall_clock else None,
-        )
-    )
-    options = PlanningOptions(
-        planner=pl.kind,
-        horizon_m=pl.horizon_m,
-        safety_distance_m=pl.safety_distance_m,
-        max_obstacles=pl.max_obstacles,
+    planner = SplinePlanner(planner_params(pl, wall_clock)) if pl.kind == "spline" else None
+    planning = PathPlannerNode(
+        mission,
+        follower,
+        planner,
+        replanning_params(pl),
+        arrival_params(pf),
+        keep_out,
+        pf.rate_hz,
     )
     nodes: tuple[Node[Any], ...] = (
         TrafficNode(true_obstacles(scenario)),
@@ -234,11 +235,59 @@ def build_graph(
         SensorsNode(sensors),
         FusionNode(origin, fusion, pf.rate_hz, scenario.interface),
         *seeing,
-        OuterLoopNode(mission, follower, planner, options, safety.ellipses_for, pf.rate_hz),
+        planning,
+        PathFollowerNode(follower, berthing_params(pf), pf.rate_hz),
         safety,
         InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz, scenario.interface),
     )
-    return Graph(nodes, vessel, follower, safety, mission, scenario.interface)
+    return Graph(nodes, vessel, follower, safety, mission, scenario.interface, keep_out)
+
+
+def path_following_params(pf: PathFollowing) -> PathFollowingParams:
+    """Eq. 8-12's control point and gains from ``control.path_following``."""
+    return PathFollowingParams(pf.eps_m[0], pf.eps_m[1], pf.kp, pf.k_e)
+
+
+def berthing_params(pf: PathFollowing) -> BerthingParams:
+    """The turn on the spot at the berth from ``control.path_following``."""
+    return BerthingParams(pf.berth_turn_gain_per_s, pf.berth_max_turn_rate_rps)
+
+
+def arrival_params(pf: PathFollowing) -> ArrivalParams:
+    """When the berth counts as reached, from ``control.path_following``."""
+    return ArrivalParams(pf.berth_speed_mps, math.radians(pf.berth_heading_tolerance_deg))
+
+
+def planner_params(pl: Planner, wall_clock: bool = False) -> PlannerParams:
+    """The NLP's shape and limits from ``control.planner``; ``max_solve_s`` only on the wall
+    clock (see :func:`build_graph`)."""
+    return PlannerParams(
+        degree=pl.degree,
+        intervals=pl.intervals,
+        max_speed_mps=pl.max_speed_mps,
+        max_accel_mps2=pl.max_accel_mps2,
+        samples_per_interval=pl.samples_per_interval,
+        max_iterations=pl.max_iterations,
+        tolerance=pl.tolerance,
+        route_clearance_factor=pl.route_clearance_factor,
+        max_solve_s=pl.max_solve_s if wall_clock else None,
+    )
+
+
+def replanning_params(pl: Planner) -> ReplanningParams:
+    """When and how to replan, from ``control.planner``."""
+    return ReplanningParams(
+        horizon_m=pl.horizon_m,
+        safety_distance_m=pl.safety_distance_m,
+        max_obstacles=pl.max_obstacles,
+        obstacle_reach_factor=pl.obstacle_reach_factor,
+        moved_m=pl.moved_m,
+        renew_fraction=pl.renew_fraction,
+        retry_s=pl.retry_s,
+        start_margin_m=pl.start_margin_m,
+        goal_clearance_m=pl.goal_clearance_m,
+        shorter_fraction=pl.shorter_fraction,
+    )
 
 
 def mission_plan(scenario: Scenario) -> MissionPlan:

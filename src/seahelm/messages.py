@@ -28,6 +28,7 @@ __all__ = [
     "Header",
     "Image",
     "MissionGoal",
+    "MissionProgress",
     "MissionStatus",
     "Obstacle",
     "ObstacleArray",
@@ -227,6 +228,22 @@ class MissionStatus:
     finished: bool
     path_error_m: float
     gamma: float
+
+
+@dataclass(frozen=True, slots=True)
+class MissionProgress:
+    """The path planner's word to the path follower at each step (report IV-A -> IV-B).
+
+    ``path_id``: the path on ``/seahelm/path`` to follow (-1: none; the follower holds, with a
+    zero command). ``turn_to_yaw_rad``: set while the vessel, at rest on its berth, must turn on
+    the spot onto the berth's heading [rad, world frame] instead of following.
+    """
+
+    stamp_s: float
+    waypoints_reached: int
+    finished: bool
+    path_id: int
+    turn_to_yaw_rad: float | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -24,7 +24,7 @@ import numpy as np
 
 from seahelm import interrupt
 from seahelm.control.path_following import control_point
-from seahelm.control.safety_filter import SafetyEllipse, barrier
+from seahelm.control.safety_filter import barrier
 from seahelm.geometry import (
     obstacle_corners,
     polygon_iou,
@@ -60,7 +60,8 @@ from seahelm.nodes import (
     STATE,
     TRUE_OBSTACLES,
 )
-from seahelm.nodes.outer_loop import MissionPlan
+from seahelm.planning.keep_out import SafetyEllipse, ellipses_for
+from seahelm.planning.mission import MissionPlan
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario
 
@@ -231,7 +232,7 @@ class Recorder:
     def true_ellipses(self, obstacles: ObstacleArray) -> tuple[SafetyEllipse, ...]:
         if obstacles.obstacles is not self._ellipse_key:
             self._ellipse_key = obstacles.obstacles
-            self._ellipses = self.graph.safety.ellipses_for(obstacles)
+            self._ellipses = ellipses_for(obstacles.obstacles, self.graph.keep_out)
         return self._ellipses
 
     def clearance(self, truth: Odometry, obstacles: tuple[Obstacle, ...]) -> float:

@@ -256,6 +256,15 @@ class PathFollowing(_Model):
     kp: Annotated[float, Field(gt=0.0, le=100.0)] = 0.3
     k_e: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.5
     rate_hz: Annotated[float, Field(ge=0.1, le=200.0)] = 10.0
+    # berthing (seahelm.planning.mission, seahelm.control.berthing): the berth counts as
+    # reached once the hull centre is within its radius, the surge at most berth_speed_mps and
+    # the heading within berth_heading_tolerance_deg of the berth's; until then, at rest on the
+    # berth, the vessel turns on the spot at berth_turn_gain_per_s [1/s] times the heading
+    # error, at most berth_max_turn_rate_rps
+    berth_speed_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 0.05
+    berth_heading_tolerance_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 1.0
+    berth_turn_gain_per_s: Annotated[float, Field(gt=0.0, le=100.0)] = 0.5
+    berth_max_turn_rate_rps: Annotated[float, Field(gt=0.0, le=10.0)] = 0.2
 
     @model_validator(mode="after")
     def _eps1(self) -> PathFollowing:
@@ -304,6 +313,7 @@ class Planner(_Model):
     degree: Annotated[int, Field(ge=2, le=5)] = 3
     intervals: Annotated[int, Field(ge=4, le=30)] = 10
     horizon_m: Annotated[float, Field(gt=0.0, le=1e4)] = 120.0
+    # the clearance delta [m] the path keeps from every obstacle's keep-out octagon (eq. 3-6)
     safety_distance_m: Annotated[float, Field(gt=0.0, le=1000.0)] = 2.0
     max_speed_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 1.6
     max_accel_mps2: Annotated[float, Field(gt=0.0, le=50.0)] = 0.15
@@ -311,6 +321,28 @@ class Planner(_Model):
     # wall time [s] one solve may take when the nodes run free on the wall clock; a run in
     # simulated time is bounded by iterations only (the same result on any machine)
     max_solve_s: Annotated[float, Field(gt=0.0, le=600.0)] = 2.0
+    # the NLP (seahelm.planning.spline_planner): IPOPT's iterations per solve and tolerance,
+    # and the samples per knot interval of the dense check of every path
+    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 200
+    tolerance: Annotated[float, Field(gt=0.0, le=1.0)] = 1e-5
+    samples_per_interval: Annotated[int, Field(ge=2, le=10_000)] = 100
+    # margins on safety_distance_m (the NLP's clearance delta): a keep-out zone that contains
+    # the start is shrunk until the start is safety_distance_m + start_margin_m clear of it; a
+    # horizon goal within goal_clearance_m + safety_distance_m of an obstacle slides on until
+    # it is clear (room to come round it); the route that sets T and the initial guess keeps
+    # route_clearance_factor * safety_distance_m from the obstacles (room to round corners)
+    start_margin_m: Annotated[float, Field(ge=0.0, le=1000.0)] = 0.5
+    goal_clearance_m: Annotated[float, Field(ge=0.0, le=1e4)] = 15.0
+    route_clearance_factor: Annotated[float, Field(ge=1.0, le=10.0)] = 1.5
+    # replanning (seahelm.planning.replanning): the obstacles within obstacle_reach_factor
+    # horizons count; a new path when one is moved_m from where the path assumed it, or when
+    # renew_fraction of a horizon's path is used; after a failure, the next attempt retry_s
+    # later; the second try plans to shorter_fraction of the way along the route
+    obstacle_reach_factor: Annotated[float, Field(gt=0.0, le=100.0)] = 1.5
+    moved_m: Annotated[float, Field(gt=0.0, le=1e4)] = 1.0
+    renew_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
+    retry_s: Annotated[float, Field(gt=0.0, le=3600.0)] = 1.0
+    shorter_fraction: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.5
 
 
 class Control(_Model):

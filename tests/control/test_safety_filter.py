@@ -10,16 +10,14 @@ import numpy as np
 import pytest
 
 from seahelm.control.safety_filter import (
-    SafetyEllipse,
     SafetyFilterParams,
     barrier,
     barrier_gradient,
-    ellipse_for_obstacle,
     filter_command,
-    hull_radius_about,
 )
 from seahelm.geometry import rectangle_corners, rot2
 from seahelm.messages import Obstacle
+from seahelm.planning.keep_out import SafetyEllipse, ellipse_for_obstacle, hull_radius_about
 
 EPS = np.array([1.0, 0.0])
 

@@ -22,16 +22,12 @@ import numpy as np
 from scipy.optimize import minimize
 
 from seahelm.geometry import polygon_signed_distance, rectangle_corners
+from seahelm.graph import planner_params
 from seahelm.planning import bspline
-from seahelm.planning.spline_planner import (
-    PlannerParams,
-    PlanningProblem,
-    PlanResult,
-    SplinePlanner,
-    guess_route,
-    nominal_duration,
-)
+from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
+from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
+from seahelm.scenario import Planner
 
 __all__ = ["random_problem", "run"]
 
@@ -76,7 +72,7 @@ def random_problem(
             continue
         polys.append(corners)
     obstacles_ = tuple(MovingPolygon(p) for p in polys)
-    route = guess_route(start, goal, obstacles_, CLEARANCE_M)
+    route = guess_route(start, goal, obstacles_, CLEARANCE_M, params.route_clearance_factor)
     duration = nominal_duration(route, 1.0, float(np.hypot(*v0)), 0.0, params.max_accel_mps2)
     return PlanningProblem(start, v0, goal, np.zeros(2), obstacles_, CLEARANCE_M, duration, route)
 
@@ -199,7 +195,7 @@ def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str,
 
 def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 10) -> dict[str, Any]:
     """The benchmark's JSON object (see the module docstring)."""
-    params = PlannerParams()
+    params = planner_params(Planner())  # the scenario schema's defaults
     planner = SplinePlanner(params)
     out: dict[str, Any] = {
         "problems": problems,

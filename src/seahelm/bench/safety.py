@@ -16,16 +16,10 @@ import time
 
 import numpy as np
 
-from seahelm.control.safety_filter import (
-    SafetyEllipse,
-    SafetyFilterParams,
-    barrier,
-    ellipse_for_obstacle,
-    filter_command,
-    hull_radius_about,
-)
+from seahelm.control.safety_filter import SafetyFilterParams, barrier, filter_command
 from seahelm.geometry import rot2
 from seahelm.messages import Obstacle
+from seahelm.planning.keep_out import SafetyEllipse, ellipse_for_obstacle, hull_radius_about
 
 __all__ = ["run"]
 

@@ -16,15 +16,24 @@ from dataclasses import dataclass
 
 from seahelm.planning.path import PathEvaluator
 
-__all__ = ["FollowerCommand", "PathFollowingParams", "control_point", "follow_path"]
+__all__ = [
+    "FollowerCommand",
+    "PathFollowingParams",
+    "control_point",
+    "control_point_velocity",
+    "follow_path",
+]
 
 
 @dataclass(frozen=True, slots=True)
 class PathFollowingParams:
-    eps1_m: float = 1.0
-    eps2_m: float = 0.0
-    kp: float = 0.3
-    k_e: float = 0.5
+    """The control point eps = (eps1, eps2) [m, body frame] of eq. 8 and the gains Kp (eq. 12)
+    and k_e (eq. 10); built from the scenario's ``control.path_following``."""
+
+    eps1_m: float
+    eps2_m: float
+    kp: float
+    k_e: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,6 +59,21 @@ def control_point(
         x_world_m + c * params.eps1_m - s * params.eps2_m,
         y_world_m + s * params.eps1_m + c * params.eps2_m,
     )
+
+
+def control_point_velocity(
+    surge_mps: float,
+    sway_mps: float,
+    yaw_rate_rps: float,
+    yaw_rad: float,
+    params: PathFollowingParams,
+) -> tuple[float, float]:
+    """x_eps' = R_B(psi) (v_B + omega x eps) in the world frame: eq. 8's R_B Delta v with the
+    body sway v_y added (zero for the unicycle of eq. 7)."""
+    e1, e2 = params.eps1_m, params.eps2_m
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    u, w = surge_mps - e2 * yaw_rate_rps, sway_mps + e1 * yaw_rate_rps
+    return c * u - s * w, s * u + c * w
 
 
 def follow_path(

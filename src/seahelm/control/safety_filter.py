@@ -22,119 +22,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import daqp
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.geometry import rot2
-from seahelm.messages import Obstacle
+from seahelm.planning.keep_out import SafetyEllipse
 
 __all__ = [
-    "SafetyEllipse",
     "SafetyFilterParams",
     "SafetyResult",
     "barrier",
     "barrier_gradient",
-    "ellipse_for_obstacle",
     "filter_command",
-    "hull_radius_about",
 ]
 
 FloatArray = NDArray[np.float64]
 _INF = 1e30  # daqp treats |bounds| >= 1e30 as infinite
 _EYE2 = np.eye(2)
-
-
-@dataclass(frozen=True, eq=False)
-class SafetyEllipse:
-    """The ellipse {x : (x - x_i)^T H (x - x_i) <= 1} of one obstacle (eq. 14).
-
-    ``center_world_m`` is the centre now; it moves at the constant ``velocity_world_mps``
-    (zero: a static obstacle). The semi-axes and yaw of the major axis are kept for plotting;
-    the filter uses only the centre, ``H`` and the velocity, cached as plain floats for the hot
-    path.
-    """
-
-    center_world_m: FloatArray
-    H: FloatArray
-    semi_major_m: float = math.nan
-    semi_minor_m: float = math.nan
-    yaw_rad: float = math.nan
-    velocity_world_mps: FloatArray = field(default_factory=lambda: np.zeros(2))
-    _k: tuple[float, float, float, float, float, float, float] = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        c = np.array(self.center_world_m, dtype=np.float64).reshape(2)
-        H = np.array(self.H, dtype=np.float64).reshape(2, 2)
-        v = np.array(self.velocity_world_mps, dtype=np.float64).reshape(2)
-        if not (np.all(np.isfinite(c)) and np.all(np.isfinite(H)) and np.all(np.isfinite(v))):
-            raise ValueError("SafetyEllipse: centre, H and velocity must be finite")
-        H = 0.5 * (H + H.T)
-        if H[0, 0] <= 0.0 or H[0, 0] * H[1, 1] - H[0, 1] ** 2 <= 0.0:
-            raise ValueError("SafetyEllipse: H must be positive definite")
-        for arr in (c, H, v):
-            arr.setflags(write=False)
-        object.__setattr__(self, "center_world_m", c)
-        object.__setattr__(self, "H", H)
-        object.__setattr__(self, "velocity_world_mps", v)
-        k = (
-            float(c[0]),
-            float(c[1]),
-            float(H[0, 0]),
-            float(H[0, 1]),
-            float(H[1, 1]),
-            float(v[0]),
-            float(v[1]),
-        )
-        object.__setattr__(self, "_k", k)
-
-
-def ellipse_for_obstacle(
-    obstacle: Obstacle, axis_ratio: float, inflation_m: float
-) -> SafetyEllipse:
-    """The ellipse of fixed axis ratio r through the obstacle's corners, inflated (eq. 14, Fig. 4).
-
-    With half-sizes a0 >= b0: A0 = sqrt(a0^2 + (b0/r)^2), B0 = r A0. Inflated by
-    d = ``inflation_m`` (e.g. :func:`hull_radius_about` plus a margin): B = B0 + d and
-    A = sqrt((A0 + d)^2 + d (A0 - B0)^2 / B0) >= A0 + d, the smallest major axis for which the
-    ellipse contains every point within d of the un-inflated one. H = R diag(1/A^2, 1/B^2) R^T.
-    The centre is the obstacle's position and the ellipse moves with the obstacle's velocity.
-    """
-    if not 0.0 < axis_ratio <= 1.0:
-        raise ValueError("axis_ratio must lie in (0, 1]")
-    if inflation_m < 0.0 or obstacle.length_m < 0.0 or obstacle.width_m < 0.0:
-        raise ValueError("sizes and inflation must be non-negative")
-    a0, b0, yaw = 0.5 * obstacle.length_m, 0.5 * obstacle.width_m, obstacle.yaw_rad
-    if b0 > a0:  # major axis along the longer side
-        a0, b0, yaw = b0, a0, yaw + 0.5 * math.pi
-    A0 = math.sqrt(a0**2 + (b0 / axis_ratio) ** 2)
-    B0, d = axis_ratio * A0, inflation_m
-    B = B0 + d
-    # (A0 + d, B0 + d) would NOT contain the offset curve (it pokes out near 45 deg); the
-    # smallest major axis that does, given B = B0 + d (support functions, tangent at the minor
-    # vertex), is A^2 = (A0 + d)^2 + d (A0 - B0)^2 / B0.
-    A = math.sqrt((A0 + d) ** 2 + (d * (A0 - B0) ** 2 / B0 if B0 > 0.0 else 0.0))
-    if B <= 0.0:
-        raise ValueError("degenerate obstacle: zero size and zero inflation")
-    R = rot2(yaw)
-    H = R @ np.diag([1.0 / A**2, 1.0 / B**2]) @ R.T
-    center = np.array([obstacle.x_world_m, obstacle.y_world_m])
-    velocity = np.array([obstacle.vx_world_mps, obstacle.vy_world_mps])
-    yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-    return SafetyEllipse(center, H, A, B, yaw, velocity)
-
-
-def hull_radius_about(eps_body_m: FloatArray, length_m: float, width_m: float) -> float:
-    """Largest distance from the control point eps (body frame, from the hull centre) to a corner.
-
-    If x_eps lies outside an ellipse inflated by this radius, the whole hull rectangle lies
-    outside the original ellipse.
-    """
-    return math.hypot(
-        0.5 * length_m + abs(float(eps_body_m[0])), 0.5 * width_m + abs(float(eps_body_m[1]))
-    )
 
 
 def barrier(x_eps_world: FloatArray, ellipse: SafetyEllipse) -> float:

@@ -96,6 +96,7 @@ from seahelm.nodes import (
     TWIST,
 )
 from seahelm.nodes.simulator import CameraNode
+from seahelm.planning.keep_out import ellipses_for
 from seahelm.planning.path import PathEvaluator
 from seahelm.runner import Recorder
 from seahelm.scenario import Scenario
@@ -436,7 +437,7 @@ class RunLog:
         true: ObstacleArray | None = self._latest.get(TRUE_OBSTACLES)
         true_obstacles = true.obstacles if true is not None else ()
         stamp = _stamp(t_s)
-        ellipses = self._graph.safety.ellipses_for(msg)
+        ellipses = ellipses_for(msg.obstacles, self._graph.keep_out)
         ellipse_lines = []
         for e in ellipses:
             c, s = math.cos(e.yaw_rad), math.sin(e.yaw_rad)

@@ -10,12 +10,7 @@ import numpy as np
 from seahelm.control.inner_loop import InnerLoopController
 from seahelm.control.path_following import PathFollowingParams, control_point
 from seahelm.control.safe_speed import SafeSpeedParams, safe_speed_mps
-from seahelm.control.safety_filter import (
-    SafetyEllipse,
-    SafetyFilterParams,
-    ellipse_for_obstacle,
-    filter_command,
-)
+from seahelm.control.safety_filter import SafetyFilterParams, filter_command
 from seahelm.interface import NJORD, BoundarySigns, force_message
 from seahelm.messages import (
     GeneralizedForce,
@@ -28,6 +23,7 @@ from seahelm.messages import (
     Vector3,
 )
 from seahelm.nodes import CMD_NOMINAL, CMD_SAFE, FORCE, OBSTACLES, SAFETY, STATE
+from seahelm.planning.keep_out import KeepOut, SafetyEllipse, ellipses_for
 from seahelm.runtime.node import Inputs, Node, Step
 
 __all__ = ["InnerLoopNode", "SafetyNode"]
@@ -40,18 +36,14 @@ class _SafetyState:
 
 
 class SafetyNode(Node[_SafetyState]):
-    """Filters the nominal command through the CBF-QP (eq. 15) against every known obstacle.
-
-    The ellipses are inflated by the own hull's radius about the control point plus
-    ``margin_m``, so that the whole hull, not only x_eps, stays out of each obstacle's ellipse.
-    """
+    """Filters the nominal command through the CBF-QP (eq. 15) against the keep-out ellipse
+    of every known obstacle (seahelm.planning.keep_out)."""
 
     def __init__(
         self,
         params: SafetyFilterParams,
         follower: PathFollowingParams,
-        axis_ratio: float,
-        inflation_m: float,
+        keep_out: KeepOut,
         rate_hz: float = 10.0,
         *,
         safe_speed: SafeSpeedParams,
@@ -64,16 +56,10 @@ class SafetyNode(Node[_SafetyState]):
         self.params = params
         self.follower = follower
         self.eps_body_m = np.array([follower.eps1_m, follower.eps2_m])
-        self.axis_ratio = axis_ratio
-        self.inflation_m = inflation_m
+        self.keep_out = keep_out
 
     def initial_state(self, rng: np.random.Generator) -> _SafetyState:
         return _SafetyState()
-
-    def ellipses_for(self, obstacles: ObstacleArray) -> tuple[SafetyEllipse, ...]:
-        return tuple(
-            ellipse_for_obstacle(o, self.axis_ratio, self.inflation_m) for o in obstacles.obstacles
-        )
 
     def step(self, t_s: float, state: _SafetyState, inputs: Inputs) -> Step[_SafetyState]:
         est: Odometry | None = inputs.last(STATE)
@@ -83,7 +69,7 @@ class SafetyNode(Node[_SafetyState]):
         obstacles: ObstacleArray | None = inputs.last(OBSTACLES)
         if obstacles is not None and obstacles is not state.obstacles:
             state.obstacles = obstacles
-            state.ellipses = self.ellipses_for(obstacles)
+            state.ellipses = ellipses_for(obstacles.obstacles, self.keep_out)
         x_eps = np.array(control_point(est.x_world_m, est.y_world_m, est.yaw_rad, self.follower))
         vn, wn = nominal.twist.linear.x, nominal.twist.angular.z
         params = self.params

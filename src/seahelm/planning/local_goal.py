@@ -1,15 +1,12 @@
-"""Receding-horizon goals along a mission, and the planner's view of the obstacles.
+"""Receding-horizon goals along a mission, and keep-out zones that contain the start.
 
 The spline planner plans at most ``horizon_m`` ahead: to the next waypoint when it is that close
 (arriving with a pass-through velocity along the bisector of the two legs, or at rest at the
 last waypoint or the berth), otherwise to the point ``horizon_m`` along the line to it, passed
-at cruise speed. A goal that falls within ``GOAL_CLEARANCE_M`` plus the clearance of an
+at cruise speed. A goal that falls within ``goal_clearance_m`` plus the clearance of an
 obstacle slides along that line until it is clear, so that the path has room to come round.
 
-Each obstacle reaches the planner as the octagon circumscribing its safety-filter ellipse (which
-already contains the own hull's radius about the control point and the filter's margin), so a
-path that keeps the planner's clearance from every octagon never wakes the safety filter: the
-planner does the avoiding, the filter is the last line.
+The obstacles reach the planner as keep-out octagons (seahelm.planning.keep_out).
 """
 
 from __future__ import annotations
@@ -21,23 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.control.safety_filter import SafetyEllipse
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance
 
-__all__ = ["Leg", "circumscribed_octagon", "clear_of_start", "local_goal"]
+__all__ = ["Leg", "clear_of_start", "local_goal"]
 
 FloatArray = NDArray[np.float64]
-_OCTAGON = np.array(
-    [[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4 + math.pi / 8]
-) / math.cos(math.pi / 8)
-
-
-def circumscribed_octagon(ellipse: SafetyEllipse) -> MovingPolygon:
-    """The octagon (counter-clockwise) that circumscribes ``ellipse``, moving with it."""
-    c, s = math.cos(ellipse.yaw_rad), math.sin(ellipse.yaw_rad)
-    scale = _OCTAGON * np.array([ellipse.semi_major_m, ellipse.semi_minor_m])
-    vertices = scale @ np.array([[c, s], [-s, c]]) + ellipse.center_world_m
-    return MovingPolygon(vertices, np.asarray(ellipse.velocity_world_mps, dtype=float))
 
 
 def clear_of_start(
@@ -89,6 +74,7 @@ def local_goal(
     horizon_m: float,
     obstacles: Sequence[MovingPolygon],
     clearance_m: float,
+    goal_clearance_m: float,
 ) -> Leg:
     """The local goal towards waypoint ``index`` (see the module docstring).
 
@@ -111,7 +97,7 @@ def local_goal(
         return Leg(target, through * min(speed, speeds_mps[index + 1]), True, speed)
     reach = horizon_m
     goal = position_world_m + direction * reach
-    while reach < distance and _blocked(goal, obstacles, clearance_m):
+    while reach < distance and _blocked(goal, obstacles, goal_clearance_m + clearance_m):
         reach += 5.0
         goal = position_world_m + direction * reach
     if reach >= distance:
@@ -124,16 +110,13 @@ def local_goal(
             math.inf,
             obstacles,
             clearance_m,
+            goal_clearance_m,
         )
     return Leg(goal, direction * speed, False, speed)
 
 
-GOAL_CLEARANCE_M = 15.0  # room behind an obstacle for the spline to come round it
-
-
-def _blocked(point: FloatArray, obstacles: Sequence[MovingPolygon], clearance_m: float) -> bool:
+def _blocked(point: FloatArray, obstacles: Sequence[MovingPolygon], within_m: float) -> bool:
     pts = point.reshape(1, 2)
     return any(
-        float(point_polygon_distance(pts, o.vertices_world_m)[0]) < GOAL_CLEARANCE_M + clearance_m
-        for o in obstacles
+        float(point_polygon_distance(pts, o.vertices_world_m)[0]) < within_m for o in obstacles
     )

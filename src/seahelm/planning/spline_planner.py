@@ -38,7 +38,6 @@ is verified by dense sampling (`seahelm.planning.verification`) before it is ret
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -46,20 +45,13 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm import interrupt
 from seahelm.messages import BSplinePath
 from seahelm.planning import bspline
+from seahelm.planning.problem import PlanningProblem, initial_guess
+from seahelm.planning.stop_on_signal import StopOnSignal
 from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
-from seahelm.planning.visibility import points_at_arc_length, visibility_path
 
-__all__ = [
-    "PlanResult",
-    "PlannerParams",
-    "PlanningProblem",
-    "SplinePlanner",
-    "guess_route",
-    "nominal_duration",
-]
+__all__ = ["PlanResult", "PlannerParams", "SplinePlanner"]
 
 FloatArray = NDArray[np.float64]
 
@@ -73,35 +65,20 @@ class PlannerParams:
     that runs against the wall clock (the vessel-side nodes running free); ``None`` (a run in
     simulated time) leaves it out, so that a run's result never depends on the machine's speed
     or load. A run asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends a solve at its next
-    iteration.
+    iteration. ``samples_per_interval``: the dense check's samples per knot interval;
+    ``route_clearance_factor``: the initial route keeps that many times the clearance
+    (seahelm.planning.problem). Built from the scenario's ``control.planner``.
     """
 
-    degree: int = 3
-    intervals: int = 10
-    max_speed_mps: float = 1.5
-    max_accel_mps2: float = 0.15
-    samples_per_interval: int = 100
-    max_iterations: int = 200
-    tolerance: float = 1e-5
-    max_solve_s: float | None = None
-
-
-@dataclass(frozen=True, slots=True)
-class PlanningProblem:
-    """One planning query in the world frame; ``duration_s`` is T of the path.
-
-    ``route_world_m``: the collision-free polyline of `guess_route` from start to goal when the
-    caller already has it (it chose T from it); the initial guess then reuses it.
-    """
-
-    start_world_m: FloatArray
-    start_velocity_world_mps: FloatArray
-    goal_world_m: FloatArray
-    goal_velocity_world_mps: FloatArray
-    obstacles: tuple[MovingPolygon, ...]
-    clearance_m: float
-    duration_s: float
-    route_world_m: FloatArray | None = None
+    degree: int
+    intervals: int
+    max_speed_mps: float
+    max_accel_mps2: float
+    samples_per_interval: int
+    max_iterations: int
+    tolerance: float
+    route_clearance_factor: float
+    max_solve_s: float | None
 
 
 @dataclass(frozen=True)
@@ -140,40 +117,6 @@ class PlanResult:
         )
 
 
-ROUTE_CLEARANCE_FACTOR = 1.5  # the guess keeps 1.5 delta: room for the spline to round corners
-
-
-def guess_route(
-    start_world_m: FloatArray,
-    goal_world_m: FloatArray,
-    obstacles: Sequence[MovingPolygon],
-    clearance_m: float,
-) -> FloatArray:
-    """The shortest visibility-graph route around the obstacles (as at t = 0)."""
-    polygons = [o.vertices_world_m for o in obstacles]
-    return visibility_path(
-        start_world_m, goal_world_m, polygons, clearance_m * ROUTE_CLEARANCE_FACTOR
-    )
-
-
-def nominal_duration(
-    route_world_m: FloatArray,
-    cruise_mps: float,
-    start_speed_mps: float,
-    end_speed_mps: float,
-    accel_mps2: float,
-) -> float:
-    """T for the route flown at the cruise speed, plus the time lost speeding up from
-    ``start_speed_mps`` and slowing down to ``end_speed_mps`` at half the acceleration limit.
-    """
-    length_m = float(np.sum(np.hypot(*np.diff(route_world_m, axis=0).T)))
-    a = 0.5 * accel_mps2
-    extra = (max(0.0, cruise_mps - start_speed_mps) + max(0.0, cruise_mps - end_speed_mps)) / (
-        2 * a
-    )
-    return max(length_m / cruise_mps + extra, 1.0)
-
-
 def _moving(obstacle: MovingPolygon) -> bool:
     return bool(np.any(np.asarray(obstacle.velocity_world_mps) != 0.0))
 
@@ -181,41 +124,6 @@ def _moving(obstacle: MovingPolygon) -> bool:
 # A small weight on ||a||^2 makes each hyperplane unique (the maximum-margin one, as in a hard-
 # margin SVM) instead of a continuum of equally good ones, on which IPOPT stalls.
 HYPERPLANE_WEIGHT = 1e-3
-
-
-class _StopOnSignal(ca.Callback):
-    """IPOPT's iteration callback: stop the solve when the run is asked to stop
-    (`seahelm.interrupt`); else nothing, so the solve is unchanged."""
-
-    def __init__(self, n_x: int, n_g: int) -> None:
-        ca.Callback.__init__(self)
-        self.n_x, self.n_g = n_x, n_g
-        self.construct("stop_on_signal", {})
-
-    def get_n_in(self) -> int:
-        return int(ca.nlpsol_n_out())
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return str(ca.nlpsol_out(i))
-
-    def get_name_out(self, i: int) -> str:
-        return "stop"
-
-    def get_sparsity_in(self, i: int) -> Any:
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.n_x)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.n_g)
-        return ca.Sparsity(0, 0)  # lam_p: not passed
-
-    def eval(self, arg: Any) -> list[int]:
-        return [0 if interrupt.requested() is None else 1]
 
 
 @dataclass
@@ -226,13 +134,13 @@ class _Built:
     ubg: FloatArray
     n_x: int
     build_ms: float
-    stop: _StopOnSignal  # referenced by both solvers: kept alive with them
+    stop: StopOnSignal  # referenced by both solvers: kept alive with them
 
 
 class SplinePlanner:
     """Builds and caches the NLP per obstacle shape; solves, warm-starts and verifies."""
 
-    def __init__(self, params: PlannerParams = PlannerParams()) -> None:
+    def __init__(self, params: PlannerParams) -> None:
         self.params = params
         k, N = params.degree, params.intervals
         self.knots = bspline.clamped_uniform_knots(k, N)
@@ -248,6 +156,11 @@ class SplinePlanner:
         self.B1 = bspline.basis_matrix(self.knots[1:-1], k - 1, s) @ self.M1
         self.B2 = bspline.basis_matrix(self.knots[2:-2], k - 2, s) @ self.M2
         self._built: dict[tuple[int, int, int], _Built] = {}
+
+    @property
+    def control_point_count(self) -> int:
+        """n = N + k, the number of control points of every path."""
+        return self.n
 
     # ----------------------------------------------------------------------------------- build
     def build(self, static: int, vertices: int, moving: int = 0) -> float:
@@ -321,7 +234,7 @@ class SplinePlanner:
             ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
         ) / reach + HYPERPLANE_WEIGHT * ca.sumsqr(a)
         nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
-        stop = _StopOnSignal(int(x.numel()), len(lb))
+        stop = StopOnSignal(int(x.numel()), len(lb))
         common: dict[str, Any] = {
             "iteration_callback": stop,
             "ipopt.print_level": 0,
@@ -384,77 +297,19 @@ class SplinePlanner:
         ]
         return np.concatenate([head, *body])
 
-    def _boundary_projection(self, c: FloatArray, prob: PlanningProblem) -> FloatArray:
-        """The control points nearest to ``c`` that meet the six boundary conditions."""
-        T, n = prob.duration_s, self.n
-        first, last = np.eye(n)[0], np.eye(n)[-1]
-        E = np.vstack([first, self.M1[0], self.M2[0], last, self.M1[-1], self.M2[-1]])
-        f = np.vstack(
-            [
-                prob.start_world_m,
-                prob.start_velocity_world_mps * T,
-                np.zeros(2),
-                prob.goal_world_m,
-                prob.goal_velocity_world_mps * T,
-                np.zeros(2),
-            ]
-        )
-        correction = E.T @ np.linalg.solve(E @ E.T, E @ c - f)
-        return np.asarray(c - correction, dtype=np.float64)
-
-    def _guess_distances(self, route: FloatArray, prob: PlanningProblem) -> FloatArray:
-        """Distance along the route at each control point's Greville abscissa, for a speed
-        profile that ramps at half the acceleration limit from the start speed to the cruise
-        speed and down to the goal speed (then scaled to the route's length): control points
-        placed so are close to a feasible spline, which saves IPOPT most of its iterations."""
-        k, T = self.params.degree, prob.duration_s
-        greville = np.array([self.knots[i + 1 : i + k + 1].mean() for i in range(self.n)]) * T
-        length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
-        a = 0.5 * self.params.max_accel_mps2
-        v0 = float(np.hypot(*prob.start_velocity_world_mps))
-        v1 = float(np.hypot(*prob.goal_velocity_world_mps))
-        t = np.linspace(0.0, T, 400)
-        cruise = max(length / T, 1e-3)
-        speed = np.minimum.reduce([np.full_like(t, cruise * 1.2), v0 + a * t, v1 + a * (T - t)])
-        speed = np.maximum(speed, 0.0)
-        dist = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))])
-        dist *= length / max(float(dist[-1]), 1e-9)
-        return np.asarray(np.interp(greville, t, dist), dtype=np.float64)
-
     def initial_guess(self, prob: PlanningProblem) -> FloatArray:
-        """Control points along the visibility-graph path, hyperplanes facing each obstacle."""
-        N = self.params.intervals
-        route = prob.route_world_m
-        if (
-            route is None
-            or not np.array_equal(route[0], prob.start_world_m)
-            or not np.array_equal(route[-1], prob.goal_world_m)
-        ):
-            route = guess_route(
-                prob.start_world_m, prob.goal_world_m, prob.obstacles, prob.clearance_m
-            )
-        T = prob.duration_s
-        c = self._boundary_projection(
-            points_at_arc_length(route, self._guess_distances(route, prob)), prob
+        """The NLP's initial guess for ``prob`` (seahelm.planning.problem.initial_guess)."""
+        p = self.params
+        return initial_guess(
+            prob,
+            self.knots,
+            p.degree,
+            self.M1,
+            self.M2,
+            self.spans,
+            p.max_accel_mps2,
+            p.route_clearance_factor,
         )
-        a_rows, b_rows = [], []
-        for o in prob.obstacles:
-            verts = np.asarray(o.vertices_world_m, float)
-            for j in range(N):
-                span = c[list(self.spans[j])]
-                t_mid = (j + 0.5) / N * T
-                moved = verts + np.asarray(o.velocity_world_mps) * t_mid
-                d = moved.mean(axis=0) - span.mean(axis=0)
-                norm = float(np.hypot(*d))
-                aj = d / norm if norm > 1e-9 else np.array([1.0, 0.0])
-                # b halfway between the path's side (+ delta) and the obstacle's side
-                a_rows.append(aj)
-                b_rows.append(
-                    0.5 * (float((moved @ aj).min()) + float((span @ aj).max()) + prob.clearance_m)
-                )
-        a = np.array(a_rows).reshape(-1, 2)
-        b = np.array(b_rows)
-        return np.concatenate([c.reshape(-1, order="F"), a.reshape(-1, order="F"), b])
 
     def solve(self, prob: PlanningProblem, warm_from: PlanResult | None = None) -> PlanResult:
         """Solve one problem; warm-started from ``warm_from`` when it has the same shape."""
