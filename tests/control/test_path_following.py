@@ -1,13 +1,23 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from seahelm.control.path_following import PathFollowingParams, control_point, follow_path
+from seahelm.control.path_following import (
+    PathFollowingParams,
+    control_point,
+    control_point_velocity,
+    follow_path,
+)
+from seahelm.graph import path_following_params
 from seahelm.planning.path import PathEvaluator
 from seahelm.planning.waypoint_path import waypoint_path
+from seahelm.scenario import PathFollowing
+
+DEFAULTS = path_following_params(PathFollowing())  # the scenario schema's defaults
 
 
 def _simulate(
@@ -45,7 +55,7 @@ def test_error_decays_exponentially_with_rate_kp(eps2: float) -> None:
 
 
 def test_gamma_slows_when_behind_and_target_stops_at_end() -> None:
-    params = PathFollowingParams()
+    params = DEFAULTS
     path = PathEvaluator.from_message(waypoint_path((0, 0), [(50, 0)], 1.0, 0, 0.0))
     ahead = follow_path(-20.0, 0.0, 0.0, 5.0, path, params)
     assert ahead.gamma_rate < 1.0  # the vessel is behind its target: gamma waits
@@ -55,5 +65,22 @@ def test_gamma_slows_when_behind_and_target_stops_at_end() -> None:
 
 
 def test_control_point() -> None:
-    p = PathFollowingParams(eps1_m=2.0, eps2_m=1.0)
+    p = replace(DEFAULTS, eps1_m=2.0, eps2_m=1.0)
     assert control_point(1.0, 1.0, math.pi / 2, p) == pytest.approx((0.0, 3.0))
+
+
+def test_control_point_velocity_is_the_rate_of_the_control_point() -> None:
+    """x_eps' (eq. 8, with sway) against a central difference of x_eps along a body motion."""
+    p = replace(DEFAULTS, eps1_m=2.0, eps2_m=-0.5)
+    surge, sway, r, yaw = 1.2, -0.3, 0.4, 0.7
+    h = 1e-6
+
+    def at(dt: float) -> np.ndarray:
+        c, s = math.cos(yaw + r * dt / 2), math.sin(yaw + r * dt / 2)
+        # the body frame turns at r: integrate the body velocity exactly to first order
+        x = (c * surge - s * sway) * dt
+        y = (s * surge + c * sway) * dt
+        return np.array(control_point(x, y, yaw + r * dt, p))
+
+    numeric = (at(h) - at(-h)) / (2 * h)
+    assert np.allclose(control_point_velocity(surge, sway, r, yaw, p), numeric, atol=1e-6)

@@ -8,14 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safe_speed import SafeSpeedParams, safe_speed_mps
 from seahelm.control.safety_filter import SafetyFilterParams
+from seahelm.graph import path_following_params
 from seahelm.messages import Header, ObstacleArray, Odometry, Twist, TwistStamped, Vector3
 from seahelm.nodes import CMD_NOMINAL, CMD_SAFE, OBSTACLES, SAFETY, STATE
 from seahelm.nodes.control import SafetyNode
 from seahelm.planning.keep_out import KeepOut
 from seahelm.runtime.node import Inputs
+from seahelm.scenario import PathFollowing
 
 RULE = SafeSpeedParams(blind_after_s=2.0, sight_m=100.0, unseen_speed_mps=1.5, decel_mps2=0.2)
 
@@ -41,7 +42,7 @@ def test_blind_long_enough_the_vessel_stops() -> None:
 def _node_command(sensed_s: float | None, t_s: float) -> tuple[float, float | None]:
     node = SafetyNode(
         SafetyFilterParams(surge_max_mps=2.0),
-        PathFollowingParams(),
+        path_following_params(PathFollowing()),
         KeepOut(0.6, 3.0),
         safe_speed=RULE,
     )

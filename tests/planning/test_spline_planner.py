@@ -11,14 +11,18 @@ import pytest
 
 from seahelm import interrupt
 from seahelm.bench.planner import random_problem, shifted
+from seahelm.graph import planner_params
 from seahelm.planning import bspline
-from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
+from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance
+from seahelm.scenario import Planner
+
+PARAMS = planner_params(Planner())  # the scenario schema's defaults
 
 
 @cache
 def _planner() -> SplinePlanner:
-    return SplinePlanner(PlannerParams())
+    return SplinePlanner(PARAMS)
 
 
 @pytest.mark.parametrize("obstacles", [1, 3])
@@ -131,15 +135,15 @@ def test_wall_time_bounds_a_solve_only_when_asked() -> None:
     """A tiny ``max_solve_s`` stops IPOPT; without one (simulated time) the same problem solves,
     and a scenario's graph in simulated time carries none, whatever the scenario says."""
     from seahelm.graph import build_graph
-    from seahelm.nodes.outer_loop import OuterLoopNode
+    from seahelm.nodes.path_planner import PathPlannerNode
     from seahelm.scenario import load_scenario
 
-    prob = random_problem(np.random.default_rng(7), 1, PlannerParams())
+    prob = random_problem(np.random.default_rng(7), 1, PARAMS)
     assert _planner().solve(prob).usable
-    assert not SplinePlanner(PlannerParams(max_solve_s=1e-6)).solve(prob).usable
+    assert not SplinePlanner(replace(PARAMS, max_solve_s=1e-6)).solve(prob).usable
 
     scenario = load_scenario("paper-single-obstacle")
     for wall_clock, expected in ((False, None), (True, scenario.control.planner.max_solve_s)):
         graph = build_graph(scenario, "oracle", wall_clock=wall_clock)
-        (outer,) = [n for n in graph.nodes if isinstance(n, OuterLoopNode)]
-        assert outer.planner.params.max_solve_s == expected
+        (node,) = [n for n in graph.nodes if isinstance(n, PathPlannerNode)]
+        assert node.planner is not None and node.planner.params.max_solve_s == expected

@@ -64,6 +64,7 @@ SAMPLES: dict[type, Any] = {
     M.SafetyStatus: M.SafetyStatus(2.0, True, (0.75, math.inf, 1e-12), "solved", 1.0, -0.02),
     M.MissionGoal: M.MissionGoal(9.0, ((100.0, 5.0), (150.25, -20.0))),
     M.MissionStatus: M.MissionStatus(10.0, 1, False, 0.33, 123.4),
+    M.MissionProgress: M.MissionProgress(10.1, 2, False, 7, 1.5707963267948966),
     M.PlannerStatus: M.PlannerStatus(11.0, 5, 38.2, "Solve_Succeeded", True, "none", True),
     M.FusionStatus: M.FusionStatus(11.1, 3, 1, 42),
     M.CameraTruth: M.CameraTruth(

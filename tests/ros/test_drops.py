@@ -90,7 +90,7 @@ def test_a_dropped_message_counts_as_received_and_its_count_goes_out_once() -> N
 def test_each_topic_logs_a_drop_at_most_once_a_second_and_says_how_many_it_did_not() -> None:
     now = [0.0]
     lines: list[str] = []
-    drops = DropCounter("outer_loop", lines.append, lambda: now[0])
+    drops = DropCounter("path_planner", lines.append, lambda: now[0])
     error = _error(BAD_GOALS[0])
     for _ in range(5):
         drops.drop(GOAL, error)
@@ -98,7 +98,7 @@ def test_each_topic_logs_a_drop_at_most_once_a_second_and_says_how_many_it_did_n
     now[0] = 1.5
     drops.drop(GOAL, error)
     assert [line.split(" (")[0] for line in lines] == [
-        f"seahelm: outer_loop: dropped a message on {topic}"
+        f"seahelm: path_planner: dropped a message on {topic}"
         for topic in (GOAL, "/seahelm/obstacles", GOAL)
     ]
     assert "(6 so far, 4 more since the last line)" in lines[-1]
@@ -126,7 +126,7 @@ for text in sys.argv[1:]:
 print("sent", flush=True)
 deadline = time.monotonic() + 150.0
 counts = {}
-while time.monotonic() < deadline and counts.get("outer_loop", 0) < len(sys.argv) - 1:
+while time.monotonic() < deadline and counts.get("path_planner", 0) < len(sys.argv) - 1:
     for s in list(statuses):
         seen = [c.count for c in s.dropped if c.topic == "/seahelm/goal"]
         counts[s.node] = max([counts.get(s.node, 0), *seen])
@@ -157,7 +157,7 @@ time.sleep(0.2)
 for text in sys.argv[1:]:
     goal.publish(String(data=text))
 counts = {}
-while time.monotonic() < deadline and counts.get("outer_loop", 0) < len(sys.argv) - 1:
+while time.monotonic() < deadline and counts.get("path_planner", 0) < len(sys.argv) - 1:
     for s in list(statuses):
         seen = [c.count for c in s.dropped if c.topic == "/seahelm/goal"]
         counts[s.node] = max([counts.get(s.node, 0), *seen])
@@ -193,8 +193,8 @@ def _run_with_bad_goals(runtime: str, sender: str, tmp_path: Path) -> dict[str, 
     assert proc.returncode == 0, errors[-2000:]
     assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(19.9)
     _assert_like_inprocess(out, 20.0, tmp_path)  # the dropped goals changed nothing
-    log = (out / "logs" / "outer_loop.log").read_text()
-    assert f"outer_loop: dropped a message on {GOAL}" in log
+    log = (out / "logs" / "path_planner.log").read_text()
+    assert f"path_planner: dropped a message on {GOAL}" in log
     counts: dict[str, int] = json.loads(printed.strip().splitlines()[-1])
     return counts
 
@@ -206,7 +206,7 @@ def test_ros2_malformed_goals_are_dropped_and_counted_and_the_run_goes_on(
     domain = f"ROS_DOMAIN_ID={100 + (os.getpid() + 50) % 100}"
     monkeypatch.setenv(*domain.split("="))
     counts = _run_with_bad_goals("ros2", ROS2_SENDER, tmp_path)
-    assert counts == {"outer_loop": len(BAD_GOALS)}
+    assert counts == {"path_planner": len(BAD_GOALS)}
     _assert_no_children_left(domain)
 
 
@@ -217,5 +217,5 @@ def test_ros1_malformed_goals_are_dropped_and_counted_and_the_run_goes_on(
     uri = f"http://127.0.0.1:{free_port()}"
     monkeypatch.setenv("ROS_MASTER_URI", uri)
     counts = _run_with_bad_goals("ros1", ROS1_SENDER, tmp_path)
-    assert counts == {"outer_loop": len(BAD_GOALS)}
+    assert counts == {"path_planner": len(BAD_GOALS)}
     _assert_no_children_left(f"ROS_MASTER_URI={uri}")

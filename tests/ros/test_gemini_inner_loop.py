@@ -41,7 +41,7 @@ def test_the_ros_inner_loop_sends_its_forces_by_apply_force(tmp_path: Path) -> N
 @pytest.mark.usefixtures("ros2")
 def test_only_the_inner_loop_running_free_sends_to_gemini(tmp_path: Path) -> None:
     done = subprocess.run(
-        [sys.executable, "-m", "seahelm.runtime.ros2", "outer_loop", "open-water", "--free",
+        [sys.executable, "-m", "seahelm.runtime.ros2", "path_planner", "open-water", "--free",
          "--gemini", "127.0.0.1:1"],
         cwd=tmp_path, capture_output=True, text=True, timeout=120,
     )  # fmt: skip

@@ -66,7 +66,7 @@ def test_ros1_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.Mon
     assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(39.9)
     _assert_like_inprocess(out, 40.0, tmp_path)
     assert replay(read_log(out / "run.mcap", None, None)).summary == summary  # seahelm report
-    assert {p.name for p in (out / "logs").iterdir()} >= {"rosmaster.log", "outer_loop.log"}
+    assert {p.name for p in (out / "logs").iterdir()} >= {"rosmaster.log", "path_planner.log"}
     _assert_no_children_left(f"ROS_MASTER_URI={uri}")
 
 
@@ -389,7 +389,7 @@ def test_ros2_vessel_side_runs_free_against_another_simulator(
     b = _table(tmp_path / "sim")
     assert b["surge_cmd_mps"].max() > 0.1 and b["surge_force_n"].max() > 1.0
     logs = {p.name for p in (tmp_path / "vessel" / "logs").iterdir()}
-    assert logs >= {"sensor_fusion.log", "outer_loop.log", "inner_loop.log"}
+    assert logs >= {"sensor_fusion.log", "path_planner.log", "inner_loop.log"}
     assert "simulator.log" not in logs
     _assert_no_children_left(domain)
 

@@ -89,7 +89,7 @@ def test_launch_file_without_the_simulator_runs_the_nodes_free(
 ) -> None:
     actions = _launch(launch_file, simulator="false", use_sim_time=use_sim_time)
     names = [a.kwargs["name"] for a in actions]
-    assert "simulator" not in names and "outer_loop" in names and "inner_loop" in names
+    assert "simulator" not in names and "path_planner" in names and "inner_loop" in names
     for action in actions:
         cmd = action.kwargs["cmd"]
         assert cmd[1:4] == ["-m", "seahelm.runtime.ros2", action.kwargs["name"]]

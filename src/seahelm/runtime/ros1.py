@@ -1,10 +1,11 @@
 """ROS 1 runtime: one unchanged seahelm node per rospy node, or the simulator.
 
 Run as ``python -m seahelm.runtime.ros1 NODE SCENARIO [--seed N] [--perception P] [--free]``
-(NODE a name of the graph: sensor_fusion, perception, obstacle_map, outer_loop, safety_control,
-inner_loop) or ``... simulator SCENARIO [--out DIR] [--duration S]`` (traffic, vessel_sim,
-sensors and camera in one rospy node that publishes ``/clock`` and drives the others in lock
-step, see :mod:`seahelm.ros.lockstep`; it writes ``summary.json``). ``--free`` steps the node at
+(NODE a name of the graph: sensor_fusion, perception, obstacle_map, path_planner,
+path_follower, safety_control, inner_loop) or ``... simulator SCENARIO [--out DIR]
+[--duration S]`` (traffic, vessel_sim, sensors and camera in one rospy node that publishes
+``/clock`` and drives the others in lock step, see :mod:`seahelm.ros.lockstep`; it writes
+``summary.json``). ``--free`` steps the node at
 its rate on ROS time instead: the mode for Njord's simulator, which replaces ours.
 
 rospy and the ROS 1 messages come from Debian's packages (``/usr/lib/python3/dist-packages``,

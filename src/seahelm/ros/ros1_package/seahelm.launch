@@ -28,8 +28,10 @@
         args="perception $(arg common) $(arg mode)"/>
   <node name="obstacle_map" pkg="seahelm" type="seahelm_ros1_node"
         args="obstacle_map $(arg common) $(arg mode)"/>
-  <node name="outer_loop" pkg="seahelm" type="seahelm_ros1_node"
-        args="outer_loop $(arg common) $(arg mode)"/>
+  <node name="path_planner" pkg="seahelm" type="seahelm_ros1_node"
+        args="path_planner $(arg common) $(arg mode)"/>
+  <node name="path_follower" pkg="seahelm" type="seahelm_ros1_node"
+        args="path_follower $(arg common) $(arg mode)"/>
   <node name="safety_control" pkg="seahelm" type="seahelm_ros1_node"
         args="safety_control $(arg common) $(arg mode)"/>
   <node name="inner_loop" pkg="seahelm" type="seahelm_ros1_node"
