@@ -38,6 +38,7 @@ is verified by dense sampling (`seahelm.planning.verification`) before it is ret
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -47,8 +48,8 @@ from numpy.typing import NDArray
 
 from seahelm.messages import BSplinePath
 from seahelm.planning import bspline
+from seahelm.planning.ipopt import StopOnSignal, ipopt_options
 from seahelm.planning.problem import PlanningProblem, initial_guess
-from seahelm.planning.stop_on_signal import StopOnSignal
 from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
 
 __all__ = ["PlanResult", "PlannerParams", "SplinePlanner"]
@@ -188,7 +189,7 @@ class SplinePlanner:
         # parameters: p0, v0, pT, vT (8), T, delta, then per obstacle vertices (2 n_vert) + velocity
         par = ca.SX.sym("p", 10 + n_obs * (2 * n_vert + 2))
         p0, v0, pT, vT = par[0:2].T, par[2:4].T, par[4:6].T, par[6:8].T
-        T, delta = par[8], par[9]
+        T = par[8]
         g: list[Any] = []
         lb: list[float] = []
         ub: list[float] = []
@@ -212,7 +213,43 @@ class SplinePlanner:
         # kinodynamic limits on the coefficients (convex-hull property)
         add(ca.sum2(d1**2) - (p.max_speed_mps * T) ** 2, -ca.inf, 0.0)
         add(ca.sum2(d2**2) - (p.max_accel_mps2 * T**2) ** 2, -ca.inf, 0.0)
-        # separating hyperplanes, one per obstacle and knot interval
+        self._separating_hyperplanes(add, c, a, b, par, n_static, n_obs, n_vert)
+        Q = ca.DM(self.Q)
+        # J = T^-3 sum c^T Q c; T is fixed, so the solver minimises the same J scaled to O(1)
+        # by the squared straight-line distance (IPOPT stalls on a 1e-6 objective)
+        reach = ca.sumsqr(pT - p0) + 1.0
+        cost = (
+            ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
+        ) / reach + HYPERPLANE_WEIGHT * ca.sumsqr(a)
+        nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
+        stop = StopOnSignal(int(x.numel()), len(lb))
+        common, warm = ipopt_options(p.max_iterations, p.tolerance, p.max_solve_s, stop)
+        solver_cold = ca.nlpsol("planner_cold", "ipopt", nlp, common)
+        solver_warm = ca.nlpsol("planner_warm", "ipopt", nlp, warm)
+        return _Built(
+            solver_cold,
+            solver_warm,
+            np.array(lb),
+            np.array(ub),
+            int(x.numel()),
+            (time.perf_counter() - t0) * 1e3,
+            stop,
+        )
+
+    def _separating_hyperplanes(
+        self,
+        add: Callable[[Any, float, float], None],
+        c: Any,
+        a: Any,
+        b: Any,
+        par: Any,
+        n_static: int,
+        n_obs: int,
+        n_vert: int,
+    ) -> None:
+        """The rows of the separating hyperplanes, one per obstacle and knot interval."""
+        N = self.params.intervals
+        T, delta = par[8], par[9]
         for o in range(n_obs):
             base = 10 + o * (2 * n_vert + 2)
             verts = ca.reshape(par[base : base + 2 * n_vert], 2, n_vert).T  # (n_vert, 2)
@@ -226,46 +263,6 @@ class SplinePlanner:
                 span = list(self.spans[j])
                 add(ca.mtimes(c[span, :], aj.T) - bj + delta, -ca.inf, 0.0)
                 add(ca.dot(aj, aj), -ca.inf, 1.0)
-        Q = ca.DM(self.Q)
-        # J = T^-3 sum c^T Q c; T is fixed, so the solver minimises the same J scaled to O(1)
-        # by the squared straight-line distance (IPOPT stalls on a 1e-6 objective)
-        reach = ca.sumsqr(pT - p0) + 1.0
-        cost = (
-            ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
-        ) / reach + HYPERPLANE_WEIGHT * ca.sumsqr(a)
-        nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
-        stop = StopOnSignal(int(x.numel()), len(lb))
-        common: dict[str, Any] = {
-            "iteration_callback": stop,
-            "ipopt.print_level": 0,
-            "print_time": False,
-            "ipopt.sb": "yes",
-            "ipopt.max_iter": p.max_iterations,
-            "ipopt.tol": p.tolerance,
-            "ipopt.acceptable_tol": 10 * p.tolerance,
-            "error_on_fail": False,
-        }
-        if p.max_solve_s is not None:
-            common["ipopt.max_wall_time"] = p.max_solve_s
-        warm: dict[str, Any] = {
-            **common,
-            "ipopt.warm_start_init_point": "yes",
-            "ipopt.warm_start_bound_push": 1e-6,
-            "ipopt.warm_start_slack_bound_push": 1e-6,
-            "ipopt.warm_start_mult_bound_push": 1e-6,
-            "ipopt.mu_init": 1e-4,
-        }
-        solver_cold = ca.nlpsol("planner_cold", "ipopt", nlp, common)
-        solver_warm = ca.nlpsol("planner_warm", "ipopt", nlp, warm)
-        return _Built(
-            solver_cold,
-            solver_warm,
-            np.array(lb),
-            np.array(ub),
-            int(x.numel()),
-            (time.perf_counter() - t0) * 1e3,
-            stop,
-        )
 
     # ----------------------------------------------------------------------------------- solve
     @staticmethod
