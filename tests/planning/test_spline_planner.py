@@ -44,7 +44,7 @@ def test_random_suite_paths_keep_clearance_everywhere(obstacles: int) -> None:
         )
         for o in prob.obstacles:
             d = point_polygon_distance(pts, o.vertices_world_m)
-            assert d.min() >= prob.clearance_m - 1e-6
+            assert d.min() >= prob.safety_distance_m - 1e-6
         speed = (
             np.linalg.norm(
                 bspline.evaluate(

@@ -3,7 +3,7 @@
 The spline planner plans at most ``horizon_m`` ahead: to the next waypoint when it is that close
 (arriving with a pass-through velocity along the bisector of the two legs, or at rest at the
 last waypoint or the berth), otherwise to the point ``horizon_m`` along the line to it, passed
-at cruise speed. A goal that falls within ``goal_clearance_m`` plus the clearance of an
+at cruise speed. A goal that falls within ``goal_clearance_m`` plus ``safety_distance_m`` of an
 obstacle slides along that line until it is clear, so that the path has room to come round.
 
 The obstacles reach the planner as keep-out octagons (seahelm.planning.keep_out).
@@ -73,7 +73,7 @@ def local_goal(
     speeds_mps: Sequence[float],
     horizon_m: float,
     obstacles: Sequence[MovingPolygon],
-    clearance_m: float,
+    safety_distance_m: float,
     goal_clearance_m: float,
 ) -> Leg:
     """The local goal towards waypoint ``index`` (see the module docstring).
@@ -97,7 +97,7 @@ def local_goal(
         return Leg(target, through * min(speed, speeds_mps[index + 1]), True, speed)
     reach = horizon_m
     goal = position_world_m + direction * reach
-    while reach < distance and _blocked(goal, obstacles, goal_clearance_m + clearance_m):
+    while reach < distance and _blocked(goal, obstacles, goal_clearance_m + safety_distance_m):
         reach += 5.0
         goal = position_world_m + direction * reach
     if reach >= distance:
@@ -109,7 +109,7 @@ def local_goal(
             speeds_mps,
             math.inf,
             obstacles,
-            clearance_m,
+            safety_distance_m,
             goal_clearance_m,
         )
     return Leg(goal, direction * speed, False, speed)

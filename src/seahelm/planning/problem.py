@@ -27,7 +27,8 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class PlanningProblem:
-    """One planning query in the world frame; ``duration_s`` is T of the path.
+    """One planning query in the world frame; ``duration_s`` is T of the path and
+    ``safety_distance_m`` the clearance delta it keeps from every obstacle (eq. 3-6).
 
     ``route_world_m``: the collision-free polyline of `guess_route` from start to goal when the
     caller already has it (it chose T from it); the initial guess then reuses it.
@@ -38,7 +39,7 @@ class PlanningProblem:
     goal_world_m: FloatArray
     goal_velocity_world_mps: FloatArray
     obstacles: tuple[MovingPolygon, ...]
-    clearance_m: float
+    safety_distance_m: float
     duration_s: float
     route_world_m: FloatArray | None = None
 
@@ -47,14 +48,14 @@ def guess_route(
     start_world_m: FloatArray,
     goal_world_m: FloatArray,
     obstacles: Sequence[MovingPolygon],
-    clearance_m: float,
+    safety_distance_m: float,
     route_clearance_factor: float,
 ) -> FloatArray:
     """The shortest visibility-graph route around the obstacles (as at t = 0), keeping
-    ``route_clearance_factor`` times ``clearance_m`` from them."""
+    ``route_clearance_factor`` times ``safety_distance_m`` from them."""
     polygons = [o.vertices_world_m for o in obstacles]
     return visibility_path(
-        start_world_m, goal_world_m, polygons, clearance_m * route_clearance_factor
+        start_world_m, goal_world_m, polygons, safety_distance_m * route_clearance_factor
     )
 
 
@@ -146,7 +147,7 @@ def initial_guess(
             prob.start_world_m,
             prob.goal_world_m,
             prob.obstacles,
-            prob.clearance_m,
+            prob.safety_distance_m,
             route_clearance_factor,
         )
     T = prob.duration_s
@@ -169,7 +170,8 @@ def initial_guess(
             # b halfway between the path's side (+ delta) and the obstacle's side
             a_rows.append(aj)
             b_rows.append(
-                0.5 * (float((moved @ aj).min()) + float((span @ aj).max()) + prob.clearance_m)
+                0.5
+                * (float((moved @ aj).min()) + float((span @ aj).max()) + prob.safety_distance_m)
             )
     a = np.array(a_rows).reshape(-1, 2)
     b = np.array(b_rows)

@@ -212,7 +212,7 @@ def shorter_problem(
             problem.start_world_m,
             problem.goal_world_m,
             problem.obstacles,
-            problem.clearance_m,
+            problem.safety_distance_m,
             planner.params.route_clearance_factor,
         ),
         dtype=np.float64,

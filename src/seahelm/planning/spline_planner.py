@@ -280,7 +280,7 @@ class SplinePlanner:
                 prob.start_velocity_world_mps,
                 prob.goal_world_m,
                 prob.goal_velocity_world_mps,
-                [prob.duration_s, prob.clearance_m],
+                [prob.duration_s, prob.safety_distance_m],
             ]
         )
         body = [
@@ -378,7 +378,7 @@ class SplinePlanner:
             (self.B1 @ c)[keep] / T,
             (self.B2 @ c)[keep] / T**2,
             prob.obstacles,
-            prob.clearance_m,
+            prob.safety_distance_m,
             self.params.max_speed_mps,
             self.params.max_accel_mps2,
         )
