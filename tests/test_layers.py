@@ -35,12 +35,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("__main__",),
 )
 RANK = {unit: i for i, layer in enumerate(LAYERS) for unit in layer}
-#: imports against the rule that another change removes: (importer unit, imported unit)
-PENDING = {
-    # planning.local_goal reads the safety filter's ellipse; the keep-out geometry moves to one
-    # module of its own (issue 25, item 1), which removes this edge
-    ("planning", "control"),
-}
 
 
 def unit_of(module: str) -> str:
@@ -92,7 +86,7 @@ def violations(root: Path = SRC) -> list[str]:
         mine = unit_of(me)
         for module in sorted(imports_of(path, root)):
             theirs = unit_of(module)
-            if theirs == mine or (mine, theirs) in PENDING:
+            if theirs == mine:
                 continue
             if RANK[theirs] >= RANK[mine]:
                 out.append(f"seahelm.{me} ({mine}) imports seahelm.{module} ({theirs})")
@@ -124,6 +118,7 @@ def test_the_check_finds_upward_sideways_and_relative_imports(tmp_path: Path) ->
         (root / name).write_text(text)
     assert violations(root) == [
         "seahelm.nodes.fusion (nodes) imports seahelm.cli (cli)",
+        "seahelm.planning.local_goal (planning) imports seahelm.control.safety_filter (control)",
         "seahelm.ros.convert.json_codec (ros.convert) imports seahelm.ros.lockstep (ros)",
         "seahelm.runtime.node (runtime) imports seahelm.runner (runner)",
         "seahelm.sim.vessel (sim) imports seahelm.control (control)",

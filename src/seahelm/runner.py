@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from seahelm.control.path_following import control_point
-from seahelm.control.safety_filter import SafetyEllipse, barrier
+from seahelm.control.safety_filter import barrier
 from seahelm.geometry import (
     obstacle_corners,
     polygon_iou,
@@ -57,6 +57,7 @@ from seahelm.nodes import (
     STATE,
     TRUE_OBSTACLES,
 )
+from seahelm.planning.keep_out import SafetyEllipse, ellipses_for
 from seahelm.run_loop import run_loop
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario
@@ -193,7 +194,7 @@ class Recorder:
     def true_ellipses(self, obstacles: ObstacleArray) -> tuple[SafetyEllipse, ...]:
         if obstacles.obstacles is not self._ellipse_key:
             self._ellipse_key = obstacles.obstacles
-            self._ellipses = self.graph.safety.ellipses_for(obstacles)
+            self._ellipses = ellipses_for(obstacles.obstacles, self.graph.keep_out)
         return self._ellipses
 
     def clearance(self, truth: Odometry, obstacles: tuple[Obstacle, ...]) -> float:

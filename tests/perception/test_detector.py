@@ -20,7 +20,6 @@ from seahelm.perception.detector import (
     make_detector,
     searched_rows,
 )
-from seahelm.perception.boxes import box_iou
 from seahelm.perception.nms import nms
 from seahelm.training.detector_data import HELDOUT_SEED0, make_sample, train_seeds
 from seahelm.training.detector_eval import bottom_errors, overlapping, precision_recall
