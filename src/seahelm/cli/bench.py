@@ -11,6 +11,7 @@ import typer
 from seahelm.scenario import load_scenario
 
 __all__ = [
+    "bench_faults",
     "bench_loop",
     "bench_perception",
     "bench_planner",
@@ -80,6 +81,36 @@ def bench_signals(
     from seahelm.bench.signals import run as run_bench
 
     figures = run_bench(runs=runs, kills=kills, seed=seed, max_delay_s=max_delay)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def bench_faults(
+    out: Annotated[Path, typer.Option(help="folder for the fault scenarios and every run")],
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    seeds: Annotated[str, typer.Option(help="seeds: a range 0-9 or a list 0,3,7")] = "0-1",
+    perception: Annotated[
+        str, typer.Option(help="oracle, camera, or both: oracle,camera")
+    ] = "oracle,camera",
+    jobs: Annotated[int, typer.Option(min=1, help="parallel worker processes")] = 2,
+) -> None:
+    """The fault-injection matrix: every bundled encounter with each sensor fault timed around
+    its encounter; collisions, crashes, invalid summaries and the faults counted, per case."""
+    import os
+
+    from seahelm.bench.faults import run as run_bench
+    from seahelm.cli.checks import output_folder, parse_seeds
+    from seahelm.errors import UnknownNameError
+    from seahelm.graph import PERCEPTION_MODES
+
+    modes = tuple(perception.split(","))
+    for mode in modes:
+        if mode not in PERCEPTION_MODES:
+            raise UnknownNameError(
+                f"--perception: expected {', '.join(PERCEPTION_MODES)} or both, got {mode!r}"
+            )
+    chosen = parse_seeds(seeds)
+    jobs = min(jobs, len(chosen), os.cpu_count() or 1)
+    figures = run_bench(output_folder(out), chosen, modes, jobs=jobs)
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 
