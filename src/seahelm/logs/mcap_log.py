@@ -78,15 +78,7 @@ from seahelm.messages import (
     Odometry,
     PoseStamped,
 )
-from seahelm.nodes import (
-    GROUND_TRUTH,
-    OBSTACLES,
-    PATH,
-    POSE,
-    STATE,
-    TRUE_OBSTACLES,
-    TWIST,
-)
+from seahelm.nodes import GROUND_TRUTH, OBSTACLES, PATH, POSE, STATE, TRUE_OBSTACLES, TWIST
 from seahelm.nodes.simulator import CameraNode
 from seahelm.planning.keep_out import ellipses_for
 from seahelm.planning.path import PathEvaluator
