@@ -53,9 +53,11 @@ from seahelm.nodes import (
     OBSTACLES,
     PATH,
     PLANNER,
+    POSE,
     SAFETY,
     STATE,
     TRUE_OBSTACLES,
+    TWIST,
 )
 from seahelm.planning.keep_out import SafetyEllipse, ellipses_for
 from seahelm.run_loop import run_loop
@@ -111,6 +113,10 @@ class Recorder:
     safe_speed_steps: int = 0  # control steps whose surge the safe-speed rule capped
     blind_clearance_m: float = math.inf
     blind_until_s: float = 0.0
+    #: the longest time without a message on each of the vessel's sensor topics [s], from the
+    #: run's start to its end: a dropout counted, whatever the fusion made of it
+    silence_s: dict[str, float] = field(default_factory=lambda: {POSE: 0.0, TWIST: 0.0})
+    _heard_s: dict[str, float] = field(default_factory=lambda: {POSE: 0.0, TWIST: 0.0})
     _due: Odometry | None = None  # the truth at the last control instant, until scored
     _row_s: float = -math.inf
     _ellipse_key: object = None
@@ -128,7 +134,24 @@ class Recorder:
         taps[DETECTIONS] = self.on_detections
         taps[OBSTACLES] = self.on_obstacles
         taps[SAFETY] = self.on_safety
+        taps[POSE] = self.heard(POSE)
+        taps[TWIST] = self.heard(TWIST)
         return taps
+
+    def heard(self, topic: str) -> Callable[[float, Any], None]:
+        def callback(t_s: float, msg: Any) -> None:
+            self.silence_s[topic] = max(self.silence_s[topic], t_s - self._heard_s[topic])
+            self._heard_s[topic] = t_s
+
+        return callback
+
+    def silences(self, end_s: float) -> dict[str, float]:
+        """The longest silence of each sensor topic [s], counting the one still going at
+        ``end_s``."""
+        return {
+            topic: round(max(longest, end_s - self._heard_s[topic]), 6)
+            for topic, longest in self.silence_s.items()
+        }
 
     def keep(self, topic: str) -> Callable[[float, Any], None]:
         def callback(t_s: float, msg: Any) -> None:
@@ -329,6 +352,10 @@ def finish(
     summary["fusion_rejected"] = fusion.rejected
     summary["fusion_resets"] = fusion.resets
     summary["fusion_stale"] = fusion.stale
+    truth: Odometry | None = rec.latest.get(GROUND_TRUTH)
+    silences = rec.silences(truth.stamp_s if truth is not None else 0.0)
+    summary["pose_silence_max_s"] = silences[POSE]
+    summary["twist_silence_max_s"] = silences[TWIST]
     summary["safety_filter_status"] = dict(sorted(rec.statuses.items()))
     summary["fault"] = fault
     summary["interrupted"] = interrupted_by is not None

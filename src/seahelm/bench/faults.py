@@ -16,7 +16,8 @@ any of them with ``seahelm run``:
 
 Per case the figures are the runs' collisions, crashes (a run that ended on a fault),
 summaries that are not valid JSON, the least clearance, the goal rate and what the run counted
-of its fault (``fusion_rejected``, ``fusion_stale``, ``blind_steps``, ``safe_speed_steps``).
+of its fault (``fusion_rejected``, ``fusion_stale``, ``blind_steps``, ``safe_speed_steps`` summed
+over the runs; ``pose_silence_max_s``, ``twist_silence_max_s``: the longest silence of a run).
 """
 
 from __future__ import annotations
@@ -141,6 +142,9 @@ def _strict_json(path: Path) -> bool:
     return True
 
 
+SILENCES = ("pose_silence_max_s", "twist_silence_max_s")
+
+
 def _figures(summaries: list[dict[str, Any]], folder: Path) -> dict[str, Any]:
     clearance = [s["min_clearance_m"] for s in summaries if s.get("min_clearance_m") is not None]
     counted = ("fusion_rejected", "fusion_stale", "blind_steps", "safe_speed_steps")
@@ -152,6 +156,7 @@ def _figures(summaries: list[dict[str, Any]], folder: Path) -> dict[str, Any]:
         "min_clearance_m": min(clearance) if clearance else None,
         "all_goals_rate": float(np.mean([s["all_goals_reached"] for s in summaries])),
         **{k: sum(int(s.get(k) or 0) for s in summaries) for k in counted},
+        **{k: max(float(s.get(k) or 0.0) for s in summaries) for k in SILENCES},
     }
 
 
