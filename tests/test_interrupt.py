@@ -88,7 +88,8 @@ def test_a_signal_at_a_random_time_stops_the_run_with_its_record(
         assert log_readable(done.out / "run.mcap"), why
         summary = json.loads((done.out / "summary.json").read_text())
         assert summary["interrupted"] and summary["interrupted_by"] == sig.name, why
-        assert (done.out / "trajectory.png").exists() and (done.out / "control.png").exists()
+        # the plots are left to the report, which makes them from the log
+        assert not (done.out / "trajectory.png").exists(), why
         answer, _ = report(done.out / "run.mcap", tmp_path / f"report{i}")
         assert answer.returncode == 0, f"{why}: {answer.stderr}"
         assert f"stopped by {sig.name}" in " ".join(answer.stderr.split()), answer.stderr

@@ -124,7 +124,8 @@ def _run(
             for loop in gemini:
                 loop.close()
         bar.update(task, completed=sc.duration_s)
-    write_results(result, out, sc.vessel.force_limit)
+    stopped = result.summary["interrupted_by"] is not None
+    write_results(result, out, sc.vessel.force_limit, plots=not stopped)
     _print_outcome(result.summary, out, video)
 
 
@@ -167,10 +168,12 @@ def _print_outcome(s: dict[str, Any], out: Path, video: bool) -> None:
         f"min clearance {clearance}, sim {s['sim_time_s']:.0f} s in "
         f"{s['wall_time_s']:.1f} s ({s['real_time_factor']}x real time)"
     )
-    files = "summary.json, timeseries.csv, trajectory.png, control.png, run.mcap" + (
-        ", camera.mp4" if video else ""
-    )
+    stopped = s["interrupted_by"] is not None
+    plots = "" if stopped else "trajectory.png, control.png, "
+    files = f"summary.json, timeseries.csv, {plots}run.mcap" + (", camera.mp4" if video else "")
     console.print(f"results in {out}/ ({files})")
+    if stopped:
+        console.print(f"plots: seahelm report {out}/run.mcap")
     if s["fault"] is not None:
         console.print(f"seahelm: run ended by a fault: {s['fault']}")
         raise typer.Exit(1)
