@@ -136,6 +136,56 @@ def _norms(arr: FloatArray) -> FloatArray:
     return np.asarray(np.hypot(arr[:, 0], arr[:, 1]), dtype=np.float64)
 
 
+def _check_clearance(
+    tf: FloatArray,
+    pf: FloatArray,
+    polygons: Sequence[MovingPolygon],
+    clearance_m: float,
+    tolerance: float,
+    reasons: list[str],
+) -> float:
+    """Least signed distance from the samples (times tf, positions pf; at least one) to the
+    (at least one) polygons, each at the sample's time; inf when no polygon is finite.
+
+    Appends to ``reasons`` each polygon that is not finite, then the least clearance when it is
+    below ``clearance_m - tolerance``.
+    """
+    distances = np.full((len(polygons), len(tf)), np.inf)
+    for j, poly in enumerate(polygons):
+        if not (
+            np.isfinite(poly.vertices_world_m).all() and np.isfinite(poly.velocity_world_mps).all()
+        ):
+            reasons.append(f"non-finite polygon {j}")
+            continue
+        v, has_inside = _polygon_edges(poly.vertices_world_m)
+        # the polygon moves with velocity w: the distance at time t from x is that of x - w t
+        relative = pf - tf[:, None] * poly.velocity_world_mps[None, :]
+        distances[j] = _signed_distance(relative, v, has_inside)
+    flat = int(np.argmin(distances))
+    j_worst, i_worst = divmod(flat, len(tf))
+    min_clearance = float(distances[j_worst, i_worst])
+    if min_clearance < clearance_m - tolerance:
+        reasons.append(
+            f"clearance {min_clearance:.2f} m < {clearance_m:.2f} m "
+            f"at t={tf[i_worst]:.2f} s (polygon {j_worst})"
+        )
+    return min_clearance
+
+
+def _check_norm(
+    name: str, unit: str, arr: FloatArray, limit: float, tf: FloatArray, reasons: list[str]
+) -> float:
+    """Largest norm of the samples (m, 2), m >= 1, at times tf; appends it to ``reasons`` as
+    "<name> <norm> <unit> > <limit> <unit> at t=..." when it exceeds ``limit`` by more than
+    LIMIT_RELATIVE_TOLERANCE (relative)."""
+    norms = _norms(arr)
+    i_max = int(np.argmax(norms))
+    largest = float(norms[i_max])
+    if largest > limit * (1.0 + LIMIT_RELATIVE_TOLERANCE):
+        reasons.append(f"{name} {largest:.2f} {unit} > {limit:.2f} {unit} at t={tf[i_max]:.2f} s")
+    return largest
+
+
 def verify_samples(
     t_s: np.ndarray,
     position_world_m: np.ndarray,
@@ -182,43 +232,11 @@ def verify_samples(
     if len(tf) == 0:
         min_clearance = math.nan
     elif polygons:
-        distances = np.full((len(polygons), len(tf)), np.inf)
-        for j, poly in enumerate(polygons):
-            if not (
-                np.isfinite(poly.vertices_world_m).all()
-                and np.isfinite(poly.velocity_world_mps).all()
-            ):
-                reasons.append(f"non-finite polygon {j}")
-                continue
-            v, has_inside = _polygon_edges(poly.vertices_world_m)
-            # the polygon moves with velocity w: the distance at time t from x is that of x - w t
-            relative = pf - tf[:, None] * poly.velocity_world_mps[None, :]
-            distances[j] = _signed_distance(relative, v, has_inside)
-        flat = int(np.argmin(distances))
-        j_worst, i_worst = divmod(flat, len(tf))
-        min_clearance = float(distances[j_worst, i_worst])
-        if min_clearance < clearance_m - tolerance:
-            reasons.append(
-                f"clearance {min_clearance:.2f} m < {clearance_m:.2f} m "
-                f"at t={tf[i_worst]:.2f} s (polygon {j_worst})"
-            )
+        min_clearance = _check_clearance(tf, pf, polygons, clearance_m, tolerance, reasons)
 
     max_speed = max_accel = math.nan
     if len(tf):
-        speed = _norms(vel[finite])
-        i_speed = int(np.argmax(speed))
-        max_speed = float(speed[i_speed])
-        if max_speed > max_speed_mps * (1.0 + LIMIT_RELATIVE_TOLERANCE):
-            reasons.append(
-                f"speed {max_speed:.2f} m/s > {max_speed_mps:.2f} m/s at t={tf[i_speed]:.2f} s"
-            )
-        accel = _norms(acc[finite])
-        i_accel = int(np.argmax(accel))
-        max_accel = float(accel[i_accel])
-        if max_accel > max_accel_mps2 * (1.0 + LIMIT_RELATIVE_TOLERANCE):
-            reasons.append(
-                f"acceleration {max_accel:.2f} m/s^2 > {max_accel_mps2:.2f} m/s^2 "
-                f"at t={tf[i_accel]:.2f} s"
-            )
+        max_speed = _check_norm("speed", "m/s", vel[finite], max_speed_mps, tf, reasons)
+        max_accel = _check_norm("acceleration", "m/s^2", acc[finite], max_accel_mps2, tf, reasons)
 
     return Verification(not reasons, min_clearance, max_speed, max_accel, "; ".join(reasons))

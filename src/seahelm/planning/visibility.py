@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +46,8 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
 
 GROWTH_MARGIN = 0.01
 """Relative extra growth beyond the clearance, so paths along grown edges keep it strictly."""
@@ -142,6 +145,168 @@ def _shortest_path(
     return path[::-1]
 
 
+@dataclass(frozen=True, slots=True)
+class _Nodes:
+    """Graph nodes ``xy`` (N, 2): start, goal, then each polygon's grown vertices. Per node:
+    ``owner`` its polygon, ``local`` its index there, ``size_of`` that polygon's vertex count,
+    ``prev_node``, ``next_node`` its neighbours there (start, goal: -1, -, 1, themselves)."""
+
+    xy: FloatArray
+    owner: IntArray
+    local: IntArray
+    size_of: IntArray
+    prev_node: FloatArray
+    next_node: FloatArray
+
+
+def _stacked_polygons(
+    prepared: Sequence[tuple[FloatArray, FloatArray, FloatArray]], growth: float
+) -> tuple[FloatArray, FloatArray, list[FloatArray]]:
+    """Edge normals (P, K, 2) and offsets (P, K) of the prepared polygons padded to K edges,
+    and the vertices of each polygon grown by ``growth``."""
+    count = len(prepared)
+    k_max = max(len(v) for v, _, _ in prepared)
+    normals = np.zeros((count, k_max, 2))
+    offsets = np.full((count, k_max), np.inf)  # padding: a constraint that always holds
+    grown: list[FloatArray] = []
+    for i, (v, n, c) in enumerate(prepared):
+        normals[i, : len(v)] = n
+        offsets[i, : len(v)] = c
+        grown.append(_grown_vertices(v, n, growth))
+    return normals, offsets, grown
+
+
+def _graph_nodes(nodes: FloatArray, grown: Sequence[FloatArray]) -> _Nodes:
+    """The nodes ``[start, goal, *grown]`` (N, 2) with the polygon and neighbours of each."""
+    sizes = np.array([len(g) for g in grown])
+    owner = np.concatenate([[-1, -1], np.repeat(np.arange(len(grown)), sizes)])
+    first = np.concatenate([[0], np.cumsum(sizes)[:-1]]) + 2  # node index of each vertex 0
+    local = np.arange(len(nodes)) - np.concatenate([[2, 2], np.repeat(first, sizes)])
+    size_of = np.concatenate([[1, 1], np.repeat(sizes, sizes)])
+    base = np.concatenate([[0, 0], np.repeat(first, sizes)])
+    prev_node = nodes[base + (local - 1) % size_of]
+    next_node = nodes[base + (local + 1) % size_of]
+    return _Nodes(nodes, owner, local, size_of, prev_node, next_node)
+
+
+def _alive_nodes(
+    excess: FloatArray, owner: IntArray, growth: float, eps: float
+) -> tuple[BoolArray, BoolArray]:
+    """Polygons (P,) that hold the start or the goal, and nodes (N,) that may be on a path,
+    from each node's excess (N, P) over each original polygon's edge lines."""
+    inside_grown = excess < growth - eps
+    # polygons that hold the start or the goal: shrunk for segments from there (_visible_edges)
+    exempt = inside_grown[0] | inside_grown[1]
+    # a grown vertex strictly inside another grown polygon is on no path
+    hidden = inside_grown & (owner[:, None] != np.arange(excess.shape[1])[None]) & ~exempt[None]
+    alive = ~hidden.any(axis=1)
+    alive[:2] = True
+    return exempt, alive
+
+
+def _candidate_edges(
+    graph: _Nodes, alive: BoolArray
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+    """Segments node_i -> node_j (i < j) between alive nodes that are no diagonal of a polygon:
+    i, j, delta = node_j - node_i and the lengths."""
+    owner, local, size_of, nodes = graph.owner, graph.local, graph.size_of, graph.xy
+    i_idx, j_idx = np.triu_indices(len(nodes), 1)
+    keep = alive[i_idx] & alive[j_idx]
+    # diagonals of one polygon always cross it; its edges run along its boundary
+    same = (owner[i_idx] == owner[j_idx]) & (owner[i_idx] >= 0)
+    gap = (local[j_idx] - local[i_idx]) % size_of[i_idx]
+    keep &= ~same | (gap == 1) | (gap == size_of[i_idx] - 1)
+    i_idx, j_idx = i_idx[keep], j_idx[keep]
+    delta = nodes[j_idx] - nodes[i_idx]
+    lengths = np.hypot(delta[:, 0], delta[:, 1])
+    return i_idx, j_idx, delta, lengths
+
+
+def _tangent_edges(
+    graph: _Nodes,
+    i_idx: IntArray,
+    j_idx: IntArray,
+    delta: FloatArray,
+    lengths: FloatArray,
+    eps: float,
+) -> BoolArray:
+    """Which segments are tangent to the polygon at each of their ends that is a grown vertex.
+
+    A shortest path only bends at a vertex where both its segments are tangent to the polygon.
+    Not so when an endpoint lies inside a grown polygon: segments from there see it shrunk, all
+    others see it whole, and the path may bend anywhere round it; then nothing may be pruned.
+    """
+    nodes, prev_node, next_node = graph.xy, graph.prev_node, graph.next_node
+    tangent = np.ones(len(i_idx), dtype=bool)
+    for end, sign in ((i_idx, 1.0), (j_idx, -1.0)):
+        d = sign * delta
+        to_prev = prev_node[end] - nodes[end]
+        to_next = next_node[end] - nodes[end]
+        side_prev = d[:, 0] * to_prev[:, 1] - d[:, 1] * to_prev[:, 0]
+        side_next = d[:, 0] * to_next[:, 1] - d[:, 1] * to_next[:, 0]
+        tol = eps * lengths  # lenient: this only prunes, the crossing test decides
+        cuts = (side_prev > tol) & (side_next < -tol) | (side_prev < -tol) & (side_next > tol)
+        tangent &= (graph.owner[end] < 0) | ~cuts
+    return tangent
+
+
+def _visible_edges(
+    nodes: FloatArray,
+    grown: Sequence[FloatArray],
+    proj: FloatArray,
+    offsets: FloatArray,
+    excess: FloatArray,
+    i_idx: IntArray,
+    j_idx: IntArray,
+    growth: float,
+    eps: float,
+) -> BoolArray:
+    """Which segments node_i -> node_j cross the interior of no grown polygon, from the nodes'
+    projections ``proj`` (N, P, K) on the edge normals, the edge lines' ``offsets`` (P, K) and
+    the nodes' ``excess`` (N, P) over them."""
+    # broad phase: bounding boxes of segments and grown polygons
+    lo_poly = np.array([g.min(axis=0) for g in grown]) - eps
+    hi_poly = np.array([g.max(axis=0) for g in grown]) + eps
+    lo_seg = np.minimum(nodes[i_idx], nodes[j_idx])
+    hi_seg = np.maximum(nodes[i_idx], nodes[j_idx])
+    overlap = (lo_seg[:, None, :] < hi_poly[None]) & (hi_seg[:, None, :] > lo_poly[None])
+    e_c, p_c = np.nonzero(overlap.all(axis=2))
+
+    # narrow phase (Liang-Barsky): the part s in [0, 1] of node_i + s delta strictly inside
+    # every half-plane normal . x < offset + growth - eps; it crosses the interior when not empty
+    growth_c = np.full(len(e_c), growth)
+    ie, je = i_idx[e_c], j_idx[e_c]
+    # for segments from an endpoint inside a grown polygon, shrink it to pass through the endpoint
+    growth_c = np.where(ie == 0, np.minimum(growth_c, excess[0, p_c]), growth_c)
+    to_goal = (ie == 1) | (je == 1)
+    growth_c = np.where(to_goal, np.minimum(growth_c, excess[1, p_c]), growth_c)
+    p0 = proj[ie, p_c]
+    a = proj[je, p_c] - p0
+    b = offsets[p_c] + (growth_c - eps)[:, None] - p0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = b / a
+        lower = np.where(a < 0.0, ratio, -np.inf).max(axis=1)
+        upper = np.where(a > 0.0, ratio, np.inf).min(axis=1)
+        never = ((a == 0.0) & ~(b > 0.0)).any(axis=1)
+    crosses = (np.maximum(lower, 0.0) < np.minimum(upper, 1.0)) & ~never
+    visible = np.ones(len(i_idx), dtype=bool)
+    visible[e_c[crosses]] = False
+    return visible
+
+
+def _distinct_points(points: FloatArray, goal: FloatArray, eps_len: float) -> FloatArray:
+    """The route's points without those within ``eps_len`` of the previous kept one; the first
+    point stays and the last is exactly ``goal`` (a kept point within eps_len of it dropped)."""
+    kept = [points[0]]
+    for p in points[1:-1]:
+        if float(np.hypot(*(p - kept[-1]))) > eps_len:
+            kept.append(p)
+    if len(kept) > 1 and float(np.hypot(*(goal - kept[-1]))) <= eps_len:
+        kept.pop()
+    kept.append(goal)
+    return np.vstack(kept)
+
+
 def visibility_path(
     start_world_m: np.ndarray,
     goal_world_m: np.ndarray,
@@ -175,109 +340,27 @@ def visibility_path(
     scale = max(1.0, float(np.abs(straight).max()), max(float(np.abs(a).max()) for a in arrays))
     eps = _REL_EPS * (scale + growth)
     eps_len = _REL_EPS * scale
-    prepared = [_prepare(a, eps_len) for a in arrays]
-
-    count = len(prepared)
-    k_max = max(len(v) for v, _, _ in prepared)
-    normals = np.zeros((count, k_max, 2))
-    offsets = np.full((count, k_max), np.inf)  # padding: a constraint that always holds
-    grown: list[FloatArray] = []
-    for i, (v, n, c) in enumerate(prepared):
-        normals[i, : len(v)] = n
-        offsets[i, : len(v)] = c
-        grown.append(_grown_vertices(v, n, growth))
+    normals, offsets, grown = _stacked_polygons([_prepare(a, eps_len) for a in arrays], growth)
     nodes = np.vstack([start, goal, *grown])
     if not np.all(np.isfinite(nodes)):
         return straight
-    sizes = np.array([len(g) for g in grown])
-    owner = np.concatenate([[-1, -1], np.repeat(np.arange(count), sizes)])
-    first = np.concatenate([[0], np.cumsum(sizes)[:-1]]) + 2  # node index of each vertex 0
-    local = np.arange(len(nodes)) - np.concatenate([[2, 2], np.repeat(first, sizes)])
-    size_of = np.concatenate([[1, 1], np.repeat(sizes, sizes)])
-    base = np.concatenate([[0, 0], np.repeat(first, sizes)])
-    prev_node = nodes[base + (local - 1) % size_of]
-    next_node = nodes[base + (local + 1) % size_of]
+    graph = _graph_nodes(nodes, grown)
 
     # proj[i, p, k] = normal_pk . node_i; excess over each original polygon's edge lines
     proj = np.einsum("nx,pkx->npk", nodes, normals)
     with np.errstate(invalid="ignore"):
         excess = (proj - offsets[None]).max(axis=2)  # (N, P), negative inside
-    inside_grown = excess < growth - eps
-    # polygons that hold the start or the goal: shrunk for segments from there (see below)
-    exempt = inside_grown[0] | inside_grown[1]
-    # a grown vertex strictly inside another grown polygon is on no path
-    hidden = inside_grown & (owner[:, None] != np.arange(count)[None]) & ~exempt[None]
-    alive = ~hidden.any(axis=1)
-    alive[:2] = True
-
-    i_idx, j_idx = np.triu_indices(len(nodes), 1)
-    keep = alive[i_idx] & alive[j_idx]
-    # diagonals of one polygon always cross it; its edges run along its boundary
-    same = (owner[i_idx] == owner[j_idx]) & (owner[i_idx] >= 0)
-    gap = (local[j_idx] - local[i_idx]) % size_of[i_idx]
-    keep &= ~same | (gap == 1) | (gap == size_of[i_idx] - 1)
-    i_idx, j_idx = i_idx[keep], j_idx[keep]
-    delta = nodes[j_idx] - nodes[i_idx]
-    lengths = np.hypot(delta[:, 0], delta[:, 1])
-
-    # A shortest path only bends at a vertex where both its segments are tangent to the polygon.
-    # Not so when an endpoint lies inside a grown polygon: segments from there see it shrunk,
-    # all others see it whole, and the path may bend anywhere round it; then nothing is pruned.
-    if not exempt.any():
-        tangent = np.ones(len(i_idx), dtype=bool)
-        for end, sign in ((i_idx, 1.0), (j_idx, -1.0)):
-            d = sign * delta
-            to_prev = prev_node[end] - nodes[end]
-            to_next = next_node[end] - nodes[end]
-            side_prev = d[:, 0] * to_prev[:, 1] - d[:, 1] * to_prev[:, 0]
-            side_next = d[:, 0] * to_next[:, 1] - d[:, 1] * to_next[:, 0]
-            tol = eps * lengths  # lenient: this only prunes, the crossing test decides
-            cuts = (side_prev > tol) & (side_next < -tol) | (side_prev < -tol) & (side_next > tol)
-            tangent &= (owner[end] < 0) | ~cuts
-        i_idx, j_idx, delta = i_idx[tangent], j_idx[tangent], delta[tangent]
-        lengths = lengths[tangent]
-
-    # broad phase: bounding boxes of segments and grown polygons
-    lo_poly = np.array([g.min(axis=0) for g in grown]) - eps
-    hi_poly = np.array([g.max(axis=0) for g in grown]) + eps
-    lo_seg = np.minimum(nodes[i_idx], nodes[j_idx])
-    hi_seg = np.maximum(nodes[i_idx], nodes[j_idx])
-    overlap = (lo_seg[:, None, :] < hi_poly[None]) & (hi_seg[:, None, :] > lo_poly[None])
-    e_c, p_c = np.nonzero(overlap.all(axis=2))
-
-    # narrow phase (Liang-Barsky): the part s in [0, 1] of node_i + s delta strictly inside
-    # every half-plane normal . x < offset + growth - eps; it crosses the interior when not empty
-    growth_c = np.full(len(e_c), growth)
-    ie, je = i_idx[e_c], j_idx[e_c]
-    # for segments from an endpoint inside a grown polygon, shrink it to pass through the endpoint
-    growth_c = np.where(ie == 0, np.minimum(growth_c, excess[0, p_c]), growth_c)
-    to_goal = (ie == 1) | (je == 1)
-    growth_c = np.where(to_goal, np.minimum(growth_c, excess[1, p_c]), growth_c)
-    p0 = proj[ie, p_c]
-    a = proj[je, p_c] - p0
-    b = offsets[p_c] + (growth_c - eps)[:, None] - p0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = b / a
-        lower = np.where(a < 0.0, ratio, -np.inf).max(axis=1)
-        upper = np.where(a > 0.0, ratio, np.inf).min(axis=1)
-        never = ((a == 0.0) & ~(b > 0.0)).any(axis=1)
-    crosses = (np.maximum(lower, 0.0) < np.minimum(upper, 1.0)) & ~never
-    visible = np.ones(len(i_idx), dtype=bool)
-    visible[e_c[crosses]] = False
+    exempt, alive = _alive_nodes(excess, graph.owner, growth, eps)
+    i_idx, j_idx, delta, lengths = _candidate_edges(graph, alive)
+    if not exempt.any():  # no endpoint inside a grown polygon: prune to tangent segments
+        tangent = _tangent_edges(graph, i_idx, j_idx, delta, lengths, eps)
+        i_idx, j_idx, lengths = i_idx[tangent], j_idx[tangent], lengths[tangent]
+    visible = _visible_edges(nodes, grown, proj, offsets, excess, i_idx, j_idx, growth, eps)
 
     route = _shortest_path(len(nodes), i_idx[visible], j_idx[visible], lengths[visible])
     if route is None:
         return straight
-
-    points = nodes[route]
-    kept = [points[0]]
-    for p in points[1:-1]:
-        if float(np.hypot(*(p - kept[-1]))) > eps_len:
-            kept.append(p)
-    if len(kept) > 1 and float(np.hypot(*(goal - kept[-1]))) <= eps_len:
-        kept.pop()
-    kept.append(goal)
-    return np.vstack(kept)
+    return _distinct_points(nodes[route], goal, eps_len)
 
 
 def resample_polyline(polyline: np.ndarray, count: int) -> np.ndarray:
