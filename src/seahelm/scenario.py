@@ -3,7 +3,7 @@
 A scenario is named (one of the bundled files in ``seahelm/scenarios``) or given as a path to a
 YAML file. Every user-facing angle is a *heading* in degrees clockwise from north (nautical, as
 Gemini's ``/nav/pose``); positions are metres east and north of the geodetic ``origin``. The
-loaded objects keep those units; :mod:`seahelm.world` converts them into the internal frames.
+loaded objects keep those units; :mod:`seahelm.graph` converts them into the internal frames.
 
 Any invalid file raises :class:`~seahelm.errors.ScenarioError` with one line:
 ``<file>: <field.path>: expected <what>, got <value>`` (the value cut to
@@ -26,12 +26,16 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, ValidationError, model_validator
 from pydantic_core import ErrorDetails
 
-from seahelm.control.safe_speed import SafeSpeedParams
 from seahelm.errors import ScenarioError, UnknownNameError
 from seahelm.interface import NJORD, BoundarySigns
+from seahelm.schema.base import Section
+from seahelm.schema.control import InnerLoop, Safety
+from seahelm.schema.perception import Perception
+from seahelm.schema.sensors import Sensors
+from seahelm.schema.world import Environment, Mission, ObstacleSpec, Origin, Vessel
 
 __all__ = [
     "Scenario",
@@ -45,209 +49,8 @@ MAX_ALIASES = 100
 MAX_DEPTH = 20
 ECHO_CHARS = 80
 
-PositiveFloat = Annotated[float, Field(gt=0.0)]
-NonNegativeFloat = Annotated[float, Field(ge=0.0)]
-Probability = Annotated[float, Field(ge=0.0, le=1.0)]
-#: a position east or north of the origin: within 1000 km (the local ENU plane's reach)
-Coordinate = Annotated[float, Field(ge=-1e6, le=1e6)]
-#: a heading in degrees: any finite angle, wrapped where used
-Heading = Annotated[float, Field(ge=-1e4, le=1e4)]
-#: a speed of the water or of a boat
-Speed = Annotated[float, Field(ge=-50.0, le=50.0)]
-#: a boat's or the vessel's length or width
-Size = Annotated[float, Field(gt=0.0, le=500.0)]
-#: a sensor's or a loop's rate: from one message in 100 s to 1 kHz
-Rate = Annotated[float, Field(ge=0.01, le=1000.0)]
-#: a physical parameter of the hull (mass, inertia, drag, force limit)
-Physical = Annotated[float, Field(gt=0.0, le=1e9)]
 
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class Origin(_Model):
-    """Geodetic origin of the local East-North-Up frame (WGS-84)."""
-
-    latitude_deg: Annotated[float, Field(ge=-90.0, le=90.0)] = 63.4389
-    longitude_deg: Annotated[float, Field(ge=-180.0, le=180.0)] = 10.3990
-    altitude_m: Annotated[float, Field(ge=-1e4, le=1e5)] = 0.0
-
-
-class Pose2D(_Model):
-    east_m: Coordinate = 0.0
-    north_m: Coordinate = 0.0
-    heading_deg: Heading = 90.0
-
-
-class Velocity2D(_Model):
-    east_mps: Speed = 0.0
-    north_mps: Speed = 0.0
-
-
-class Vessel(_Model):
-    """The own vessel: shape, true physical parameters and start pose (see sim/vessel.py)."""
-
-    model: Literal["rigid-body-3dof", "surge-yaw"] = "rigid-body-3dof"
-    length_m: Size = 3.0
-    width_m: Size = 1.5
-    mass_kg: Physical = 150.0
-    yaw_inertia_kgm2: Physical = 60.0
-    surge_drag_nspm: Physical = 50.0
-    sway_drag_nspm: Physical = 200.0
-    yaw_drag_nmsprad: Physical = 80.0
-    force_limit: Physical = 100.0
-    start: Pose2D = Pose2D()
-
-
-class Gusts(_Model):
-    """Wind gusts: an Ornstein-Uhlenbeck force on the hull in the world frame."""
-
-    std_n: Annotated[float, Field(ge=0.0, le=1e6)] = 0.0
-    time_constant_s: Annotated[float, Field(gt=0.0, le=1e5)] = 20.0
-
-
-class Environment(_Model):
-    current: Velocity2D = Velocity2D()
-    gusts: Gusts = Gusts()
-
-
-class Gnss(_Model):
-    rate_hz: Rate = 5.0
-    noise_std_m: Annotated[float, Field(ge=0.0, le=1000.0)] = 0.5
-    bias_walk_m_per_sqrt_s: Annotated[float, Field(ge=0.0, le=10.0)] = 0.01
-    heading_noise_std_deg: Annotated[float, Field(ge=0.0, le=180.0)] = 1.0
-
-
-class VelocitySensor(_Model):
-    rate_hz: Rate = 10.0
-    noise_std_mps: Annotated[float, Field(ge=0.0, le=50.0)] = 0.05
-    yaw_rate_noise_std_rps: Annotated[float, Field(ge=0.0, le=10.0)] = 0.01
-
-
-class Dropout(_Model):
-    """No message on ``topic`` between ``start_s`` and ``end_s`` (the GNSS fix and heading,
-    the body twist, or the front camera's frames); with ``frozen`` the last message before it
-    again and again instead, under new stamps (a hung receiver or driver)."""
-
-    topic: Literal["/nav/pose", "/nav/twist", "/optical/Front/image_raw"] = "/nav/pose"
-    start_s: NonNegativeFloat
-    end_s: NonNegativeFloat
-    frozen: bool = False
-
-    @model_validator(mode="after")
-    def _ordered(self) -> Dropout:
-        if self.end_s < self.start_s:
-            raise ValueError(f"expected end_s >= start_s, got {self.end_s} < {self.start_s}")
-        return self
-
-
-class Fault(_Model):
-    """Corrupted messages on ``topic`` between ``start_s`` and ``end_s``: ``nan`` (every value
-    NaN), ``bias`` (every message off by ``size``: metres east on ``/nav/pose``'s fix, m/s on
-    ``/nav/twist``'s surge) or ``spike`` (one message in five, drawn from the run's seed, off by
-    ``size`` in a random direction: multipath outliers)."""
-
-    topic: Literal["/nav/pose", "/nav/twist"] = "/nav/pose"
-    start_s: NonNegativeFloat
-    end_s: NonNegativeFloat
-    kind: Literal["nan", "bias", "spike"]
-    size: Annotated[float, Field(ge=0.0, le=1e5)] = 0.0
-
-    @model_validator(mode="after")
-    def _ordered(self) -> Fault:
-        if self.end_s < self.start_s:
-            raise ValueError(f"expected end_s >= start_s, got {self.end_s} < {self.start_s}")
-        return self
-
-
-class Sensors(_Model):
-    gnss: Gnss = Gnss()
-    velocity: VelocitySensor = VelocitySensor()
-    drop_probability: Probability = 0.0
-    dropouts: tuple[Dropout, ...] = ()
-    faults: tuple[Fault, ...] = ()
-
-
-class ObstacleSpec(_Model):
-    """A boat: an oriented rectangle, optionally moving with a constant velocity."""
-
-    east_m: Coordinate
-    north_m: Coordinate
-    heading_deg: Heading = 0.0
-    length_m: Size
-    width_m: Size
-    velocity: Velocity2D = Velocity2D()
-
-
-class Waypoint(_Model):
-    east_m: Coordinate
-    north_m: Coordinate
-
-
-class Berth(_Model):
-    """A berth: the hull centre ends here at rest, heading ``heading_deg``, having come in along
-    the berth's axis from ``approach_m`` out at ``speed_mps``."""
-
-    east_m: Coordinate
-    north_m: Coordinate
-    heading_deg: Heading
-    approach_m: Annotated[float, Field(gt=0.0, le=1e4)] = 25.0
-    speed_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 0.3
-    goal_radius_m: Annotated[float, Field(gt=0.0, le=1e4)] = 0.5
-
-
-class Mission(_Model):
-    waypoints: tuple[Waypoint, ...] = ()
-    cruise_speed_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 1.0
-    goal_radius_m: Annotated[float, Field(gt=0.0, le=1e4)] = 5.0
-    berth: Berth | None = None
-
-    @model_validator(mode="after")
-    def _has_goal(self) -> Mission:
-        if not self.waypoints and self.berth is None:
-            raise ValueError("expected at least one waypoint or a berth, got neither")
-        return self
-
-
-class Camera(_Model):
-    """Njord's front camera (100 deg, 3 frames/s); a lower resolution than its 1920x1080."""
-
-    width_px: Annotated[int, Field(ge=64, le=4096)] = 640
-    height_px: Annotated[int, Field(ge=48, le=4096)] = 360
-    hfov_deg: Annotated[float, Field(gt=10.0, lt=170.0)] = 100.0
-    rate_hz: Annotated[float, Field(ge=0.01, le=100.0)] = 3.0
-    mount_m: tuple[
-        Annotated[float, Field(ge=-100.0, le=100.0)],
-        Annotated[float, Field(ge=-100.0, le=100.0)],
-        Annotated[float, Field(gt=0.0, le=100.0)],
-    ] = (1.0, 0.0, 1.5)
-    pitch_deg: Annotated[float, Field(ge=-60.0, le=60.0)] = 0.0
-
-
-class Perception(_Model):
-    """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
-    with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
-    or a path (relative to the scenario file) to an .onnx file with the same outputs or an
-    Ultralytics export (YOLOv8/YOLO11, or the end-to-end YOLOv10/YOLO26).
-    ``search_every``: while no boat is ranged (no track's estimate published, or none left in
-    view), the detector looks at one camera frame in that many; the tracker carries the boxes
-    through the frames between (their features' flow), which give no estimate. Once a boat is
-    ranged, it looks at every frame.
-    ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
-    ``fov_deg``, optional noise)."""
-
-    kind: Literal["oracle", "camera"] = "camera"
-    range_m: Annotated[float, Field(gt=0.0, le=1e5)] = 150.0
-    fov_deg: Annotated[float, Field(gt=0.0, le=360.0)] = 100.0
-    rate_hz: Annotated[float, Field(ge=0.01, le=100.0)] = 3.0
-    noise_std_m: Annotated[float, Field(ge=0.0, le=1000.0)] = 0.0
-    detector: str = "model"
-    search_every: Annotated[int, Field(ge=1, le=30)] = 2
-    camera: Camera = Camera()
-
-
-class PathFollowing(_Model):
+class PathFollowing(Section):
     """Report eq. 8-12: control point eps (body frame) and gains."""
 
     eps_m: tuple[
@@ -264,39 +67,7 @@ class PathFollowing(_Model):
         return self
 
 
-class Safety(_Model):
-    """Report eq. 13-15: ellipse axis ratio, class-K gain, margins and input bounds.
-
-    ``margin_m`` is added to the own hull's radius about the control point when the ellipses
-    are inflated. ``disturbance_bound_mps`` makes each constraint robust to an unmodelled drift
-    of x_eps of that speed (current, sway, estimation error, inner-loop lag): with the default
-    0.2 m/s the barrier stays positive on the true state in the bundled scenarios, where 0 lets
-    it dip to about -0.1.
-    """
-
-    axis_ratio: Annotated[float, Field(gt=0.0, le=1.0)] = 0.6
-    alpha_per_s: Annotated[float, Field(gt=0.0, le=100.0)] = 0.3
-    margin_m: Annotated[float, Field(ge=0.0, le=1000.0)] = 1.0
-    disturbance_bound_mps: Annotated[float, Field(ge=0.0, le=50.0)] = 0.2
-    surge_min_mps: Annotated[float, Field(ge=-50.0, le=50.0)] = -0.3
-    surge_max_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 2.0
-    yaw_rate_max_rps: Annotated[float, Field(gt=0.0, le=10.0)] = 0.6
-    #: slow down while perception is silent (seahelm.control.safe_speed)
-    safe_speed: SafeSpeedParams = SafeSpeedParams()
-
-
-class InnerLoop(_Model):
-    """Report eq. 16-17: ``mrac`` or the fixed-gain ``pi`` baseline, tuned on the nominal model."""
-
-    kind: Literal["mrac", "pi"] = "mrac"
-    rate_hz: Annotated[float, Field(ge=0.1, le=500.0)] = 20.0
-    nominal_mass_kg: Physical = 150.0
-    nominal_surge_drag_nspm: Physical = 50.0
-    nominal_yaw_inertia_kgm2: Physical = 60.0
-    nominal_yaw_drag_nmsprad: Physical = 80.0
-
-
-class Planner(_Model):
+class Planner(Section):
     """Report IV-A: ``spline`` (B-splines and separating hyperplanes, IPOPT) or ``waypoints``
     (a plain spline through the waypoints: only the safety filter avoids obstacles)."""
 
@@ -313,14 +84,14 @@ class Planner(_Model):
     max_solve_s: Annotated[float, Field(gt=0.0, le=600.0)] = 2.0
 
 
-class Control(_Model):
+class Control(Section):
     planner: Planner = Planner()
     path_following: PathFollowing = PathFollowing()
     safety: Safety = Safety()
     inner_loop: InnerLoop = InnerLoop()
 
 
-class Scenario(_Model):
+class Scenario(Section):
     """One validated scenario. ``source`` is the file it came from (for messages)."""
 
     name: str

@@ -1,0 +1,47 @@
+"""The safety filter (report IV-C) and the inner loop (IV-D)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from seahelm.control.safe_speed import SafeSpeedParams
+from seahelm.schema.base import Physical, Section
+
+__all__ = [
+    "InnerLoop",
+    "Safety",
+]
+
+
+class Safety(Section):
+    """Report eq. 13-15: ellipse axis ratio, class-K gain, margins and input bounds.
+
+    ``margin_m`` is added to the own hull's radius about the control point when the ellipses
+    are inflated. ``disturbance_bound_mps`` makes each constraint robust to an unmodelled drift
+    of x_eps of that speed (current, sway, estimation error, inner-loop lag): with the default
+    0.2 m/s the barrier stays positive on the true state in the bundled scenarios, where 0 lets
+    it dip to about -0.1.
+    """
+
+    axis_ratio: Annotated[float, Field(gt=0.0, le=1.0)] = 0.6
+    alpha_per_s: Annotated[float, Field(gt=0.0, le=100.0)] = 0.3
+    margin_m: Annotated[float, Field(ge=0.0, le=1000.0)] = 1.0
+    disturbance_bound_mps: Annotated[float, Field(ge=0.0, le=50.0)] = 0.2
+    surge_min_mps: Annotated[float, Field(ge=-50.0, le=50.0)] = -0.3
+    surge_max_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 2.0
+    yaw_rate_max_rps: Annotated[float, Field(gt=0.0, le=10.0)] = 0.6
+    #: slow down while perception is silent (seahelm.control.safe_speed)
+    safe_speed: SafeSpeedParams = SafeSpeedParams()
+
+
+class InnerLoop(Section):
+    """Report eq. 16-17: ``mrac`` or the fixed-gain ``pi`` baseline, tuned on the nominal model."""
+
+    kind: Literal["mrac", "pi"] = "mrac"
+    rate_hz: Annotated[float, Field(ge=0.1, le=500.0)] = 20.0
+    nominal_mass_kg: Physical = 150.0
+    nominal_surge_drag_nspm: Physical = 50.0
+    nominal_yaw_inertia_kgm2: Physical = 60.0
+    nominal_yaw_drag_nmsprad: Physical = 80.0

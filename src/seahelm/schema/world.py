@@ -1,0 +1,119 @@
+"""The world of a scenario: geodetic origin, own vessel, environment, other boats, mission.
+
+Headings are degrees clockwise from north; positions metres east and north of the origin.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from seahelm.schema.base import (
+    Coordinate,
+    Heading,
+    Physical,
+    Section,
+    Size,
+    Speed,
+)
+
+__all__ = [
+    "Berth",
+    "Environment",
+    "Gusts",
+    "Mission",
+    "ObstacleSpec",
+    "Origin",
+    "Pose2D",
+    "Velocity2D",
+    "Vessel",
+    "Waypoint",
+]
+
+
+class Origin(Section):
+    """Geodetic origin of the local East-North-Up frame (WGS-84)."""
+
+    latitude_deg: Annotated[float, Field(ge=-90.0, le=90.0)] = 63.4389
+    longitude_deg: Annotated[float, Field(ge=-180.0, le=180.0)] = 10.3990
+    altitude_m: Annotated[float, Field(ge=-1e4, le=1e5)] = 0.0
+
+
+class Pose2D(Section):
+    east_m: Coordinate = 0.0
+    north_m: Coordinate = 0.0
+    heading_deg: Heading = 90.0
+
+
+class Velocity2D(Section):
+    east_mps: Speed = 0.0
+    north_mps: Speed = 0.0
+
+
+class Vessel(Section):
+    """The own vessel: shape, true physical parameters and start pose (see sim/vessel.py)."""
+
+    model: Literal["rigid-body-3dof", "surge-yaw"] = "rigid-body-3dof"
+    length_m: Size = 3.0
+    width_m: Size = 1.5
+    mass_kg: Physical = 150.0
+    yaw_inertia_kgm2: Physical = 60.0
+    surge_drag_nspm: Physical = 50.0
+    sway_drag_nspm: Physical = 200.0
+    yaw_drag_nmsprad: Physical = 80.0
+    force_limit: Physical = 100.0
+    start: Pose2D = Pose2D()
+
+
+class Gusts(Section):
+    """Wind gusts: an Ornstein-Uhlenbeck force on the hull in the world frame."""
+
+    std_n: Annotated[float, Field(ge=0.0, le=1e6)] = 0.0
+    time_constant_s: Annotated[float, Field(gt=0.0, le=1e5)] = 20.0
+
+
+class Environment(Section):
+    current: Velocity2D = Velocity2D()
+    gusts: Gusts = Gusts()
+
+
+class ObstacleSpec(Section):
+    """A boat: an oriented rectangle, optionally moving with a constant velocity."""
+
+    east_m: Coordinate
+    north_m: Coordinate
+    heading_deg: Heading = 0.0
+    length_m: Size
+    width_m: Size
+    velocity: Velocity2D = Velocity2D()
+
+
+class Waypoint(Section):
+    east_m: Coordinate
+    north_m: Coordinate
+
+
+class Berth(Section):
+    """A berth: the hull centre ends here at rest, heading ``heading_deg``, having come in along
+    the berth's axis from ``approach_m`` out at ``speed_mps``."""
+
+    east_m: Coordinate
+    north_m: Coordinate
+    heading_deg: Heading
+    approach_m: Annotated[float, Field(gt=0.0, le=1e4)] = 25.0
+    speed_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 0.3
+    goal_radius_m: Annotated[float, Field(gt=0.0, le=1e4)] = 0.5
+
+
+class Mission(Section):
+    waypoints: tuple[Waypoint, ...] = ()
+    cruise_speed_mps: Annotated[float, Field(gt=0.0, le=50.0)] = 1.0
+    goal_radius_m: Annotated[float, Field(gt=0.0, le=1e4)] = 5.0
+    berth: Berth | None = None
+
+    @model_validator(mode="after")
+    def _has_goal(self) -> Mission:
+        if not self.waypoints and self.berth is None:
+            raise ValueError("expected at least one waypoint or a berth, got neither")
+        return self
