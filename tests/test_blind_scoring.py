@@ -11,14 +11,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import GeodeticOrigin
 from seahelm.messages import Header, Point, PoseStamped
 from seahelm.nodes import POSE, TWIST
 from seahelm.nodes.fusion import FusionNode
+from seahelm.parameters import fusion_params
 from seahelm.runner import run_scenario, write_results
 from seahelm.runtime.node import Inputs
 from seahelm.scenario import parse_scenario
+from seahelm.schema.fusion import Fusion
+from seahelm.schema.sensors import Sensors
 
 #: a 12 x 12 m boat 60 m east, a current of 0.5 m/s east that sets the vessel onto it
 BLIND = {
@@ -64,7 +66,7 @@ def test_a_summary_holds_no_nan_or_infinity() -> None:
 
 def test_a_nan_fix_is_counted_as_rejected() -> None:
     origin = GeodeticOrigin(59.9, 10.7)
-    node = FusionNode(origin, FusionParams())
+    node = FusionNode(origin, fusion_params(Fusion(), Sensors()))
     state = node.initial_state(np.random.default_rng(0))
     lat, lon = origin.to_geodetic(0.0, 0.0)
     fixes = [

@@ -5,11 +5,12 @@ seahelm's internal frame."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from seahelm.errors import ScenarioError
-from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
 from seahelm.interface import (
     NJORD,
@@ -22,12 +23,15 @@ from seahelm.interface import (
 from seahelm.messages import GeneralizedForce, Header, Odometry
 from seahelm.nodes import FORCE, GROUND_TRUTH, POSE, STATE, TWIST
 from seahelm.nodes.fusion import FusionNode
-from seahelm.nodes.simulator import SensorParams, SensorsNode, VesselSimNode
+from seahelm.nodes.simulator import SensorsNode, VesselSimNode
+from seahelm.parameters import environment_params, fusion_params, sensor_params, vessel_params
 from seahelm.runtime.executor import Executor
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.scenario import parse_scenario
-from seahelm.sim.environment import EnvironmentParams
-from seahelm.sim.vessel import VesselParams, VesselState
+from seahelm.schema.fusion import Fusion
+from seahelm.schema.sensors import Sensors
+from seahelm.schema.world import Environment, Vessel
+from seahelm.sim.vessel import VesselState
 
 ORIGIN = GeodeticOrigin(63.4389, 10.3990, 0.0)
 HEADING_DEG = 0.0  # bow north: starboard is east
@@ -70,10 +74,12 @@ def _drive(force: GeneralizedForce, signs: BoundarySigns, seconds: float = 8.0) 
     start = VesselState(0.0, 0.0, yaw_from_heading_deg(HEADING_DEG), 0.0, 0.0, 0.0)
     nodes: list[Node[object]] = [
         _Thruster(force),
-        VesselSimNode(VesselParams(), EnvironmentParams(), start, signs=signs),
+        VesselSimNode(
+            vessel_params(Vessel()), environment_params(Environment()), start, signs=signs
+        ),
         SensorsNode(
-            SensorParams(
-                ORIGIN,
+            replace(
+                sensor_params(Sensors(), ORIGIN, NJORD),
                 gnss_noise_std_m=0.0,
                 gnss_bias_walk_m_per_sqrt_s=0.0,
                 heading_noise_std_deg=0.0,
@@ -131,7 +137,7 @@ def test_twist_sway_is_positive_moving_to_the_side_set(side: str, sign: float) -
 
 def test_the_fusion_reads_a_starboard_turn_as_a_clockwise_yaw_rate() -> None:
     """SNAME's positive r (to starboard) is seahelm's negative (counter-clockwise) yaw rate."""
-    fusion = FusionNode(ORIGIN, FusionParams(), signs=NJORD)
+    fusion = FusionNode(ORIGIN, fusion_params(Fusion(), Sensors()), signs=NJORD)
     tap = _drive(GeneralizedForce(n=50.0), NJORD)
     state = fusion.initial_state(np.random.default_rng(0))
     pose, twist = tap.seen[POSE], tap.seen[TWIST]

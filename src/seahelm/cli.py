@@ -17,7 +17,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.errors import SeahelmError, UnknownNameError, lookup
 from seahelm.scenario import bundled_scenarios, load_scenario
 
 if TYPE_CHECKING:
@@ -69,13 +69,11 @@ def run(
     """Run the closed loop headless and write summary.json, timeseries.csv, plots and run.mcap.
 
     Ctrl-C or SIGTERM ends the run at once with all of them, up to there (exit 130, 143)."""
-    from seahelm.graph import PERCEPTION_MODES
+    from seahelm.graph import PERCEPTION
     from seahelm.interrupt import signals_stop_runs
 
-    if perception is not None and perception not in PERCEPTION_MODES:
-        raise UnknownNameError(
-            f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
-        )
+    if perception is not None:
+        lookup(PERCEPTION, perception, "--perception")
     sc = load_scenario(scenario)
     seed = _seed(sc.seed if seed is None else seed)
     if live and not (math.isfinite(live_rate) and live_rate > 0.0):
@@ -334,12 +332,10 @@ def campaign(
 ) -> None:
     """Monte Carlo: run a scenario for many seeds and print one aggregate JSON object."""
     from seahelm.campaign import CampaignInterrupted, aggregate, run_campaign
-    from seahelm.graph import PERCEPTION_MODES
+    from seahelm.graph import PERCEPTION
 
-    if perception is not None and perception not in PERCEPTION_MODES:
-        raise UnknownNameError(
-            f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
-        )
+    if perception is not None:
+        lookup(PERCEPTION, perception, "--perception")
     chosen = _seeds(seeds)
     if jobs < 1:
         raise SeahelmError(f"--jobs: expected at least 1, got {jobs}")

@@ -8,24 +8,25 @@
     outer_loop ─ /seahelm/cmd_vel_nominal ─ safety_control ─ /seahelm/cmd_vel ─ inner_loop
                                                                   /force_control ─ vessel_sim
 
-This module is where scenario units become internal ones: headings in degrees clockwise from
-north become yaw in radians counter-clockwise from east.
+The algorithms' parameters come from :mod:`seahelm.parameters` (one builder each), where
+scenario units become internal ones; headings in degrees clockwise from north become yaw in
+radians counter-clockwise from east here and there.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from seahelm.control.inner_loop import NominalModel, make_inner_loop
+from seahelm.control.inner_loop import make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
-from seahelm.control.safety_filter import SafetyFilterParams, hull_radius_about
-from seahelm.errors import UnknownNameError
-from seahelm.estimation.ekf import FusionParams
-from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
+from seahelm.control.safety_filter import hull_radius_about
+from seahelm.errors import lookup
+from seahelm.geometry import yaw_from_heading_deg
 from seahelm.interface import BoundarySigns
 from seahelm.messages import Obstacle
 from seahelm.nodes import CAMERA
@@ -34,34 +35,26 @@ from seahelm.nodes.control import InnerLoopNode, SafetyNode
 from seahelm.nodes.fusion import FusionNode
 from seahelm.nodes.outer_loop import MissionPlan, OuterLoopNode, PlanningOptions
 from seahelm.nodes.perception import MapNode, OraclePerceptionNode
-from seahelm.nodes.simulator import (
-    CameraNode,
-    SensorParams,
-    SensorsNode,
-    TrafficNode,
-    VesselSimNode,
+from seahelm.nodes.simulator import CameraNode, SensorsNode, TrafficNode, VesselSimNode
+from seahelm.parameters import (
+    camera_params,
+    environment_params,
+    fusion_params,
+    geodetic_origin,
+    map_params,
+    nominal_model,
+    oracle_params,
+    safety_filter_params,
+    sensor_params,
+    vessel_params,
 )
 from seahelm.perception.detector import OracleDetector, make_detector
-from seahelm.perception.oracle import OracleParams
 from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
 from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
-from seahelm.sim.camera import CameraParams
-from seahelm.sim.environment import EnvironmentParams
 from seahelm.sim.vessel import VesselParams, VesselState
 
-__all__ = ["PERCEPTION_MODES", "Graph", "build_graph", "true_obstacles"]
-
-PERCEPTION_MODES = ("oracle", "camera")
-# camera footprints are noisy: the map averages them over frames, associates a boat's new
-# track ids with its entry by position, and forgets a boat not seen for a minute (a false
-# detection should not block the way for long); it learns a boat's velocity from views beyond
-# 30 m (nearer, the footprint drifts with the view)
-CAMERA_MAP_GAIN = 0.3
-CAMERA_MAP_GATE = 0.3
-CAMERA_MAP_FORGET_S = 60.0
-CAMERA_MAP_SHRINK_GAIN = 0.05
-CAMERA_MAP_VELOCITY_MIN_RANGE_M = 30.0
+__all__ = ["PERCEPTION", "Graph", "build_graph", "true_obstacles"]
 
 
 @dataclass(frozen=True)
@@ -102,115 +95,26 @@ def build_graph(
     iterations only, and a run gives the same result on any machine under any load.
     """
     v = scenario.vessel
-    vessel = VesselParams(
-        v.model,
-        v.length_m,
-        v.width_m,
-        v.mass_kg,
-        v.yaw_inertia_kgm2,
-        v.surge_drag_nspm,
-        v.sway_drag_nspm,
-        v.yaw_drag_nmsprad,
-        v.force_limit,
-    )
+    vessel = vessel_params(v)
     start = VesselState(
         v.start.east_m, v.start.north_m, yaw_from_heading_deg(v.start.heading_deg), 0.0, 0.0, 0.0
     )
-    env = scenario.environment
-    env_params = EnvironmentParams(
-        env.current.east_mps, env.current.north_mps, env.gusts.std_n, env.gusts.time_constant_s
-    )
-    o = scenario.origin
-    origin = GeodeticOrigin(o.latitude_deg, o.longitude_deg, o.altitude_m)
+    origin = geodetic_origin(scenario.origin)
     s = scenario.sensors
-    sensors = SensorParams(
-        origin=origin,
-        pose_rate_hz=s.gnss.rate_hz,
-        gnss_noise_std_m=s.gnss.noise_std_m,
-        gnss_bias_walk_m_per_sqrt_s=s.gnss.bias_walk_m_per_sqrt_s,
-        heading_noise_std_deg=s.gnss.heading_noise_std_deg,
-        twist_rate_hz=s.velocity.rate_hz,
-        velocity_noise_std_mps=s.velocity.noise_std_mps,
-        yaw_rate_noise_std_rps=s.velocity.yaw_rate_noise_std_rps,
-        drop_probability=s.drop_probability,
-        dropouts=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if not d.frozen),
-        freezes=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if d.frozen),
-        signs=scenario.interface,
-        faults=tuple((f.topic, f.start_s, f.end_s, f.kind, f.size) for f in s.faults),
-    )
-    fusion = FusionParams(
-        position_std_m=max(s.gnss.noise_std_m, 0.05),
-        heading_std_rad=max(math.radians(s.gnss.heading_noise_std_deg), 1e-3),
-        velocity_std_mps=max(s.velocity.noise_std_mps, 0.01),
-        yaw_rate_std_rps=max(s.velocity.yaw_rate_noise_std_rps, 1e-3),
-        gnss_bias_walk_m_per_sqrt_s=s.gnss.bias_walk_m_per_sqrt_s,
-    )
     pf = scenario.control.path_following
     follower = PathFollowingParams(pf.eps_m[0], pf.eps_m[1], pf.kp, pf.k_e)
     sf = scenario.control.safety
-    safety_params = SafetyFilterParams(
-        alpha_per_s=sf.alpha_per_s,
-        surge_min_mps=sf.surge_min_mps,
-        surge_max_mps=sf.surge_max_mps,
-        yaw_rate_max_rps=sf.yaw_rate_max_rps,
-        disturbance_bound_mps=sf.disturbance_bound_mps,
-    )
     inflation = hull_radius_about(np.array(pf.eps_m), v.length_m, v.width_m) + sf.margin_m
     il = scenario.control.inner_loop
-    nominal = NominalModel(
-        il.nominal_mass_kg,
-        il.nominal_surge_drag_nspm,
-        il.nominal_yaw_inertia_kgm2,
-        il.nominal_yaw_drag_nmsprad,
-        v.force_limit,
-    )
-    p = scenario.perception
-    perception = perception or p.kind
-    if perception not in PERCEPTION_MODES:
-        raise UnknownNameError(
-            f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
-        )
-    camera = CameraParams(
-        p.camera.width_px,
-        p.camera.height_px,
-        p.camera.hfov_deg,
-        p.camera.rate_hz,
-        p.camera.mount_m,
-        p.camera.pitch_deg,
-    )
-    seeing: tuple[Node[Any], ...]
-    if perception == "camera":
-        camera_faults = [d for d in s.dropouts if d.topic == CAMERA]
-        detector = (
-            OracleDetector(noise_px=0.0)
-            if p.detector == "oracle-boxes"
-            else make_detector(p.detector, camera=camera)
-        )
-        seeing = (
-            CameraNode(
-                camera,
-                tuple((d.start_s, d.end_s) for d in camera_faults if not d.frozen),
-                tuple((d.start_s, d.end_s) for d in camera_faults if d.frozen),
-            ),
-            CameraPerceptionNode(detector, camera, search_every=p.search_every),
-            MapNode(
-                CAMERA_MAP_FORGET_S,
-                gain=CAMERA_MAP_GAIN,
-                gate_fraction=CAMERA_MAP_GATE,
-                shrink_gain=CAMERA_MAP_SHRINK_GAIN,
-                velocity_min_range_m=CAMERA_MAP_VELOCITY_MIN_RANGE_M,
-            ),
-        )
-    else:
-        seeing = (
-            OraclePerceptionNode(
-                OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m), p.rate_hz
-            ),
-            MapNode(),
-        )
+    seeing = lookup(PERCEPTION, perception or scenario.perception.kind, "--perception")(scenario)
     mission = mission_plan(scenario)
     safety = SafetyNode(
-        safety_params, follower, sf.axis_ratio, inflation, pf.rate_hz, safe_speed=sf.safe_speed
+        safety_filter_params(sf),
+        follower,
+        sf.axis_ratio,
+        inflation,
+        pf.rate_hz,
+        safe_speed=sf.safe_speed,
     )
     pl = scenario.control.planner
     planner = SplinePlanner(
@@ -230,15 +134,57 @@ def build_graph(
     )
     nodes: tuple[Node[Any], ...] = (
         TrafficNode(true_obstacles(scenario)),
-        VesselSimNode(vessel, env_params, start, signs=scenario.interface),
-        SensorsNode(sensors),
-        FusionNode(origin, fusion, pf.rate_hz, scenario.interface),
+        VesselSimNode(
+            vessel, environment_params(scenario.environment), start, signs=scenario.interface
+        ),
+        SensorsNode(sensor_params(s, origin, scenario.interface)),
+        FusionNode(origin, fusion_params(scenario.fusion, s), pf.rate_hz, scenario.interface),
         *seeing,
         OuterLoopNode(mission, follower, planner, options, safety.ellipses_for, pf.rate_hz),
         safety,
-        InnerLoopNode(make_inner_loop(il.kind, nominal), il.rate_hz, scenario.interface),
+        InnerLoopNode(
+            make_inner_loop(il.kind, nominal_model(il, v)), il.rate_hz, scenario.interface
+        ),
     )
     return Graph(nodes, vessel, follower, safety, mission, scenario.interface)
+
+
+def _oracle_perception(scenario: Scenario) -> tuple[Node[Any], ...]:
+    """Ground-truth rectangles within range and field of view, and their map."""
+    p = scenario.perception
+    return (
+        OraclePerceptionNode(oracle_params(p), p.rate_hz),
+        MapNode(map_params(p.advanced.oracle_map), p.advanced.oracle_map.rate_hz),
+    )
+
+
+def _camera_perception(scenario: Scenario) -> tuple[Node[Any], ...]:
+    """The simulated front camera, the camera pipeline (report III) and their map."""
+    p = scenario.perception
+    camera = camera_params(p.camera)
+    camera_faults = [d for d in scenario.sensors.dropouts if d.topic == CAMERA]
+    detector = (
+        OracleDetector(noise_px=0.0)
+        if p.detector == "oracle-boxes"
+        else make_detector(p.detector, camera=camera)
+    )
+    return (
+        CameraNode(
+            camera,
+            tuple((d.start_s, d.end_s) for d in camera_faults if not d.frozen),
+            tuple((d.start_s, d.end_s) for d in camera_faults if d.frozen),
+        ),
+        CameraPerceptionNode(detector, camera, search_every=p.search_every),
+        MapNode(map_params(p.advanced.camera_map), p.advanced.camera_map.rate_hz),
+    )
+
+
+#: how each perception kind (schema.perception.PerceptionKind) sees: its nodes, from the
+#: camera or the truth to /seahelm/obstacles
+PERCEPTION: dict[str, Callable[[Scenario], tuple[Node[Any], ...]]] = {
+    "oracle": _oracle_perception,
+    "camera": _camera_perception,
+}
 
 
 def mission_plan(scenario: Scenario) -> MissionPlan:

@@ -33,6 +33,7 @@ from seahelm.errors import ScenarioError, UnknownNameError
 from seahelm.interface import NJORD, BoundarySigns
 from seahelm.schema.base import Section
 from seahelm.schema.control import InnerLoop, Safety
+from seahelm.schema.fusion import Fusion
 from seahelm.schema.perception import Perception
 from seahelm.schema.sensors import Sensors
 from seahelm.schema.world import Environment, Mission, ObstacleSpec, Origin, Vessel
@@ -106,6 +107,8 @@ class Scenario(Section):
     mission: Mission
     obstacles: tuple[ObstacleSpec, ...] = ()
     perception: Perception = Perception()
+    #: the vessel's sensor fusion; left out, it follows the simulated ``sensors``
+    fusion: Fusion = Fusion()
     control: Control = Control()
     #: the signs of /force_control's y, n and /nav/twist's linear.y, angular.z: "starboard"
     #: or "port", the side a positive value points to or turns the bow to (seahelm.interface)

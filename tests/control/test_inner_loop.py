@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from typing import Any
 
@@ -31,10 +31,14 @@ from seahelm.control.inner_loop import (
     make_inner_loop,
 )
 from seahelm.errors import ScenarioError, UnknownNameError
+from seahelm.parameters import nominal_model, vessel_params
+from seahelm.schema.control import InnerLoop
+from seahelm.schema.world import Vessel
 from seahelm.sim.vessel import VesselParams, VesselState, step_vessel
 
 DT_S = 0.05
 LIMIT = 100.0
+NOMINAL = nominal_model(InnerLoop(), Vessel())
 AT_REST = VesselState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # The deterministic command profile, 300 s: (start time, surge target, yaw-rate target, ramp
@@ -83,7 +87,7 @@ COMMANDS = _profile_commands()
 
 
 def _plant(model: str, scale: float) -> VesselParams:
-    nom = VesselParams()
+    nom = vessel_params(Vessel())
     return dataclasses.replace(
         nom,
         model=model,
@@ -133,7 +137,9 @@ def _closed_loop(
 
 @cache
 def _profile_run(name: str, model: str, scale: float) -> Run:
-    return _closed_loop(make_inner_loop(name, NominalModel()), _plant(model, scale), COMMANDS)
+    return _closed_loop(
+        make_inner_loop(name, nominal_model(InnerLoop(), Vessel())), _plant(model, scale), COMMANDS
+    )
 
 
 CASES = [
@@ -187,7 +193,7 @@ def test_forces_are_clamped_for_the_whole_run(model: str, scale: float) -> None:
 
 @pytest.mark.parametrize(("model", "scale"), CASES)
 def test_mrac_gains_stay_within_their_bounds(model: str, scale: float) -> None:
-    bounds = MRACController().gain_bounds()
+    bounds = MRACController(NOMINAL).gain_bounds()
     run = _profile_run("mrac", model, scale)
     for out in run.outputs:
         assert out.gains is not None
@@ -202,7 +208,7 @@ def test_mrac_gains_stay_within_their_bounds(model: str, scale: float) -> None:
 def test_projection_holds_gains_in_a_box_that_excludes_the_true_gains() -> None:
     # with f = 1.1 the matching gains of the +50 % hull (k12* = 112.5 > 1.1 * 75) lie outside
     # the box: the adaptation pushes against the bound and the projection must stop it there
-    ctrl = MRACController(NominalModel(), MRACParams(gain_bound_factor=1.1))
+    ctrl = MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(gain_bound_factor=1.1))
     bounds = ctrl.gain_bounds()
     run = _closed_loop(ctrl, _plant("surge-yaw", 1.5), COMMANDS)
     at_bound = [False] * 4
@@ -215,7 +221,7 @@ def test_projection_holds_gains_in_a_box_that_excludes_the_true_gains() -> None:
 
 
 def test_gain_bounds_are_the_matching_gains_of_hulls_within_the_factor() -> None:
-    nom = NominalModel()
+    nom = nominal_model(InnerLoop(), Vessel())
     ctrl = MRACController(nom, MRACParams(gain_bound_factor=2.0))
     a_u, a_r = ctrl.params.surge_ref_rate_rps, ctrl.params.yaw_ref_rate_rps
     (k11, k12), (k21, k22) = ctrl.gain_bounds()[:2], ctrl.gain_bounds()[2:]
@@ -238,7 +244,7 @@ def _constant(surge: float, yaw: float, seconds: float) -> list[tuple[float, flo
 
 @pytest.mark.parametrize("scale", [0.5, 1.0, 1.5])
 def test_reference_model_and_vessel_converge_to_the_command(scale: float) -> None:
-    ctrl = MRACController()
+    ctrl = MRACController(NOMINAL)
     a_u, a_r = ctrl.params.surge_ref_rate_rps, ctrl.params.yaw_ref_rate_rps
     run = _closed_loop(ctrl, _plant("surge-yaw", scale), _constant(0.6, 0.25, 30.0))
     # the reference model is the first-order response a_m / (s + a_m) (forward Euler)
@@ -256,7 +262,7 @@ def test_reference_model_and_vessel_converge_to_the_command(scale: float) -> Non
 
 def test_nominal_gains_make_the_nominal_hull_follow_the_reference_model() -> None:
     """Matching conditions: k11* = k_v - m a_m, k12* = m a_m (and likewise for yaw)."""
-    frozen = MRACController(NominalModel(), MRACParams(adaptation_rate=0.0))
+    frozen = MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(adaptation_rate=0.0))
     assert frozen.matching_gains() == pytest.approx((50 - 150 * 0.5, 150 * 0.5, 80 - 60 * 2, 120))
     run = _closed_loop(frozen, _plant("surge-yaw", 1.0), _constant(0.4, 0.2, 20.0))
     for out, x in zip(run.outputs[1:], run.vessel, strict=False):
@@ -284,8 +290,10 @@ def test_adaptation_makes_a_mismatched_hull_follow_the_reference_model(scale: fl
             sr += (ref.yaw_rate_ref_rps - run.vessel[i].yaw_rate_rps) ** 2
         return math.sqrt(su / len(last)), math.sqrt(sr / len(last))
 
-    adaptive = model_error(MRACController())
-    frozen = model_error(MRACController(NominalModel(), MRACParams(adaptation_rate=0.0)))
+    adaptive = model_error(MRACController(NOMINAL))
+    frozen = model_error(
+        MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(adaptation_rate=0.0))
+    )
     assert adaptive[0] < 0.4 * frozen[0]
     assert adaptive[1] < 0.4 * frozen[1]
 
@@ -310,11 +318,13 @@ def test_measurement_noise_does_not_drive_the_gains_to_their_bounds() -> None:
         run = _closed_loop(ctrl, plant, commands, measure=noisy)
         return tuple(run.outputs[-1].state[2:])
 
-    default = MRACController()
+    default = MRACController(NOMINAL)
     nominal = default.matching_gains()
     (k11_lo, _), _, (k21_lo, _), _ = default.gain_bounds()
     with_leak = final_gains(default)
-    without = final_gains(MRACController(NominalModel(), MRACParams(leakage=0.0)))
+    without = final_gains(
+        MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(leakage=0.0))
+    )
     # without leakage the feedback gains drift towards their lower bound ...
     assert without[0] - nominal[0] < 0.5 * (k11_lo - nominal[0])
     assert without[2] - nominal[2] < 0.5 * (k21_lo - nominal[2])
@@ -328,7 +338,7 @@ def test_long_saturation_winds_up_neither_the_gains_nor_the_reference_model() ->
     # then a reachable one
     commands = _constant(3.0, 1.5, 60.0) + _constant(1.0, 0.2, 30.0)
     plant = _plant("surge-yaw", 1.0)
-    ctrl = MRACController()
+    ctrl = MRACController(NOMINAL)
     run = _closed_loop(ctrl, plant, commands)
     k_end = round(60.0 / DT_S) - 1
     end_sat = run.outputs[k_end]
@@ -338,7 +348,9 @@ def test_long_saturation_winds_up_neither_the_gains_nor_the_reference_model() ->
     assert end_sat.surge_ref_mps == pytest.approx(2.0, abs=0.05)
     assert end_sat.yaw_rate_ref_rps == pytest.approx(1.25, abs=0.05)
 
-    no_feedback = MRACController(NominalModel(), MRACParams(saturation_feedback=False))
+    no_feedback = MRACController(
+        nominal_model(InnerLoop(), Vessel()), MRACParams(saturation_feedback=False)
+    )
     run_nf = _closed_loop(no_feedback, plant, commands)
 
     def worst_after(r: Run, delay_s: float) -> float:
@@ -351,7 +363,7 @@ def test_long_saturation_winds_up_neither_the_gains_nor_the_reference_model() ->
 
 def test_pi_integrator_does_not_wind_up_in_saturation() -> None:
     commands = _constant(3.0, 1.5, 60.0) + _constant(1.0, 0.2, 30.0)
-    run = _closed_loop(PIController(), _plant("surge-yaw", 1.0), commands)
+    run = _closed_loop(PIController(NOMINAL), _plant("surge-yaw", 1.0), commands)
     k_end = round(60.0 / DT_S) - 1
     state = run.outputs[k_end].state
     assert run.outputs[k_end].saturated and isinstance(state, PIState)
@@ -370,7 +382,7 @@ def test_pi_integrator_does_not_wind_up_in_saturation() -> None:
 
 
 def test_pi_gains_are_the_pole_placement_design() -> None:
-    (kp_u, ki_u, ff_u), (kp_r, ki_r, ff_r) = PIController().gains()
+    (kp_u, ki_u, ff_u), (kp_r, ki_r, ff_r) = PIController(NOMINAL).gains()
     a_u, a_r = PIParams().surge_ref_rate_rps, PIParams().yaw_ref_rate_rps
     # characteristic polynomial m s^2 + (k_v + Kp) s + Ki = m (s + a_m / 2)^2
     assert (kp_u + ff_u, ki_u) == pytest.approx((150.0 * a_u, 150.0 * a_u**2 / 4))
@@ -385,7 +397,7 @@ def test_pi_and_reference_model_have_the_same_step_error_on_the_nominal_hull() -
     plant = _plant("surge-yaw", 1.0)
     a_u, a_r = PIParams().surge_ref_rate_rps, PIParams().yaw_ref_rate_rps
     ise = []
-    for ctrl in (PIController(), MRACController()):
+    for ctrl in (PIController(NOMINAL), MRACController(NOMINAL)):
         run = _closed_loop(ctrl, plant, steps)
         assert run.saturated_fraction == 0.0
         # the error before the first sample counts too: rectangle rule from t = 0
@@ -405,7 +417,7 @@ def test_pi_and_reference_model_have_the_same_step_error_on_the_nominal_hull() -
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_command_gives_zero_force_on_its_channel(name: str, bad: float) -> None:
-    ctrl = make_inner_loop(name, NominalModel())
+    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
     state = ctrl.initial_state()
     for _ in range(20):  # get the controller going
         state = ctrl.step(state, 1.0, 0.3, 0.5, 0.1, DT_S).state
@@ -433,7 +445,7 @@ def test_non_finite_command_gives_zero_force_on_its_channel(name: str, bad: floa
 
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 def test_non_finite_measurement_gives_zero_force_and_holds_the_state(name: str) -> None:
-    ctrl = make_inner_loop(name, NominalModel())
+    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
     state = ctrl.initial_state()
     out = ctrl.step(state, 1.0, 0.3, math.nan, math.nan, DT_S)
     assert (out.surge_force_n, out.yaw_moment_nm) == (0.0, 0.0)
@@ -443,7 +455,7 @@ def test_non_finite_measurement_gives_zero_force_and_holds_the_state(name: str) 
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 @pytest.mark.parametrize("dt", [0.0, -0.05, math.nan, math.inf])
 def test_bad_time_step_integrates_nothing(name: str, dt: float) -> None:
-    ctrl = make_inner_loop(name, NominalModel())
+    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
     state = ctrl.initial_state()
     out = ctrl.step(state, 1.0, 0.3, 0.2, 0.0, dt)
     assert out.state == state
@@ -452,7 +464,7 @@ def test_bad_time_step_integrates_nothing(name: str, dt: float) -> None:
 
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 def test_saturation_flag_and_clamping(name: str) -> None:
-    ctrl = make_inner_loop(name, NominalModel())
+    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
     state = ctrl.initial_state()
     big = ctrl.step(state, 50.0, -20.0, 0.0, 0.0, DT_S)
     assert big.saturated and (big.surge_force_n, big.yaw_moment_nm) == (LIMIT, -LIMIT)
@@ -464,7 +476,7 @@ def test_saturation_flag_and_clamping(name: str) -> None:
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 def test_state_lives_outside_the_controller(name: str) -> None:
     """Replay gives identical results and interleaved runs do not see each other."""
-    ctrl = make_inner_loop(name, NominalModel())
+    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
     commands = COMMANDS[:400]
     plant_a, plant_b = _plant("surge-yaw", 0.5), _plant("surge-yaw", 1.5)
     first = _closed_loop(ctrl, plant_a, commands)
@@ -483,7 +495,7 @@ def test_state_lives_outside_the_controller(name: str) -> None:
 
 
 def test_mrac_initial_state_can_start_from_a_moving_vessel() -> None:
-    ctrl = MRACController()
+    ctrl = MRACController(NOMINAL)
     state = ctrl.initial_state(surge_mps=1.2, yaw_rate_rps=-0.1)
     assert (state.surge_ref_mps, state.yaw_rate_ref_rps) == (1.2, -0.1)
     assert state[2:] == ctrl.matching_gains()
@@ -495,7 +507,7 @@ def test_mrac_initial_state_can_start_from_a_moving_vessel() -> None:
 
 
 def test_pi_output_has_no_reference_or_gains() -> None:
-    out = PIController().step(PIState(0.0, 0.0), 0.5, 0.1, 0.0, 0.0, DT_S)
+    out = PIController(NOMINAL).step(PIState(0.0, 0.0), 0.5, 0.1, 0.0, 0.0, DT_S)
     assert out.surge_ref_mps is None and out.yaw_rate_ref_rps is None and out.gains is None
 
 
@@ -504,14 +516,14 @@ def test_pi_output_has_no_reference_or_gains() -> None:
 
 
 def test_nominal_model_defaults_equal_the_simulator_vessel() -> None:
-    nom, vessel = NominalModel(), VesselParams()
+    nom, vessel = nominal_model(InnerLoop(), Vessel()), vessel_params(Vessel())
     for f in dataclasses.fields(NominalModel):
         assert getattr(nom, f.name) == getattr(vessel, f.name), f.name
 
 
 def test_registry_builds_each_controller_with_its_parameters() -> None:
     assert set(INNER_LOOP_CONTROLLERS) == {"mrac", "pi"}
-    nom = NominalModel(mass_kg=200.0)
+    nom = replace(nominal_model(InnerLoop(), Vessel()), mass_kg=200.0)
     mrac = make_inner_loop("mrac", nom, adaptation_rate=2.0)
     assert isinstance(mrac, MRACController)
     assert mrac.params.adaptation_rate == 2.0 and mrac.nominal is nom
@@ -521,17 +533,19 @@ def test_registry_builds_each_controller_with_its_parameters() -> None:
 
 def test_unknown_controller_name_lists_the_options() -> None:
     with pytest.raises(UnknownNameError) as info:
-        make_inner_loop("mracc", NominalModel())
+        make_inner_loop("mracc", nominal_model(InnerLoop(), Vessel()))
     message = str(info.value)
     assert "'mracc'" in message and "mrac, pi" in message and "did you mean 'mrac'" in message
 
 
 def test_unknown_parameter_is_rejected_not_ignored() -> None:
     with pytest.raises(UnknownNameError) as info:
-        make_inner_loop("mrac", NominalModel(), adaptation_rte=2.0)
+        make_inner_loop("mrac", nominal_model(InnerLoop(), Vessel()), adaptation_rte=2.0)
     assert "adaptation_rate" in str(info.value)
     with pytest.raises(UnknownNameError):
-        make_inner_loop("pi", NominalModel(), adaptation_rate=2.0)  # an MRAC-only parameter
+        make_inner_loop(
+            "pi", nominal_model(InnerLoop(), Vessel()), adaptation_rate=2.0
+        )  # an MRAC-only parameter
 
 
 @pytest.mark.parametrize(
@@ -550,8 +564,9 @@ def test_unknown_parameter_is_rejected_not_ignored() -> None:
     ],
 )
 def test_bad_parameter_values_name_the_field(cls: type, field: str, value: object) -> None:
+    valid = NOMINAL if cls is NominalModel else cls()
     with pytest.raises(ScenarioError, match=field):
-        cls(**{field: value})
+        replace(valid, **{field: value})
 
 
 @pytest.mark.parametrize("cls", [MRACParams, PIParams])

@@ -10,11 +10,12 @@ import pytest
 
 from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safe_speed import SafeSpeedParams, safe_speed_mps
-from seahelm.control.safety_filter import SafetyFilterParams
 from seahelm.messages import Header, ObstacleArray, Odometry, Twist, TwistStamped, Vector3
 from seahelm.nodes import CMD_NOMINAL, CMD_SAFE, OBSTACLES, SAFETY, STATE
 from seahelm.nodes.control import SafetyNode
+from seahelm.parameters import safety_filter_params
 from seahelm.runtime.node import Inputs
+from seahelm.schema.control import Safety
 
 RULE = SafeSpeedParams(blind_after_s=2.0, sight_m=100.0, unseen_speed_mps=1.5, decel_mps2=0.2)
 
@@ -39,7 +40,7 @@ def test_blind_long_enough_the_vessel_stops() -> None:
 
 def _node_command(sensed_s: float | None, t_s: float) -> tuple[float, float | None]:
     node = SafetyNode(
-        SafetyFilterParams(surge_max_mps=2.0), PathFollowingParams(), 0.6, 3.0, safe_speed=RULE
+        safety_filter_params(Safety()), PathFollowingParams(), 0.6, 3.0, safe_speed=RULE
     )
     state = node.initial_state(np.random.default_rng(0))
     est = Odometry(t_s, 0.0, 0.0, 0.0, 1.5, 0.0, 0.0)

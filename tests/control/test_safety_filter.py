@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -20,8 +21,12 @@ from seahelm.control.safety_filter import (
 )
 from seahelm.geometry import rectangle_corners, rot2
 from seahelm.messages import Obstacle
+from seahelm.parameters import safety_filter_params
+from seahelm.schema.control import Safety
 
 EPS = np.array([1.0, 0.0])
+#: the scenario's filter without its robust margin: the QP of eq. 15 as the report states it
+BARE_FILTER = replace(safety_filter_params(Safety()), disturbance_bound_mps=0.0)
 
 
 def _delta(eps: np.ndarray) -> np.ndarray:
@@ -169,7 +174,7 @@ def test_bypass_check_uses_obstacle_velocity() -> None:
     def at(vx: float, vy: float) -> SafetyEllipse:  # 15 m dead ahead, moving at (vx, vy)
         return ellipse_for_obstacle(Obstacle(0, 15.0, 0.0, 0.0, 5.0, 2.0, vx, vy), 0.5, 2.0)
 
-    p = SafetyFilterParams()
+    p = BARE_FILTER
     static = filter_command(1.0, 0.0, x, psi, EPS, [at(0.0, 0.0)], p)
     assert static.status == "bypass" and (static.surge_mps, static.yaw_rate_rps) == (1.0, 0.0)
     # moving away or across (grad h^T v <= 0): still the nominal, untouched
@@ -191,7 +196,7 @@ def test_bypass_check_uses_obstacle_velocity() -> None:
 def test_moving_obstacle_can_make_stopping_infeasible() -> None:
     # h > 0, but the boat closes at 3 m/s and the box allows only 0.3 m/s astern: even u = 0
     # violates the row, so QP 15 is infeasible and the least-violation fallback answers.
-    p = SafetyFilterParams()
+    p = BARE_FILTER
     el = ellipse_for_obstacle(Obstacle(0, 12.0, 0.0, 0.0, 5.0, 2.0, -3.0, 0.0), 0.5, 2.0)
     res = filter_command(0.0, 0.0, np.zeros(2), 0.0, EPS, [el], p)
     assert res.barrier_values[0] > 0.0
@@ -202,16 +207,16 @@ def test_moving_obstacle_can_make_stopping_infeasible() -> None:
 
 def test_bypass_returns_nominal_exactly_when_safe() -> None:
     el = ellipse_for_obstacle(Obstacle(0, 30.0, 30.0, 0.0, 5.0, 2.0), 0.5, 2.0)
-    res = filter_command(1.2345, -0.123, np.array([0.0, 0.0]), 0.0, EPS, [el])
+    res = filter_command(1.2345, -0.123, np.array([0.0, 0.0]), 0.0, EPS, [el], BARE_FILTER)
     assert res.status == "bypass"
     assert (res.surge_mps, res.yaw_rate_rps) == (1.2345, -0.123)
     assert not res.active and not res.clipped
     assert res.barrier_values == pytest.approx((barrier(np.zeros(2), el),))
-    res = filter_command(5.0, -3.0, np.zeros(2), 0.0, EPS, [el])
-    p = SafetyFilterParams()
+    res = filter_command(5.0, -3.0, np.zeros(2), 0.0, EPS, [el], BARE_FILTER)
+    p = BARE_FILTER
     assert res.status == "bypass" and res.clipped and not res.active
     assert (res.surge_mps, res.yaw_rate_rps) == (p.surge_max_mps, -p.yaw_rate_max_rps)
-    empty = filter_command(0.7, 0.1, np.zeros(2), 0.0, EPS, [])
+    empty = filter_command(0.7, 0.1, np.zeros(2), 0.0, EPS, [], BARE_FILTER)
     assert empty.status == "bypass" and empty.barrier_values == ()
 
 
@@ -261,7 +266,8 @@ def _brute_force_sweep(seed0: int, speed_max: float) -> dict[str, int]:
     for seed in range(400):
         rng = np.random.default_rng(seed0 + seed)
         n = int(rng.integers(1, 6))
-        p = SafetyFilterParams(
+        p = replace(
+            BARE_FILTER,
             alpha_per_s=float(rng.uniform(0.1, 2.0)),
             disturbance_bound_mps=float(rng.choice([0.0, 0.0, rng.uniform(0.0, 1.0)])),
         )
@@ -319,7 +325,7 @@ def test_qp_matches_brute_force_with_moving_obstacles() -> None:
 
 
 def test_infeasible_gives_relaxed_bounded_command() -> None:
-    p = SafetyFilterParams(alpha_per_s=5.0)
+    p = replace(BARE_FILTER, alpha_per_s=5.0)
     el = ellipse_for_obstacle(Obstacle(0, 0.0, 0.0, 0.0, 10.0, 4.0), 0.5, 1.0)
     x = np.array([0.5, 0.2])  # deep inside: h ~ -1, the row asks for ~5 units of h rate
     res = filter_command(1.0, 0.0, x, 0.3, EPS, [el], p)
@@ -328,7 +334,7 @@ def test_infeasible_gives_relaxed_bounded_command() -> None:
     assert abs(res.yaw_rate_rps) <= p.yaw_rate_max_rps
     assert res.barrier_values[0] < 0.0
     # a huge robust margin is infeasible even outside the ellipse
-    p2 = SafetyFilterParams(disturbance_bound_mps=50.0)
+    p2 = replace(BARE_FILTER, disturbance_bound_mps=50.0)
     res2 = filter_command(1.0, 0.0, np.array([-8.0, 0.0]), 0.0, EPS, [el], p2)
     assert res2.status == "relaxed"
     assert p2.surge_min_mps <= res2.surge_mps <= p2.surge_max_mps
@@ -352,7 +358,7 @@ def test_non_finite_input_stops(
 ) -> None:
     el = ellipse_for_obstacle(Obstacle(0, 10.0, 0.0, 0.0, 4.0, 2.0), 0.5, 1.0)
     vn, wn, x, psi, eps = args
-    res = filter_command(vn, wn, np.array(x), psi, np.array(eps), [el])
+    res = filter_command(vn, wn, np.array(x), psi, np.array(eps), [el], BARE_FILTER)
     assert res.status == "stop"
     assert (res.surge_mps, res.yaw_rate_rps) == (0.0, 0.0)
     assert len(res.barrier_values) == 1
@@ -380,7 +386,7 @@ def _closed_loop(
 
 
 def test_closed_loop_keeps_barrier_nonnegative() -> None:
-    hs, x_end, statuses = _closed_loop(SafetyFilterParams(alpha_per_s=1.0), drift_mps=0.0)
+    hs, x_end, statuses = _closed_loop(replace(BARE_FILTER, alpha_per_s=1.0), drift_mps=0.0)
     assert hs.min() >= 0.0
     assert hs.min() < 0.1  # the nominal really drove at the obstacle
     assert "optimal" in statuses and "stop" not in statuses
@@ -388,11 +394,11 @@ def test_closed_loop_keeps_barrier_nonnegative() -> None:
 
 
 def test_closed_loop_robust_margin_rejects_bounded_drift() -> None:
-    p = SafetyFilterParams(alpha_per_s=1.0, disturbance_bound_mps=0.2)
+    p = replace(BARE_FILTER, alpha_per_s=1.0, disturbance_bound_mps=0.2)
     hs, _, _ = _closed_loop(p, drift_mps=0.2)
     assert hs.min() >= 0.0
     # without the margin the same drift pushes x_eps inside
-    hs0, _, _ = _closed_loop(SafetyFilterParams(alpha_per_s=1.0), drift_mps=0.2)
+    hs0, _, _ = _closed_loop(replace(BARE_FILTER, alpha_per_s=1.0), drift_mps=0.2)
     assert hs0.min() < 0.0
 
 
@@ -426,7 +432,7 @@ def _crossing(
 
 @pytest.mark.parametrize("alpha", [0.5, 1.0])
 def test_closed_loop_crossing_boat_needs_velocity_term(alpha: float) -> None:
-    p = SafetyFilterParams(alpha_per_s=alpha)
+    p = replace(BARE_FILTER, alpha_per_s=alpha)
     timings = (16.0, 18.0, 20.0, 22.0, 24.0, 26.0)
     worst_ignored = math.inf
     for t_cross in timings:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 
 import numpy as np
@@ -27,7 +27,11 @@ from seahelm.estimation.ekf import (
     update_position,
 )
 from seahelm.geometry import wrap_angle
-from seahelm.sim.vessel import VesselParams, VesselState, step_vessel
+from seahelm.parameters import fusion_params, vessel_params
+from seahelm.schema.fusion import Fusion
+from seahelm.schema.sensors import Sensors
+from seahelm.schema.world import Vessel
+from seahelm.sim.vessel import VesselState, step_vessel
 
 DT_S = 0.05  # truth step and filter cycle (20 Hz); GNSS + heading every 4th step, twist every 2nd
 GNSS_STD_M = 0.5
@@ -35,7 +39,7 @@ GNSS_BIAS_WALK = 0.01
 HEADING_STD_RAD = math.radians(1.0)
 VELOCITY_STD_MPS = 0.05
 YAW_RATE_STD_RPS = 0.01
-PARAMS = FusionParams()
+PARAMS = fusion_params(Fusion(), Sensors())
 SETTLE_S = 10.0  # errors are scored after the filter has converged
 
 
@@ -56,7 +60,7 @@ class Track:
 @cache
 def _track(duration_s: float, yaw0: float, turn: tuple[tuple[float, float, float], ...]) -> Track:
     """Constant thrust plus piecewise-constant yaw moments (t0, t1, N), a weak current."""
-    vp = VesselParams()
+    vp = vessel_params(Vessel())
     s = VesselState(0.0, 0.0, yaw0, 0.0, 0.0, 0.0)
     rows = []
     n = round(duration_s / DT_S) + 1
@@ -226,7 +230,7 @@ def test_velocity_and_acceleration_tracked(nominal: tuple[Track, Measurements, R
 
 def test_consistent_on_its_own_process_model() -> None:
     """Truth drawn from the filter's own model: the mean NEES of all 8 states is about 8."""
-    params = FusionParams(gnss_bias_walk_m_per_sqrt_s=0.0)
+    params = replace(fusion_params(Fusion(), Sensors()), gnss_bias_walk_m_per_sqrt_s=0.0)
     rng = np.random.default_rng(3)
     dt = 0.1
     truth = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 3.0, 0.05])
@@ -287,7 +291,11 @@ def _predicted_from_zero(params: FusionParams, dt: float, P0: np.ndarray) -> np.
 @pytest.mark.parametrize("tau_s", [5.0, 0.7, math.inf])
 @pytest.mark.parametrize("dt", [1e-3, 0.05, 0.1, 0.37, 1.5])
 def test_discretisation_is_exact(tau_s: float, dt: float) -> None:
-    params = FusionParams(accel_time_constant_s=tau_s, yaw_rate_time_constant_s=tau_s * 1.3)
+    params = replace(
+        fusion_params(Fusion(), Sensors()),
+        accel_time_constant_s=tau_s,
+        yaw_rate_time_constant_s=tau_s * 1.3,
+    )
     F_ref, Q_ref = _van_loan(params, dt)
     np.testing.assert_allclose(
         _predicted_from_zero(params, dt, np.zeros((8, 8))), Q_ref, rtol=1e-9, atol=1e-22
@@ -300,7 +308,11 @@ def test_discretisation_is_exact(tau_s: float, dt: float) -> None:
 
 
 def test_constant_acceleration_limit_is_the_textbook_white_jerk_model() -> None:
-    params = FusionParams(accel_time_constant_s=math.inf, gnss_bias_walk_m_per_sqrt_s=0.0)
+    params = replace(
+        fusion_params(Fusion(), Sensors()),
+        accel_time_constant_s=math.inf,
+        gnss_bias_walk_m_per_sqrt_s=0.0,
+    )
     dt, q = 0.2, params.jerk_std_mps3**2
     Q = _predicted_from_zero(params, dt, np.zeros((8, 8)))[np.ix_([0, 2, 4], [0, 2, 4])]
     expected = q * np.array(
@@ -316,7 +328,7 @@ def test_constant_acceleration_limit_is_the_textbook_white_jerk_model() -> None:
 @pytest.mark.parametrize("dt", [0.05, 0.2, 3.0])
 def test_constant_turn_follows_the_circle(dt: float) -> None:
     """Surge 2 m/s, sway 0.3 m/s, yaw rate 0.2 rad/s, no noise: a circle through the origin."""
-    params = FusionParams(yaw_rate_time_constant_s=math.inf)
+    params = replace(fusion_params(Fusion(), Sensors()), yaw_rate_time_constant_s=math.inf)
     u, v, r, yaw0 = 2.0, 0.3, 0.2, 1.0
     s = FusionState(
         np.array([0.0, 0.0, u, v, 0.0, 0.0, yaw0, r]), np.zeros((8, 8)), 0.0, True, 0, True, True
@@ -357,7 +369,7 @@ def test_gnss_dropout_dead_reckons_on_velocity(nominal: tuple[Track, Measurement
 
 def test_nan_measurements_leave_the_state_untouched() -> None:
     state = update_heading(
-        update_position(predict(initial_state(), 0.0, PARAMS), 1.0, 2.0, PARAMS), 0.5, PARAMS
+        update_position(predict(initial_state(PARAMS), 0.0, PARAMS), 1.0, 2.0, PARAMS), 0.5, PARAMS
     )
     state = predict(state, 0.1, PARAMS)
     cases: list[tuple[Callable[..., FusionState], tuple[float, ...]]] = []
@@ -412,7 +424,7 @@ def test_gross_gnss_outlier_is_gated(nominal: tuple[Track, Measurements, Run]) -
     assert out.rejected == state.rejected + 1
     assert out.position_streak == state.position_streak + 1
     np.testing.assert_array_equal(out.x, state.x)
-    ungated = FusionParams(gate_probability=1.0)
+    ungated = replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
     moved = update_position(state, state.x[0] + 50.0, state.x[1], ungated)
     assert moved.x[0] > state.x[0] + 0.5
 
@@ -439,7 +451,7 @@ def test_persistent_jump_reinitialises_after_the_rejection_streak(
 
 
 def test_heading_update_wraps_the_innovation() -> None:
-    state = update_position(predict(initial_state(), 0.0, PARAMS), 0.0, 0.0, PARAMS)
+    state = update_position(predict(initial_state(PARAMS), 0.0, PARAMS), 0.0, 0.0, PARAMS)
     state = update_heading(state, math.pi - 0.01, PARAMS)
     out = update_heading(state, -math.pi + 0.01, PARAMS)  # 0.02 rad further, across +-pi
     assert out.rejected == state.rejected
@@ -475,7 +487,7 @@ def test_identical_seeds_identical_results() -> None:
 
 
 def test_initialisation_order() -> None:
-    s = initial_state()
+    s = initial_state(PARAMS)
     assert not s.initialised and s.rejected == 0 and s.x.shape == (8,) and s.P.shape == (8, 8)
     assert len(STATE_NAMES) == 8
     s = predict(s, 3.0, PARAMS)
@@ -496,7 +508,7 @@ def test_initialisation_order() -> None:
 
 def test_predict_time_handling() -> None:
     s = update_heading(
-        update_position(predict(initial_state(), 1.0, PARAMS), 0, 0, PARAMS), 0.0, PARAMS
+        update_position(predict(initial_state(PARAMS), 1.0, PARAMS), 0, 0, PARAMS), 0.0, PARAMS
     )
     s = update_body_velocity(s, 2.0, 0.0, 0.0, PARAMS)
     assert predict(s, 1.0, PARAMS) is s
@@ -512,9 +524,15 @@ def test_functions_do_not_mutate_their_input(nominal: tuple[Track, Measurements,
     state = nominal[2].final
     x, P = state.x.copy(), state.P.copy()
     s = predict(state, state.stamp_s + 0.1, PARAMS)
-    s = update_position(s, 1.0, 1.0, FusionParams(gate_probability=1.0))
-    s = update_heading(state, 1.0, FusionParams(gate_probability=1.0))
-    s = update_body_velocity(state, 0.0, 1.0, 0.3, FusionParams(gate_probability=1.0))
+    s = update_position(
+        s, 1.0, 1.0, replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
+    )
+    s = update_heading(
+        state, 1.0, replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
+    )
+    s = update_body_velocity(
+        state, 0.0, 1.0, 0.3, replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
+    )
     np.testing.assert_array_equal(state.x, x)
     np.testing.assert_array_equal(state.P, P)
     assert s is not state
@@ -564,4 +582,4 @@ def test_chi2_quantile_matches_scipy(dof: int, p: float) -> None:
 )
 def test_params_are_validated(field: str, value: float) -> None:
     with pytest.raises(SeahelmError, match=field):
-        FusionParams(**{field: value})  # type: ignore[arg-type]
+        replace(fusion_params(Fusion(), Sensors()), **{field: value})  # type: ignore[arg-type]

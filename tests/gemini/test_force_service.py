@@ -16,9 +16,10 @@ from seahelm.gemini import VESSEL_ID, ForceClient, ForceServer, GeminiError, ser
 from seahelm.messages import GeneralizedForce, Odometry
 from seahelm.nodes import GROUND_TRUTH
 from seahelm.nodes.simulator import VesselSimNode
+from seahelm.parameters import environment_params, vessel_params
 from seahelm.runtime.executor import Executor
-from seahelm.sim.environment import EnvironmentParams
-from seahelm.sim.vessel import VesselParams, VesselState
+from seahelm.schema.world import Environment, Vessel
+from seahelm.sim.vessel import VesselState
 
 METHOD = "/gemini.forcecontrol.ForceControl/ApplyForce"
 
@@ -146,7 +147,9 @@ def test_no_server_is_an_error() -> None:
 def test_the_vessel_moves_as_commanded_over_grpc() -> None:
     """The simulator's vessel_sim alone, driven by a Gemini client: a positive surge force
     speeds it up, a negative one slows it down, a refused one changes nothing."""
-    node = VesselSimNode(VesselParams(), EnvironmentParams(), VesselState(0, 0, 0, 0, 0, 0))
+    node = VesselSimNode(
+        vessel_params(Vessel()), environment_params(Environment()), VesselState(0, 0, 0, 0, 0, 0)
+    )
     executor = Executor([node], seed=0)
     truth: list[Odometry] = []
     executor.tap(GROUND_TRUTH, lambda t, msg: truth.append(msg))

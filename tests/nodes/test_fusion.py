@@ -6,12 +6,14 @@ import math
 
 import numpy as np
 
-from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import GeodeticOrigin
 from seahelm.messages import FusionStatus, Header, Point, PoseStamped, Twist, TwistStamped, Vector3
 from seahelm.nodes import FUSION, POSE, STATE, TWIST
 from seahelm.nodes.fusion import FusionNode
+from seahelm.parameters import fusion_params
 from seahelm.runtime.node import Inputs
+from seahelm.schema.fusion import Fusion
+from seahelm.schema.sensors import Sensors
 
 ORIGIN = GeodeticOrigin(59.9, 10.7)
 
@@ -28,7 +30,7 @@ def _twist(t_s: float, surge_mps: float) -> TwistStamped:
 def test_counts_go_out_when_they_change() -> None:
     """A vessel going east at 1 m/s: good fixes publish no status; a fix 1 km off is rejected,
     a NaN heading too, a repeated twist is stale; each change goes out once, with the totals."""
-    node = FusionNode(ORIGIN, FusionParams())
+    node = FusionNode(ORIGIN, fusion_params(Fusion(), Sensors()))
     state = node.initial_state(np.random.default_rng(0))
     statuses: dict[int, FusionStatus] = {}
     for k in range(60):

@@ -4,17 +4,21 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from seahelm.geometry import GeodeticOrigin
+from seahelm.interface import NJORD
 from seahelm.messages import Odometry, PoseStamped
 from seahelm.nodes import GROUND_TRUTH, POSE, TWIST
-from seahelm.nodes.simulator import SensorParams, SensorsNode
+from seahelm.nodes.simulator import SensorsNode
+from seahelm.parameters import sensor_params
 from seahelm.runner import run_scenario
 from seahelm.runtime.node import Inputs
 from seahelm.scenario import parse_scenario
+from seahelm.schema.sensors import Sensors
 from seahelm.sim.sensors import SPIKE_PROBABILITY
 
 ORIGIN = GeodeticOrigin(63.4389, 10.3990, 0.0)
@@ -26,8 +30,8 @@ def _messages(
 ) -> dict[str, list]:
     """What a noiseless sensor node sends over ``seconds`` with ``fault``."""
     node = SensorsNode(
-        SensorParams(
-            ORIGIN,
+        replace(
+            sensor_params(Sensors(), ORIGIN, NJORD),
             gnss_noise_std_m=0.0,
             gnss_bias_walk_m_per_sqrt_s=0.0,
             heading_noise_std_deg=0.0,

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -26,6 +27,8 @@ from seahelm.control.safety_filter import (
 )
 from seahelm.geometry import rot2
 from seahelm.messages import Obstacle
+from seahelm.parameters import safety_filter_params
+from seahelm.schema.control import Safety
 
 __all__ = ["run"]
 
@@ -101,7 +104,8 @@ def run(
         raise ValueError("obstacle_speed_max_mps must be >= 0")
     rng = np.random.default_rng(seed)
     vel_rng = np.random.default_rng([seed, 1])
-    params = SafetyFilterParams()
+    # the scenario's filter without its robust margin: the QP of eq. 15 as the report states it
+    params = replace(safety_filter_params(Safety()), disturbance_bound_mps=0.0)
     out: dict[str, object] = {"solver": "daqp", "samples": samples}
     for n in (1, 5, 20):
         cases = _cases(rng, vel_rng, obstacle_speed_max_mps, n, samples)

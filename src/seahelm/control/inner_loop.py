@@ -10,8 +10,8 @@ Design model (eq. 16), one first-order plant per channel, parameters unknown::
     m v'     = -k_v v     + u_f          (surge)
     I omega' = -k_w omega + u_tau        (yaw)
 
-The controllers only know the :class:`NominalModel` (by default the simulator's
-``VesselParams()`` defaults).
+The controllers only know the :class:`NominalModel` (the scenario's defaults equal its
+simulated vessel's).
 
 Two controllers implement the :class:`InnerLoopController` protocol:
 
@@ -70,18 +70,19 @@ _YAW_REF_RATE_RPS = 2.0
 
 @dataclass(frozen=True, slots=True)
 class NominalModel:
-    """What the controller believes about the hull (eq. 16), SI units.
+    """What the controller believes about the hull (eq. 16), SI units (scenario:
+    ``control.inner_loop.nominal_*`` and ``vessel.force_limit``).
 
-    The defaults equal the defaults of :class:`seahelm.sim.vessel.VesselParams` (a 3 m, 150 kg
-    survey boat): surge time constant ``m / k_v`` = 3 s, yaw time constant ``I / k_w`` = 0.75 s,
-    2 m/s and 1.25 rad/s at full force.
+    The scenario's defaults equal its simulated vessel's (a 3 m, 150 kg survey boat): surge
+    time constant ``m / k_v`` = 3 s, yaw time constant ``I / k_w`` = 0.75 s, 2 m/s and
+    1.25 rad/s at full force.
     """
 
-    mass_kg: float = 150.0
-    surge_drag_nspm: float = 50.0
-    yaw_inertia_kgm2: float = 60.0
-    yaw_drag_nmsprad: float = 80.0
-    force_limit: float = 100.0
+    mass_kg: float
+    surge_drag_nspm: float
+    yaw_inertia_kgm2: float
+    yaw_drag_nmsprad: float
+    force_limit: float
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -363,8 +364,8 @@ class MRACController:
         """Controller for ``nominal`` with :class:`MRACParams` built from ``params``."""
         return cls(nominal, MRACParams(**params))
 
-    def __init__(self, nominal: NominalModel | None = None, params: MRACParams | None = None):
-        self.nominal = nominal if nominal is not None else NominalModel()
+    def __init__(self, nominal: NominalModel, params: MRACParams | None = None):
+        self.nominal = nominal
         self.params = params if params is not None else MRACParams()
         n, p = self.nominal, self.params
         self._limit = n.force_limit
@@ -538,8 +539,8 @@ class PIController:
         """Controller for ``nominal`` with :class:`PIParams` built from ``params``."""
         return cls(nominal, PIParams(**params))
 
-    def __init__(self, nominal: NominalModel | None = None, params: PIParams | None = None):
-        self.nominal = nominal if nominal is not None else NominalModel()
+    def __init__(self, nominal: NominalModel, params: PIParams | None = None):
+        self.nominal = nominal
         self.params = params if params is not None else PIParams()
         n, p = self.nominal, self.params
         self._limit = n.force_limit

@@ -157,16 +157,18 @@ class SafetyFilterParams:
     ``disturbance_bound_mps`` adds the robust margin ||grad h|| * bound to each row, so that an
     unmodelled drift of that speed (current, error in an obstacle's velocity) cannot push x_eps
     into C_i^c. The obstacles' own (constant) velocities are modelled, not part of this bound.
-    The box must contain u = 0 (the stop fallback).
+    The box must contain u = 0 (the stop fallback). ``slack_weight`` weighs the least-violation
+    slack of the infeasible case; ``active_tolerance`` is how far the command must move to
+    count as active (scenario: ``control.safety``).
     """
 
-    alpha_per_s: float = 0.3
-    surge_min_mps: float = -0.3
-    surge_max_mps: float = 2.0
-    yaw_rate_max_rps: float = 0.6
-    disturbance_bound_mps: float = 0.0
-    slack_weight: float = 1e4
-    active_tolerance: float = 1e-6
+    alpha_per_s: float
+    surge_min_mps: float
+    surge_max_mps: float
+    yaw_rate_max_rps: float
+    disturbance_bound_mps: float
+    slack_weight: float
+    active_tolerance: float
 
     def __post_init__(self) -> None:
         if not self.surge_min_mps <= 0.0 <= self.surge_max_mps or self.yaw_rate_max_rps < 0.0:
@@ -210,7 +212,7 @@ def filter_command(
     yaw_rad: float,
     eps_body_m: FloatArray,
     ellipses: Sequence[SafetyEllipse],
-    params: SafetyFilterParams = SafetyFilterParams(),  # frozen, hence a safe default
+    params: SafetyFilterParams,
 ) -> SafetyResult:
     """Solve the safety QP (eq. 15) with daqp; never raises for numeric input.
 

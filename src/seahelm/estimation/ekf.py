@@ -104,7 +104,7 @@ _EYE.flags.writeable = False
 
 @dataclass(frozen=True, slots=True)
 class FusionParams:
-    """Noise model and tuning of the filter (SI units; defaults match the simulator's sensors).
+    """Noise model and tuning of the filter (SI units; scenario: ``fusion``).
 
     Measurement noise (standard deviations of white noise, per axis):
     ``position_std_m`` GNSS east/north, ``heading_std_rad`` yaw, ``velocity_std_mps`` surge and
@@ -116,9 +116,9 @@ class FusionParams:
     of acceleration and yaw rate (``math.inf``: constant acceleration / constant turn rate);
     ``gnss_bias_walk_m_per_sqrt_s`` the GNSS bias random walk, added as position process noise
     so that the filter follows the slowly drifting GNSS frame instead of over-averaging it.
-    The default process noise (0.5 and 0.5) keeps full-force manoeuvres of the simulated boat
-    (+-100 N, +-100 N m steps) inside the gate; 0.3 already makes the gate reject good
-    velocity and heading measurements in such manoeuvres and the estimate degrades.
+    The scenario's default process noise (0.5 and 0.5) keeps full-force manoeuvres of the
+    simulated boat (+-100 N, +-100 N m steps) inside the gate; 0.3 already makes the gate reject
+    good velocity and heading measurements in such manoeuvres and the estimate degrades.
 
     Initial uncertainty of the states that no first measurement sets (position and yaw start
     at their first measurement with the measurement's standard deviation):
@@ -130,21 +130,21 @@ class FusionParams:
     ``max_gap_s`` restarts the filter uninitialised (the clock jumped or the node was stalled).
     """
 
-    position_std_m: float = 0.5
-    heading_std_rad: float = math.radians(1.0)
-    velocity_std_mps: float = 0.05
-    yaw_rate_std_rps: float = 0.01
-    jerk_std_mps3: float = 0.5
-    yaw_accel_std_rps2: float = 0.5
-    accel_time_constant_s: float = 5.0
-    yaw_rate_time_constant_s: float = 5.0
-    gnss_bias_walk_m_per_sqrt_s: float = 0.01
-    initial_velocity_std_mps: float = 2.0
-    initial_accel_std_mps2: float = 1.0
-    initial_yaw_rate_std_rps: float = 0.5
-    gate_probability: float = 0.9999
-    max_consecutive_rejections: int = 10
-    max_gap_s: float = 120.0
+    position_std_m: float
+    heading_std_rad: float
+    velocity_std_mps: float
+    yaw_rate_std_rps: float
+    jerk_std_mps3: float
+    yaw_accel_std_rps2: float
+    accel_time_constant_s: float
+    yaw_rate_time_constant_s: float
+    gnss_bias_walk_m_per_sqrt_s: float
+    initial_velocity_std_mps: float
+    initial_accel_std_mps2: float
+    initial_yaw_rate_std_rps: float
+    gate_probability: float
+    max_consecutive_rejections: int
+    max_gap_s: float
 
     def __post_init__(self) -> None:
         """Check every field once, when the parameters are made (not during a run)."""
@@ -225,16 +225,16 @@ def _replace(s: FusionState, **changes: object) -> FusionState:
     return FusionState(**kw)  # type: ignore[arg-type]
 
 
-def initial_state(params: FusionParams | None = None) -> FusionState:
+def initial_state(params: FusionParams) -> FusionState:
     """The uninitialised filter: the first position and heading measurements set those states.
 
     Velocity, acceleration and yaw rate start at zero with the initial standard deviations of
-    ``params`` (default :class:`FusionParams`). Position and yaw carry a large placeholder
+    ``params``. Position and yaw carry a large placeholder
     variance until their first measurement replaces it. Until the first heading the position is
     propagated along the placeholder yaw 0; Njord's ``/nav/pose`` carries position and heading
     together, so fuse both from the first message and this never matters.
     """
-    p = params if params is not None else FusionParams()
+    p = params
     var = np.array(
         [
             1e6,

@@ -70,7 +70,7 @@ class FusionNode(Node[FusionNodeState]):
         self.signs = signs
 
     def initial_state(self, rng: np.random.Generator) -> FusionNodeState:
-        return FusionNodeState(ekf.initial_state())
+        return FusionNodeState(ekf.initial_state(self.params))
 
     def step(self, t_s: float, state: FusionNodeState, inputs: Inputs) -> Step[FusionNodeState]:
         p = self.params

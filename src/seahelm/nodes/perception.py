@@ -8,7 +8,7 @@ import numpy as np
 
 from seahelm.messages import ObstacleArray, Odometry
 from seahelm.nodes import DETECTIONS, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
-from seahelm.perception.obstacle_map import MapEntry, predict_obstacles, update_map
+from seahelm.perception.obstacle_map import MapEntry, MapParams, predict_obstacles, update_map
 from seahelm.perception.oracle import OracleParams, visible_obstacles
 from seahelm.runtime.node import Inputs, Node, Step
 
@@ -18,7 +18,7 @@ __all__ = ["MapNode", "OraclePerceptionNode"]
 class OraclePerceptionNode(Node[np.random.Generator]):
     """Ground-truth boats within range and field of view of the true own pose."""
 
-    def __init__(self, params: OracleParams, rate_hz: float = 3.0) -> None:
+    def __init__(self, params: OracleParams, rate_hz: float) -> None:
         self.name = "perception"
         self.rate_hz = rate_hz
         self.inputs = {GROUND_TRUTH: Odometry, TRUE_OBSTACLES: ObstacleArray}
@@ -51,24 +51,12 @@ class _MapState:
 class MapNode(Node[_MapState]):
     """Keeps every obstacle perception found; publishes them all, closest first."""
 
-    def __init__(
-        self,
-        forget_after_s: float = 300.0,
-        rate_hz: float = 10.0,
-        gain: float = 1.0,
-        gate_fraction: float | None = None,
-        shrink_gain: float | None = None,
-        velocity_min_range_m: float = 0.0,
-    ) -> None:
-        self.gain = gain
-        self.velocity_min_range_m = velocity_min_range_m
-        self.shrink_gain = shrink_gain
-        self.gate_fraction = gate_fraction
+    def __init__(self, params: MapParams, rate_hz: float) -> None:
         self.name = "obstacle_map"
         self.rate_hz = rate_hz
         self.inputs = {DETECTIONS: ObstacleArray, STATE: Odometry}
         self.outputs = {OBSTACLES: ObstacleArray}
-        self.forget_after_s = forget_after_s
+        self.params = params
 
     def initial_state(self, rng: np.random.Generator) -> _MapState:
         return _MapState({})
@@ -79,16 +67,8 @@ class MapNode(Node[_MapState]):
         for msg in inputs.new[DETECTIONS]:
             state.sensed_s = msg.stamp_s
             state.entries = update_map(
-                state.entries,
-                msg.obstacles,
-                msg.stamp_s,
-                self.forget_after_s,
-                self.gain,
-                gate_fraction=self.gate_fraction,
-                own_xy=(x, y),
-                shrink_gain=self.shrink_gain,
-                velocity_min_range_m=self.velocity_min_range_m,
+                state.entries, msg.obstacles, msg.stamp_s, self.params, own_xy=(x, y)
             )
-        state.entries = update_map(state.entries, (), t_s, self.forget_after_s)
+        state.entries = update_map(state.entries, (), t_s, self.params)
         obstacles = predict_obstacles(state.entries, t_s, x, y)
         return Step(state, {OBSTACLES: ObstacleArray(t_s, obstacles, state.sensed_s)})

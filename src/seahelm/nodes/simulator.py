@@ -125,19 +125,23 @@ class VesselSimNode(Node[_VesselSimState]):
 
 @dataclass(frozen=True, slots=True)
 class SensorParams:
+    """The simulated sensors (scenario: ``sensors``): rates [Hz], noise, dropout windows
+    (topic, start_s, end_s), freezes (the last message again under new stamps), faults
+    (topic, start_s, end_s, kind, size) and the signs of ``/nav/twist``."""
+
     origin: GeodeticOrigin
-    pose_rate_hz: float = 5.0
-    gnss_noise_std_m: float = 0.5
-    gnss_bias_walk_m_per_sqrt_s: float = 0.01
-    heading_noise_std_deg: float = 1.0
-    twist_rate_hz: float = 10.0
-    velocity_noise_std_mps: float = 0.05
-    yaw_rate_noise_std_rps: float = 0.01
-    drop_probability: float = 0.0
-    dropouts: tuple[tuple[str, float, float], ...] = ()  # (topic, start_s, end_s)
-    freezes: tuple[tuple[str, float, float], ...] = ()  # the last message again, new stamps
-    signs: BoundarySigns = NJORD  # of /nav/twist
-    faults: tuple[tuple[str, float, float, str, float], ...] = ()  # (topic, t0, t1, kind, size)
+    pose_rate_hz: float
+    gnss_noise_std_m: float
+    gnss_bias_walk_m_per_sqrt_s: float
+    heading_noise_std_deg: float
+    twist_rate_hz: float
+    velocity_noise_std_mps: float
+    yaw_rate_noise_std_rps: float
+    drop_probability: float
+    dropouts: tuple[tuple[str, float, float], ...]
+    freezes: tuple[tuple[str, float, float], ...]
+    signs: BoundarySigns
+    faults: tuple[tuple[str, float, float, str, float], ...]
 
 
 def _within(windows: tuple[tuple[str, float, float], ...], topic: str, t_s: float) -> bool:

@@ -27,7 +27,23 @@ from dataclasses import dataclass, replace
 from seahelm.geometry import obstacle_corners, polygon_signed_distance
 from seahelm.messages import Obstacle
 
-__all__ = ["MapEntry", "predict_obstacles", "update_map"]
+__all__ = ["MapEntry", "MapParams", "predict_obstacles", "update_map"]
+
+
+@dataclass(frozen=True, slots=True)
+class MapParams:
+    """How detections become obstacles, the names of :func:`update_map`'s description
+    (scenario: ``perception.advanced.oracle_map`` or ``camera_map``)."""
+
+    forget_after_s: float
+    gain: float
+    velocity_gain: float
+    moving_min_mps: float
+    moving_min_age_s: float
+    gate_fraction: float | None
+    gate_min_m: float
+    shrink_gain: float | None
+    velocity_min_range_m: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,16 +134,8 @@ def update_map(
     entries: Mapping[int, MapEntry],
     detections: Sequence[Obstacle],
     t_s: float,
-    forget_after_s: float,
-    gain: float = 1.0,
-    velocity_gain: float = 0.005,
-    moving_min_mps: float = 0.1,
-    moving_min_age_s: float = 10.0,
-    gate_fraction: float | None = None,
-    gate_min_m: float = 5.0,
+    params: MapParams,
     own_xy: tuple[float, float] = (0.0, 0.0),
-    shrink_gain: float | None = None,
-    velocity_min_range_m: float = 0.0,
 ) -> dict[int, MapEntry]:
     """Fuse the new detections and drop the obstacles not seen for ``forget_after_s``.
 
@@ -165,14 +173,16 @@ def update_map(
 
     A detection with a field that is not finite (a perception fed a NaN pose) is ignored.
     """
-    out = {k: e for k, e in entries.items() if t_s - e.seen_s <= forget_after_s}
+    out = {k: e for k, e in entries.items() if t_s - e.seen_s <= params.forget_after_s}
     taken: set[int] = set()
     known = [(ob, _known(out, ob)) for ob in detections if _finite(ob)]
     # the tracks the map knows go first: a new track on a mapped boat is then the one dropped
     for ob, key in sorted(known, key=lambda pair: pair[1] is None):
         fresh = False
-        if key is None and gate_fraction is not None:
-            key, fresh = _associate(out, ob, t_s, taken, gate_fraction, gate_min_m, own_xy)
+        if key is None and params.gate_fraction is not None:
+            key, fresh = _associate(
+                out, ob, t_s, taken, params.gate_fraction, params.gate_min_m, own_xy
+            )
         if key in taken:  # the message updated this entry already
             e = out[key]
             if polygon_signed_distance(obstacle_corners(e.obstacle), obstacle_corners(ob)) < 0.0:
@@ -183,18 +193,21 @@ def update_map(
         taken.add(key)
         old = out.get(key)
         aliases = (old.aliases | {ob.id}) - {key} if old is not None else frozenset()
-        if old is None or gain >= 1.0 or fresh:
+        if old is None or params.gain >= 1.0 or fresh:
             first = t_s if old is None or fresh else old.first_seen_s
             out[key] = MapEntry(replace(ob, id=key), t_s, first, aliases)
             continue
-        o, dt, p = old.obstacle, t_s - old.seen_s, _predicted(old, t_s)
-        px, py = p.x_world_m, p.y_world_m
+        o, dt, pred = old.obstacle, t_s - old.seen_s, _predicted(old, t_s)
+        px, py = pred.x_world_m, pred.y_world_m
         rx, ry = ob.x_world_m - px, ob.y_world_m - py
-        x, y = px + gain * rx, py + gain * ry
+        x, y = px + params.gain * rx, py + params.gain * ry
         vx, vy = o.vx_world_mps, o.vy_world_mps
-        if dt > 0.0 and math.dist((ob.x_world_m, ob.y_world_m), own_xy) >= velocity_min_range_m:
-            vx += velocity_gain * rx / dt
-            vy += velocity_gain * ry / dt
+        if (
+            dt > 0.0
+            and math.dist((ob.x_world_m, ob.y_world_m), own_xy) >= params.velocity_min_range_m
+        ):
+            vx += params.velocity_gain * rx / dt
+            vy += params.velocity_gain * ry / dt
         speed = math.hypot(ob.vx_world_mps, ob.vy_world_mps)
         if speed > 0.0:  # measured along its direction: replaces the filter's component
             wx, wy = ob.vx_world_mps / speed, ob.vy_world_mps / speed
@@ -202,8 +215,8 @@ def update_map(
             vx, vy = vx + ob.vx_world_mps - along * wx, vy + ob.vy_world_mps - along * wy
         los = math.atan2(y - own_xy[1], x - own_xy[0])
         moving = speed > 0.0 or (
-            t_s - old.first_seen_s >= moving_min_age_s
-            and abs(-vx * math.sin(los) + vy * math.cos(los)) >= moving_min_mps
+            t_s - old.first_seen_s >= params.moving_min_age_s
+            and abs(-vx * math.sin(los) + vy * math.cos(los)) >= params.moving_min_mps
         )
         out[key] = MapEntry(
             replace(
@@ -211,8 +224,8 @@ def update_map(
                 id=key,
                 x_world_m=x,
                 y_world_m=y,
-                length_m=_toward(o.length_m, ob.length_m, gain, shrink_gain),
-                width_m=_toward(o.width_m, ob.width_m, gain, shrink_gain),
+                length_m=_toward(o.length_m, ob.length_m, params.gain, params.shrink_gain),
+                width_m=_toward(o.width_m, ob.width_m, params.gain, params.shrink_gain),
                 vx_world_mps=vx,
                 vy_world_mps=vy,
             ),

@@ -22,9 +22,12 @@ __all__ = ["OracleParams", "visible_obstacles"]
 
 @dataclass(frozen=True, slots=True)
 class OracleParams:
-    range_m: float = 150.0
-    fov_rad: float = math.radians(100.0)
-    noise_std_m: float = 0.0
+    """Range [m] and full field of view [rad] of the oracle, and the standard deviation [m] of
+    the noise on the rectangles' centres (scenario: ``perception``)."""
+
+    range_m: float
+    fov_rad: float
+    noise_std_m: float
 
 
 def visible_obstacles(

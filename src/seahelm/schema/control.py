@@ -15,6 +15,25 @@ __all__ = [
 ]
 
 
+class SafetyAdvanced(Section):
+    """The QP's numerics (seahelm.control.safety_filter)."""
+
+    slack_weight: Annotated[
+        Annotated[float, Field(gt=0.0, le=1e12)],
+        Field(
+            description="weight of the least-violation slack when QP 15 is infeasible: large, so "
+            "that the relaxed command violates the barriers as little as it can"
+        ),
+    ] = 1e4
+    active_tolerance: Annotated[
+        Annotated[float, Field(ge=0.0, le=1.0)],
+        Field(
+            description="an obstacle constraint is reported active when it moves the command "
+            "further than this from the box-clipped nominal [m/s, rad/s]"
+        ),
+    ] = 1e-6
+
+
 class Safety(Section):
     """Report eq. 13-15: ellipse axis ratio, class-K gain, margins and input bounds.
 
@@ -34,6 +53,7 @@ class Safety(Section):
     yaw_rate_max_rps: Annotated[float, Field(gt=0.0, le=10.0)] = 0.6
     #: slow down while perception is silent (seahelm.control.safe_speed)
     safe_speed: SafeSpeedParams = SafeSpeedParams()
+    advanced: SafetyAdvanced = SafetyAdvanced()
 
 
 class InnerLoop(Section):

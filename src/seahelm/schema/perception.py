@@ -11,7 +11,12 @@ from seahelm.schema.base import Section
 __all__ = [
     "Camera",
     "Perception",
+    "PerceptionKind",
 ]
+
+
+#: the perception kinds (seahelm.graph.PERCEPTION builds each one's nodes)
+PerceptionKind = Literal["oracle", "camera"]
 
 
 class Camera(Section):
@@ -29,6 +34,92 @@ class Camera(Section):
     pitch_deg: Annotated[float, Field(ge=-60.0, le=60.0)] = 0.0
 
 
+class ObstacleMapTuning(Section):
+    """The obstacle map (seahelm.perception.obstacle_map): how detections become obstacles.
+
+    The defaults suit exact oracle rectangles; ``PerceptionAdvanced.camera_map`` holds the
+    camera's, whose footprints are noisy."""
+
+    forget_after_s: Annotated[
+        Annotated[float, Field(gt=0.0, le=1e6)],
+        Field(description="a boat not seen for this long is dropped from the map"),
+    ] = 300.0
+    gain: Annotated[
+        Annotated[float, Field(gt=0.0, le=1.0)],
+        Field(
+            description="alpha of the alpha-beta filter on a boat's centre: 1 takes each detection "
+            "as it is; below 1 averages footprints over frames"
+        ),
+    ] = 1.0
+    velocity_gain: Annotated[
+        Annotated[float, Field(ge=0.0, le=1.0)],
+        Field(
+            description="beta: the velocity estimated from the centre's motion (0.005: about "
+            "0.02 m/s of velocity noise per metre of position noise at 3 Hz, converged in 5 s)"
+        ),
+    ] = 0.005
+    moving_min_mps: Annotated[
+        Annotated[float, Field(ge=0.0, le=50.0)],
+        Field(
+            description="an estimated velocity is published only while its component across the "
+            "line of sight is at least this"
+        ),
+    ] = 0.1
+    moving_min_age_s: Annotated[
+        Annotated[float, Field(ge=0.0, le=1e6)],
+        Field(description="... and only once the boat has been mapped for this long"),
+    ] = 10.0
+    gate_fraction: Annotated[
+        Annotated[float, Field(gt=0.0, le=10.0)] | None,
+        Field(
+            description="a new track id within this fraction of its range (at least gate_min_m) "
+            "of a mapped boat is that boat; None: ids are never associated"
+        ),
+    ] = None
+    gate_min_m: Annotated[
+        Annotated[float, Field(ge=0.0, le=1e4)], Field(description="the least association gate [m]")
+    ] = 5.0
+    shrink_gain: Annotated[
+        Annotated[float, Field(gt=0.0, le=1.0)] | None,
+        Field(
+            description="gain towards a smaller length or width than mapped (a partial view); "
+            "None: the same gain as growth"
+        ),
+    ] = None
+    velocity_min_range_m: Annotated[
+        Annotated[float, Field(ge=0.0, le=1e4)],
+        Field(
+            description="a detection nearer than this corrects the position only, not the "
+            "velocity (a near footprint drifts with the view)"
+        ),
+    ] = 0.0
+    rate_hz: Annotated[
+        Annotated[float, Field(ge=0.01, le=1000.0)], Field(description="rate of /seahelm/obstacles")
+    ] = 10.0
+
+
+class PerceptionAdvanced(Section):
+    """The obstacle map's tuning for each perception kind."""
+
+    oracle_map: Annotated[
+        ObstacleMapTuning, Field(description="the map behind --perception oracle")
+    ] = ObstacleMapTuning()
+    camera_map: Annotated[
+        ObstacleMapTuning,
+        Field(
+            description="the map behind --perception camera: footprints averaged over frames, a "
+            "boat's new track ids associated with its entry by position, a false detection "
+            "forgotten after a minute, velocities learnt from views beyond 30 m"
+        ),
+    ] = ObstacleMapTuning(
+        forget_after_s=60.0,
+        gain=0.3,
+        gate_fraction=0.3,
+        shrink_gain=0.05,
+        velocity_min_range_m=30.0,
+    )
+
+
 class Perception(Section):
     """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
@@ -41,7 +132,7 @@ class Perception(Section):
     ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
     ``fov_deg``, optional noise)."""
 
-    kind: Literal["oracle", "camera"] = "camera"
+    kind: PerceptionKind = "camera"
     range_m: Annotated[float, Field(gt=0.0, le=1e5)] = 150.0
     fov_deg: Annotated[float, Field(gt=0.0, le=360.0)] = 100.0
     rate_hz: Annotated[float, Field(ge=0.01, le=100.0)] = 3.0
@@ -49,3 +140,4 @@ class Perception(Section):
     detector: str = "model"
     search_every: Annotated[int, Field(ge=1, le=30)] = 2
     camera: Camera = Camera()
+    advanced: PerceptionAdvanced = PerceptionAdvanced()

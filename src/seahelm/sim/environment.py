@@ -17,10 +17,13 @@ __all__ = ["EnvironmentParams", "GustState", "step_gusts"]
 
 @dataclass(frozen=True, slots=True)
 class EnvironmentParams:
-    current_east_mps: float = 0.0
-    current_north_mps: float = 0.0
-    gust_std_n: float = 0.0
-    gust_time_constant_s: float = 20.0
+    """Current [m/s, world frame] and the gusts' standard deviation [N] and correlation time
+    [s] (scenario: ``environment``)."""
+
+    current_east_mps: float
+    current_north_mps: float
+    gust_std_n: float
+    gust_time_constant_s: float
 
 
 @dataclass(frozen=True, slots=True)

@@ -48,17 +48,18 @@ class VesselState(NamedTuple):
 
 @dataclass(frozen=True, slots=True)
 class VesselParams:
-    """Physical parameters (SI). ``model`` selects the equations of motion."""
+    """Physical parameters (SI). ``model`` selects the equations of motion (scenario:
+    ``vessel``)."""
 
-    model: str = "rigid-body-3dof"
-    length_m: float = 3.0
-    width_m: float = 1.5
-    mass_kg: float = 150.0
-    yaw_inertia_kgm2: float = 60.0
-    surge_drag_nspm: float = 50.0
-    sway_drag_nspm: float = 200.0
-    yaw_drag_nmsprad: float = 80.0
-    force_limit: float = 100.0
+    model: str
+    length_m: float
+    width_m: float
+    mass_kg: float
+    yaw_inertia_kgm2: float
+    surge_drag_nspm: float
+    sway_drag_nspm: float
+    yaw_drag_nmsprad: float
+    force_limit: float
 
 
 VESSEL_MODELS = ("rigid-body-3dof", "surge-yaw")

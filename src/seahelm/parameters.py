@@ -1,0 +1,167 @@
+"""Each algorithm's parameters, built from its validated scenario section: one builder each.
+
+The scenario's sections (:mod:`seahelm.schema`) hold every default; the parameter dataclasses
+of the algorithms hold none, so a value reaches an algorithm only through a builder here. This
+is where scenario units become internal ones: headings and angles in degrees become radians.
+"""
+
+from __future__ import annotations
+
+import math
+
+from seahelm.control.inner_loop import NominalModel
+from seahelm.control.safety_filter import SafetyFilterParams
+from seahelm.estimation.ekf import FusionParams
+from seahelm.geometry import GeodeticOrigin
+from seahelm.interface import BoundarySigns
+from seahelm.nodes.simulator import SensorParams
+from seahelm.perception.obstacle_map import MapParams
+from seahelm.perception.oracle import OracleParams
+from seahelm.schema.control import InnerLoop, Safety
+from seahelm.schema.fusion import (
+    FOLLOW_FLOOR_HEADING_RAD,
+    FOLLOW_FLOOR_POSITION_M,
+    FOLLOW_FLOOR_VELOCITY_MPS,
+    FOLLOW_FLOOR_YAW_RATE_RPS,
+    Fusion,
+)
+from seahelm.schema.perception import Camera, ObstacleMapTuning, Perception
+from seahelm.schema.sensors import Sensors
+from seahelm.schema.world import Environment, Origin, Vessel
+from seahelm.sim.camera import CameraParams
+from seahelm.sim.environment import EnvironmentParams
+from seahelm.sim.vessel import VesselParams
+
+__all__ = [
+    "camera_params",
+    "environment_params",
+    "fusion_params",
+    "geodetic_origin",
+    "map_params",
+    "nominal_model",
+    "oracle_params",
+    "safety_filter_params",
+    "sensor_params",
+    "vessel_params",
+]
+
+
+def vessel_params(v: Vessel) -> VesselParams:
+    return VesselParams(
+        v.model,
+        v.length_m,
+        v.width_m,
+        v.mass_kg,
+        v.yaw_inertia_kgm2,
+        v.surge_drag_nspm,
+        v.sway_drag_nspm,
+        v.yaw_drag_nmsprad,
+        v.force_limit,
+    )
+
+
+def environment_params(env: Environment) -> EnvironmentParams:
+    return EnvironmentParams(
+        env.current.east_mps, env.current.north_mps, env.gusts.std_n, env.gusts.time_constant_s
+    )
+
+
+def geodetic_origin(o: Origin) -> GeodeticOrigin:
+    return GeodeticOrigin(o.latitude_deg, o.longitude_deg, o.altitude_m)
+
+
+def sensor_params(s: Sensors, origin: GeodeticOrigin, signs: BoundarySigns) -> SensorParams:
+    """The simulated GNSS and velocity sensors; a frozen dropout repeats the last message."""
+    return SensorParams(
+        origin=origin,
+        pose_rate_hz=s.gnss.rate_hz,
+        gnss_noise_std_m=s.gnss.noise_std_m,
+        gnss_bias_walk_m_per_sqrt_s=s.gnss.bias_walk_m_per_sqrt_s,
+        heading_noise_std_deg=s.gnss.heading_noise_std_deg,
+        twist_rate_hz=s.velocity.rate_hz,
+        velocity_noise_std_mps=s.velocity.noise_std_mps,
+        yaw_rate_noise_std_rps=s.velocity.yaw_rate_noise_std_rps,
+        drop_probability=s.drop_probability,
+        dropouts=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if not d.frozen),
+        freezes=tuple((d.topic, d.start_s, d.end_s) for d in s.dropouts if d.frozen),
+        signs=signs,
+        faults=tuple((f.topic, f.start_s, f.end_s, f.kind, f.size) for f in s.faults),
+    )
+
+
+def fusion_params(f: Fusion, sensors: Sensors) -> FusionParams:
+    """The filter's noise model: each ``fusion`` field set, or the simulated sensor's figure
+    (``sensors``), at least its ``FOLLOW_FLOOR_*``, where the field is left out."""
+    g, v, a = sensors.gnss, sensors.velocity, f.advanced
+    return FusionParams(
+        position_std_m=_given(f.position_std_m, max(g.noise_std_m, FOLLOW_FLOOR_POSITION_M)),
+        heading_std_rad=math.radians(f.heading_std_deg)
+        if f.heading_std_deg is not None
+        else max(math.radians(g.heading_noise_std_deg), FOLLOW_FLOOR_HEADING_RAD),
+        velocity_std_mps=_given(
+            f.velocity_std_mps, max(v.noise_std_mps, FOLLOW_FLOOR_VELOCITY_MPS)
+        ),
+        yaw_rate_std_rps=_given(
+            f.yaw_rate_std_rps, max(v.yaw_rate_noise_std_rps, FOLLOW_FLOOR_YAW_RATE_RPS)
+        ),
+        jerk_std_mps3=a.jerk_std_mps3,
+        yaw_accel_std_rps2=a.yaw_accel_std_rps2,
+        accel_time_constant_s=a.accel_time_constant_s,
+        yaw_rate_time_constant_s=a.yaw_rate_time_constant_s,
+        gnss_bias_walk_m_per_sqrt_s=_given(f.gnss_bias_walk_m_per_sqrt_s, g.bias_walk_m_per_sqrt_s),
+        initial_velocity_std_mps=a.initial_velocity_std_mps,
+        initial_accel_std_mps2=a.initial_accel_std_mps2,
+        initial_yaw_rate_std_rps=a.initial_yaw_rate_std_rps,
+        gate_probability=a.gate_probability,
+        max_consecutive_rejections=a.max_consecutive_rejections,
+        max_gap_s=a.max_gap_s,
+    )
+
+
+def _given(value: float | None, otherwise: float) -> float:
+    return otherwise if value is None else value
+
+
+def safety_filter_params(sf: Safety) -> SafetyFilterParams:
+    return SafetyFilterParams(
+        alpha_per_s=sf.alpha_per_s,
+        surge_min_mps=sf.surge_min_mps,
+        surge_max_mps=sf.surge_max_mps,
+        yaw_rate_max_rps=sf.yaw_rate_max_rps,
+        disturbance_bound_mps=sf.disturbance_bound_mps,
+        slack_weight=sf.advanced.slack_weight,
+        active_tolerance=sf.advanced.active_tolerance,
+    )
+
+
+def nominal_model(il: InnerLoop, v: Vessel) -> NominalModel:
+    """The hull the inner loop is tuned on; it knows the true force limit."""
+    return NominalModel(
+        il.nominal_mass_kg,
+        il.nominal_surge_drag_nspm,
+        il.nominal_yaw_inertia_kgm2,
+        il.nominal_yaw_drag_nmsprad,
+        v.force_limit,
+    )
+
+
+def camera_params(c: Camera) -> CameraParams:
+    return CameraParams(c.width_px, c.height_px, c.hfov_deg, c.rate_hz, c.mount_m, c.pitch_deg)
+
+
+def oracle_params(p: Perception) -> OracleParams:
+    return OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m)
+
+
+def map_params(m: ObstacleMapTuning) -> MapParams:
+    return MapParams(
+        forget_after_s=m.forget_after_s,
+        gain=m.gain,
+        velocity_gain=m.velocity_gain,
+        moving_min_mps=m.moving_min_mps,
+        moving_min_age_s=m.moving_min_age_s,
+        gate_fraction=m.gate_fraction,
+        gate_min_m=m.gate_min_m,
+        shrink_gain=m.shrink_gain,
+        velocity_min_range_m=m.velocity_min_range_m,
+    )
