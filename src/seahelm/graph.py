@@ -48,7 +48,7 @@ from seahelm.parameters import (
     sensor_params,
     vessel_params,
 )
-from seahelm.perception.detector import OracleDetector, make_detector
+from seahelm.perception.detector import make_detector
 from seahelm.planning.spline_planner import PlannerParams, SplinePlanner
 from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario
@@ -163,11 +163,7 @@ def _camera_perception(scenario: Scenario) -> tuple[Node[Any], ...]:
     p = scenario.perception
     camera = camera_params(p.camera)
     camera_faults = [d for d in scenario.sensors.dropouts if d.topic == CAMERA]
-    detector = (
-        OracleDetector(noise_px=0.0)
-        if p.detector == "oracle-boxes"
-        else make_detector(p.detector, camera=camera)
-    )
+    detector = make_detector(p.detector, camera=camera)
     return (
         CameraNode(
             camera,

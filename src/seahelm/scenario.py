@@ -29,12 +29,12 @@ import yaml
 from pydantic import BaseModel, Field, ValidationError, model_validator
 from pydantic_core import ErrorDetails
 
-from seahelm.errors import ScenarioError, UnknownNameError
+from seahelm.errors import ScenarioError, UnknownNameError, did_you_mean
 from seahelm.interface import NJORD, BoundarySigns
 from seahelm.schema.base import Section
 from seahelm.schema.control import InnerLoop, Safety
 from seahelm.schema.fusion import Fusion
-from seahelm.schema.perception import Perception
+from seahelm.schema.perception import DetectorName, Perception
 from seahelm.schema.sensors import Sensors
 from seahelm.schema.world import Environment, Mission, ObstacleSpec, Origin, Vessel
 
@@ -187,7 +187,11 @@ def _describe(error: ErrorDetails, errors: list[ErrorDetails]) -> str:
         msg = f"expected {msg}"
     if ", got " in msg:  # a validator of ours that says what it got
         return f"{loc}: {msg}"
-    return f"{loc}: {msg}, got {_echo(error['input'])}"
+    hint = ""
+    if kind == "literal_error" and isinstance(error["input"], str):  # a name: the closest one
+        options = re.findall(r"'([^']*)'", str(error.get("ctx", {}).get("expected", "")))
+        hint = did_you_mean(error["input"], options)
+    return f"{loc}: {msg}, got {_echo(error['input'])}{hint}"
 
 
 def _unknown_key(error: ErrorDetails) -> str:
@@ -299,8 +303,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if not path.suffix:
         bundled = bundled_scenarios()
         if str(name_or_path) not in bundled:
-            close = difflib.get_close_matches(str(name_or_path), bundled, n=1)
-            hint = f"; did you mean {close[0]}?" if close else ""
+            hint = did_you_mean(str(name_or_path), bundled)
             raise UnknownNameError(
                 f"unknown scenario {str(name_or_path)!r}: expected one of "
                 f"{', '.join(bundled)} or a path to a .yaml file{hint}"
@@ -312,9 +315,15 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 def _with_detector_file(scenario: Scenario, path: Path) -> Scenario:
     """``perception.detector`` as a path is relative to the scenario file and must exist."""
     detector = scenario.perception.detector
-    if detector in ("model", "oracle-boxes"):
+    if detector in typing.get_args(DetectorName):
         return scenario
     model = (path.parent / Path(detector).expanduser()).resolve()  # absolute: as it is
+    if not model.suffix:  # a name, not a file
+        raise ScenarioError(
+            f"{path}: perception.detector: expected one of "
+            f"{', '.join(typing.get_args(DetectorName))} or a path to an .onnx file, got "
+            f"{detector!r}{did_you_mean(detector, typing.get_args(DetectorName))}"
+        )
     if model.suffix != ".onnx" or not model.is_file():
         hint = (
             " (PyTorch weights: export them, yolo export format=onnx)"

@@ -18,6 +18,7 @@ import abc
 import ast
 import importlib.resources
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.errors import SeahelmError, UnknownNameError, did_you_mean
 from seahelm.sim.camera import CameraParams, sea_row
 
 __all__ = [
@@ -371,14 +372,27 @@ class OracleDetector(Detector):
         return np.column_stack([out, np.ones(len(out)), np.full(len(out), float(BOAT))])
 
 
-DETECTORS = ("model",)
+def _committed_model(camera: CameraParams | None, **kwargs: float) -> Detector:
+    return OnnxDetector(default_model_path(), camera=camera, **kwargs)  # type: ignore[arg-type]
+
+
+def _truth_boxes(camera: CameraParams | None) -> Detector:
+    return OracleDetector(noise_px=0.0)
+
+
+#: detectors by name (the scenario's ``perception.detector``); any other is an .onnx file's path
+DETECTORS: dict[str, Callable[..., Detector]] = {
+    "model": _committed_model,
+    "oracle-boxes": _truth_boxes,
+}
 
 
 def make_detector(
     name_or_path: str | Path, camera: CameraParams | None = None, **kwargs: float
 ) -> Detector:
-    """``"model"``: the committed ONNX model; a path to an ``.onnx`` file: that model (this
-    project's format or an Ultralytics export, see :class:`OnnxDetector`).
+    """``"model"``: the committed ONNX model; ``"oracle-boxes"``: the exact boxes of the
+    camera's ground truth; a path to an ``.onnx`` file: that model (this project's format or an
+    Ultralytics export, see :class:`OnnxDetector`).
 
     Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
     :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.
@@ -389,8 +403,8 @@ def make_detector(
     iou_threshold, threads, min_rows).
     """
     name = str(name_or_path)
-    if name == "model":
-        return OnnxDetector(default_model_path(), camera=camera, **kwargs)  # type: ignore[arg-type]
+    if name in DETECTORS:
+        return DETECTORS[name](camera, **kwargs)
     if name.endswith(".onnx") or Path(name).suffix:
         path = Path(name)
         if not path.is_file():
@@ -404,5 +418,6 @@ def make_detector(
             raise DetectorFileError(f"not an ONNX model (expected a .onnx file): {path}")
         return OnnxDetector(path, camera=camera, **kwargs)  # type: ignore[arg-type]
     raise UnknownNameError(
-        f"unknown detector {name!r}: use one of {', '.join(DETECTORS)} or a path to an .onnx file"
+        f"unknown detector {name!r}: use one of {', '.join(DETECTORS)} or a path to an .onnx "
+        f"file{did_you_mean(name, DETECTORS)}"
     )

@@ -113,4 +113,6 @@ class Fusion(Section):
             "filter follows the drifting GNSS frame; None: sensors.gnss.bias_walk_m_per_sqrt_s"
         ),
     ] = None
-    advanced: FusionAdvanced = FusionAdvanced()
+    advanced: Annotated[
+        FusionAdvanced, Field(description="the process noise, start and robustness")
+    ] = FusionAdvanced()

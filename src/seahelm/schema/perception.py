@@ -10,6 +10,7 @@ from seahelm.schema.base import Section
 
 __all__ = [
     "Camera",
+    "DetectorName",
     "Perception",
     "PerceptionKind",
 ]
@@ -17,6 +18,8 @@ __all__ = [
 
 #: the perception kinds (seahelm.graph.PERCEPTION builds each one's nodes)
 PerceptionKind = Literal["oracle", "camera"]
+#: the detectors by name (seahelm.perception.detector.DETECTORS); any other is an .onnx path
+DetectorName = Literal["model", "oracle-boxes"]
 
 
 class Camera(Section):
