@@ -3,6 +3,7 @@ through one registry whose unknown names get a suggestion."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import typing
 from pathlib import Path
@@ -11,13 +12,13 @@ from typing import Any
 import pytest
 from pydantic import BaseModel
 
-from seahelm.control.inner_loop import INNER_LOOP_CONTROLLERS
+from seahelm.control.inner_loop import INNER_LOOP_CONTROLLERS, MRACController, PIController
 from seahelm.errors import ScenarioError, UnknownNameError
 from seahelm.graph import PERCEPTION, build_graph
 from seahelm.perception.detector import DETECTORS
 from seahelm.runtime.node import Node
 from seahelm.scenario import Scenario, load_scenario, parse_scenario
-from seahelm.schema.control import InnerLoop, SafetyAdvanced
+from seahelm.schema.control import InnerLoop, MracTuning, PiTuning, SafetyAdvanced
 from seahelm.schema.fusion import Fusion, FusionAdvanced
 from seahelm.schema.perception import (
     DetectorName,
@@ -118,6 +119,22 @@ def test_the_vessel_environment_and_inner_loop_fields_reach_their_nodes() -> Non
     assert nominal.mass_kg == 160.0 and nominal.force_limit == 80.0  # it knows the true limit
 
 
+@pytest.mark.parametrize(
+    ("kind", "tuning", "cls"),
+    [
+        ("mrac", {"leakage": 0.05, "saturation_feedback": False}, MRACController),
+        ("pi", {"antiwindup_gain": 1.5, "yaw_ref_rate_rps": 1.0}, PIController),
+    ],
+)
+def test_the_inner_loop_kind_and_its_tuning_reach_the_controller(
+    kind: str, tuning: dict[str, Any], cls: type
+) -> None:
+    inner_loop = {"kind": kind, kind: tuning}
+    controller = _nodes(_scenario(control={"inner_loop": inner_loop}))["inner_loop"].controller
+    assert isinstance(controller, cls)
+    assert {k: getattr(controller.params, k) for k in tuning} == tuning
+
+
 def test_the_oracle_sees_as_far_and_as_wide_as_its_fields() -> None:
     perception = {**BASE["perception"], "range_m": 80.0, "fov_deg": 60.0, "rate_hz": 2.0}
     node = _nodes(_scenario(perception=perception))["perception"]
@@ -187,10 +204,24 @@ def test_each_variant_named_in_the_schema_has_exactly_one_registry_entry() -> No
     assert set(DETECTORS) == set(typing.get_args(DetectorName))
     kinds = typing.get_args(InnerLoop.model_fields["kind"].annotation)
     assert set(INNER_LOOP_CONTROLLERS) == set(kinds)
+    for kind, controller in INNER_LOOP_CONTROLLERS.items():  # each kind's tuning section
+        section = InnerLoop.model_fields[kind].annotation
+        assert section is not None
+        params = {f.name for f in dataclasses.fields(controller.params_type)}
+        assert set(section.model_fields) == params, kind
 
 
 @pytest.mark.parametrize(
-    "section", [Fusion, FusionAdvanced, SafetyAdvanced, ObstacleMapTuning, PerceptionAdvanced]
+    "section",
+    [
+        Fusion,
+        FusionAdvanced,
+        SafetyAdvanced,
+        ObstacleMapTuning,
+        PerceptionAdvanced,
+        MracTuning,
+        PiTuning,
+    ],
 )
 def test_every_tuning_field_is_documented(section: type[BaseModel]) -> None:
     for name, field in section.model_fields.items():

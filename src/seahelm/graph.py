@@ -22,7 +22,6 @@ from typing import Any
 
 import numpy as np
 
-from seahelm.control.inner_loop import make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safety_filter import hull_radius_about
 from seahelm.errors import lookup
@@ -41,8 +40,8 @@ from seahelm.parameters import (
     environment_params,
     fusion_params,
     geodetic_origin,
+    inner_loop_controller,
     map_params,
-    nominal_model,
     oracle_params,
     safety_filter_params,
     sensor_params,
@@ -142,9 +141,7 @@ def build_graph(
         *seeing,
         OuterLoopNode(mission, follower, planner, options, safety.ellipses_for, pf.rate_hz),
         safety,
-        InnerLoopNode(
-            make_inner_loop(il.kind, nominal_model(il, v)), il.rate_hz, scenario.interface
-        ),
+        InnerLoopNode(inner_loop_controller(il, v), il.rate_hz, scenario.interface),
     )
     return Graph(nodes, vessel, follower, safety, mission, scenario.interface)
 

@@ -8,8 +8,11 @@ is where scenario units become internal ones: headings and angles in degrees bec
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from seahelm.control.inner_loop import NominalModel
+from pydantic import BaseModel
+
+from seahelm.control.inner_loop import InnerLoopController, NominalModel, make_inner_loop
 from seahelm.control.safety_filter import SafetyFilterParams
 from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import GeodeticOrigin
@@ -37,6 +40,7 @@ __all__ = [
     "environment_params",
     "fusion_params",
     "geodetic_origin",
+    "inner_loop_controller",
     "map_params",
     "nominal_model",
     "oracle_params",
@@ -143,6 +147,12 @@ def nominal_model(il: InnerLoop, v: Vessel) -> NominalModel:
         il.nominal_yaw_drag_nmsprad,
         v.force_limit,
     )
+
+
+def inner_loop_controller(il: InnerLoop, v: Vessel) -> InnerLoopController[Any]:
+    """The controller of kind ``il.kind`` with that kind's tuning (``il.mrac`` or ``il.pi``)."""
+    tuning: BaseModel = getattr(il, il.kind)
+    return make_inner_loop(il.kind, nominal_model(il, v), **tuning.model_dump())
 
 
 def camera_params(c: Camera) -> CameraParams:

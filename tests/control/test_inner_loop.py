@@ -32,13 +32,15 @@ from seahelm.control.inner_loop import (
 )
 from seahelm.errors import ScenarioError, UnknownNameError
 from seahelm.parameters import nominal_model, vessel_params
-from seahelm.schema.control import InnerLoop
+from seahelm.schema.control import InnerLoop, MracTuning, PiTuning
 from seahelm.schema.world import Vessel
 from seahelm.sim.vessel import VesselParams, VesselState, step_vessel
 
 DT_S = 0.05
 LIMIT = 100.0
 NOMINAL = nominal_model(InnerLoop(), Vessel())
+TUNING = {"mrac": MracTuning().model_dump(), "pi": PiTuning().model_dump()}
+MRAC, PI = MRACParams(**TUNING["mrac"]), PIParams(**TUNING["pi"])
 AT_REST = VesselState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # The deterministic command profile, 300 s: (start time, surge target, yaw-rate target, ramp
@@ -138,7 +140,7 @@ def _closed_loop(
 @cache
 def _profile_run(name: str, model: str, scale: float) -> Run:
     return _closed_loop(
-        make_inner_loop(name, nominal_model(InnerLoop(), Vessel())), _plant(model, scale), COMMANDS
+        make_inner_loop(name, NOMINAL, **TUNING[name]), _plant(model, scale), COMMANDS
     )
 
 
@@ -193,7 +195,7 @@ def test_forces_are_clamped_for_the_whole_run(model: str, scale: float) -> None:
 
 @pytest.mark.parametrize(("model", "scale"), CASES)
 def test_mrac_gains_stay_within_their_bounds(model: str, scale: float) -> None:
-    bounds = MRACController(NOMINAL).gain_bounds()
+    bounds = MRACController(NOMINAL, MRAC).gain_bounds()
     run = _profile_run("mrac", model, scale)
     for out in run.outputs:
         assert out.gains is not None
@@ -208,7 +210,7 @@ def test_mrac_gains_stay_within_their_bounds(model: str, scale: float) -> None:
 def test_projection_holds_gains_in_a_box_that_excludes_the_true_gains() -> None:
     # with f = 1.1 the matching gains of the +50 % hull (k12* = 112.5 > 1.1 * 75) lie outside
     # the box: the adaptation pushes against the bound and the projection must stop it there
-    ctrl = MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(gain_bound_factor=1.1))
+    ctrl = MRACController(NOMINAL, replace(MRAC, gain_bound_factor=1.1))
     bounds = ctrl.gain_bounds()
     run = _closed_loop(ctrl, _plant("surge-yaw", 1.5), COMMANDS)
     at_bound = [False] * 4
@@ -221,8 +223,8 @@ def test_projection_holds_gains_in_a_box_that_excludes_the_true_gains() -> None:
 
 
 def test_gain_bounds_are_the_matching_gains_of_hulls_within_the_factor() -> None:
-    nom = nominal_model(InnerLoop(), Vessel())
-    ctrl = MRACController(nom, MRACParams(gain_bound_factor=2.0))
+    nom = NOMINAL
+    ctrl = MRACController(nom, replace(MRAC, gain_bound_factor=2.0))
     a_u, a_r = ctrl.params.surge_ref_rate_rps, ctrl.params.yaw_ref_rate_rps
     (k11, k12), (k21, k22) = ctrl.gain_bounds()[:2], ctrl.gain_bounds()[2:]
     assert k11 == pytest.approx((25.0 - 300.0 * a_u, 100.0 - 75.0 * a_u))
@@ -244,7 +246,7 @@ def _constant(surge: float, yaw: float, seconds: float) -> list[tuple[float, flo
 
 @pytest.mark.parametrize("scale", [0.5, 1.0, 1.5])
 def test_reference_model_and_vessel_converge_to_the_command(scale: float) -> None:
-    ctrl = MRACController(NOMINAL)
+    ctrl = MRACController(NOMINAL, MRAC)
     a_u, a_r = ctrl.params.surge_ref_rate_rps, ctrl.params.yaw_ref_rate_rps
     run = _closed_loop(ctrl, _plant("surge-yaw", scale), _constant(0.6, 0.25, 30.0))
     # the reference model is the first-order response a_m / (s + a_m) (forward Euler)
@@ -262,7 +264,7 @@ def test_reference_model_and_vessel_converge_to_the_command(scale: float) -> Non
 
 def test_nominal_gains_make_the_nominal_hull_follow_the_reference_model() -> None:
     """Matching conditions: k11* = k_v - m a_m, k12* = m a_m (and likewise for yaw)."""
-    frozen = MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(adaptation_rate=0.0))
+    frozen = MRACController(NOMINAL, replace(MRAC, adaptation_rate=0.0))
     assert frozen.matching_gains() == pytest.approx((50 - 150 * 0.5, 150 * 0.5, 80 - 60 * 2, 120))
     run = _closed_loop(frozen, _plant("surge-yaw", 1.0), _constant(0.4, 0.2, 20.0))
     for out, x in zip(run.outputs[1:], run.vessel, strict=False):
@@ -290,10 +292,8 @@ def test_adaptation_makes_a_mismatched_hull_follow_the_reference_model(scale: fl
             sr += (ref.yaw_rate_ref_rps - run.vessel[i].yaw_rate_rps) ** 2
         return math.sqrt(su / len(last)), math.sqrt(sr / len(last))
 
-    adaptive = model_error(MRACController(NOMINAL))
-    frozen = model_error(
-        MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(adaptation_rate=0.0))
-    )
+    adaptive = model_error(MRACController(NOMINAL, MRAC))
+    frozen = model_error(MRACController(NOMINAL, replace(MRAC, adaptation_rate=0.0)))
     assert adaptive[0] < 0.4 * frozen[0]
     assert adaptive[1] < 0.4 * frozen[1]
 
@@ -318,13 +318,11 @@ def test_measurement_noise_does_not_drive_the_gains_to_their_bounds() -> None:
         run = _closed_loop(ctrl, plant, commands, measure=noisy)
         return tuple(run.outputs[-1].state[2:])
 
-    default = MRACController(NOMINAL)
+    default = MRACController(NOMINAL, MRAC)
     nominal = default.matching_gains()
     (k11_lo, _), _, (k21_lo, _), _ = default.gain_bounds()
     with_leak = final_gains(default)
-    without = final_gains(
-        MRACController(nominal_model(InnerLoop(), Vessel()), MRACParams(leakage=0.0))
-    )
+    without = final_gains(MRACController(NOMINAL, replace(MRAC, leakage=0.0)))
     # without leakage the feedback gains drift towards their lower bound ...
     assert without[0] - nominal[0] < 0.5 * (k11_lo - nominal[0])
     assert without[2] - nominal[2] < 0.5 * (k21_lo - nominal[2])
@@ -338,7 +336,7 @@ def test_long_saturation_winds_up_neither_the_gains_nor_the_reference_model() ->
     # then a reachable one
     commands = _constant(3.0, 1.5, 60.0) + _constant(1.0, 0.2, 30.0)
     plant = _plant("surge-yaw", 1.0)
-    ctrl = MRACController(NOMINAL)
+    ctrl = MRACController(NOMINAL, MRAC)
     run = _closed_loop(ctrl, plant, commands)
     k_end = round(60.0 / DT_S) - 1
     end_sat = run.outputs[k_end]
@@ -348,9 +346,7 @@ def test_long_saturation_winds_up_neither_the_gains_nor_the_reference_model() ->
     assert end_sat.surge_ref_mps == pytest.approx(2.0, abs=0.05)
     assert end_sat.yaw_rate_ref_rps == pytest.approx(1.25, abs=0.05)
 
-    no_feedback = MRACController(
-        nominal_model(InnerLoop(), Vessel()), MRACParams(saturation_feedback=False)
-    )
+    no_feedback = MRACController(NOMINAL, replace(MRAC, saturation_feedback=False))
     run_nf = _closed_loop(no_feedback, plant, commands)
 
     def worst_after(r: Run, delay_s: float) -> float:
@@ -363,7 +359,7 @@ def test_long_saturation_winds_up_neither_the_gains_nor_the_reference_model() ->
 
 def test_pi_integrator_does_not_wind_up_in_saturation() -> None:
     commands = _constant(3.0, 1.5, 60.0) + _constant(1.0, 0.2, 30.0)
-    run = _closed_loop(PIController(NOMINAL), _plant("surge-yaw", 1.0), commands)
+    run = _closed_loop(PIController(NOMINAL, PI), _plant("surge-yaw", 1.0), commands)
     k_end = round(60.0 / DT_S) - 1
     state = run.outputs[k_end].state
     assert run.outputs[k_end].saturated and isinstance(state, PIState)
@@ -382,22 +378,22 @@ def test_pi_integrator_does_not_wind_up_in_saturation() -> None:
 
 
 def test_pi_gains_are_the_pole_placement_design() -> None:
-    (kp_u, ki_u, ff_u), (kp_r, ki_r, ff_r) = PIController(NOMINAL).gains()
-    a_u, a_r = PIParams().surge_ref_rate_rps, PIParams().yaw_ref_rate_rps
+    (kp_u, ki_u, ff_u), (kp_r, ki_r, ff_r) = PIController(NOMINAL, PI).gains()
+    a_u, a_r = PI.surge_ref_rate_rps, PI.yaw_ref_rate_rps
     # characteristic polynomial m s^2 + (k_v + Kp) s + Ki = m (s + a_m / 2)^2
     assert (kp_u + ff_u, ki_u) == pytest.approx((150.0 * a_u, 150.0 * a_u**2 / 4))
     assert (kp_r + ff_r, ki_r) == pytest.approx((60.0 * a_r, 60.0 * a_r**2 / 4))
     assert (ff_u, ff_r) == (50.0, 80.0)
-    assert (a_u, a_r) == (MRACParams().surge_ref_rate_rps, MRACParams().yaw_ref_rate_rps)
+    assert (a_u, a_r) == (MRAC.surge_ref_rate_rps, MRAC.yaw_ref_rate_rps)
 
 
 def test_pi_and_reference_model_have_the_same_step_error_on_the_nominal_hull() -> None:
     # small steps (no saturation): ISE of e = v_d - v is 1 / (2 a_m) per unit step for both
     steps = _constant(0.3, 0.1, 40.0)
     plant = _plant("surge-yaw", 1.0)
-    a_u, a_r = PIParams().surge_ref_rate_rps, PIParams().yaw_ref_rate_rps
+    a_u, a_r = PI.surge_ref_rate_rps, PI.yaw_ref_rate_rps
     ise = []
-    for ctrl in (PIController(NOMINAL), MRACController(NOMINAL)):
+    for ctrl in (PIController(NOMINAL, PI), MRACController(NOMINAL, MRAC)):
         run = _closed_loop(ctrl, plant, steps)
         assert run.saturated_fraction == 0.0
         # the error before the first sample counts too: rectangle rule from t = 0
@@ -417,7 +413,7 @@ def test_pi_and_reference_model_have_the_same_step_error_on_the_nominal_hull() -
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_command_gives_zero_force_on_its_channel(name: str, bad: float) -> None:
-    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
+    ctrl = make_inner_loop(name, NOMINAL, **TUNING[name])
     state = ctrl.initial_state()
     for _ in range(20):  # get the controller going
         state = ctrl.step(state, 1.0, 0.3, 0.5, 0.1, DT_S).state
@@ -445,7 +441,7 @@ def test_non_finite_command_gives_zero_force_on_its_channel(name: str, bad: floa
 
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 def test_non_finite_measurement_gives_zero_force_and_holds_the_state(name: str) -> None:
-    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
+    ctrl = make_inner_loop(name, NOMINAL, **TUNING[name])
     state = ctrl.initial_state()
     out = ctrl.step(state, 1.0, 0.3, math.nan, math.nan, DT_S)
     assert (out.surge_force_n, out.yaw_moment_nm) == (0.0, 0.0)
@@ -455,7 +451,7 @@ def test_non_finite_measurement_gives_zero_force_and_holds_the_state(name: str) 
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 @pytest.mark.parametrize("dt", [0.0, -0.05, math.nan, math.inf])
 def test_bad_time_step_integrates_nothing(name: str, dt: float) -> None:
-    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
+    ctrl = make_inner_loop(name, NOMINAL, **TUNING[name])
     state = ctrl.initial_state()
     out = ctrl.step(state, 1.0, 0.3, 0.2, 0.0, dt)
     assert out.state == state
@@ -464,7 +460,7 @@ def test_bad_time_step_integrates_nothing(name: str, dt: float) -> None:
 
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 def test_saturation_flag_and_clamping(name: str) -> None:
-    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
+    ctrl = make_inner_loop(name, NOMINAL, **TUNING[name])
     state = ctrl.initial_state()
     big = ctrl.step(state, 50.0, -20.0, 0.0, 0.0, DT_S)
     assert big.saturated and (big.surge_force_n, big.yaw_moment_nm) == (LIMIT, -LIMIT)
@@ -476,7 +472,7 @@ def test_saturation_flag_and_clamping(name: str) -> None:
 @pytest.mark.parametrize("name", ["mrac", "pi"])
 def test_state_lives_outside_the_controller(name: str) -> None:
     """Replay gives identical results and interleaved runs do not see each other."""
-    ctrl = make_inner_loop(name, nominal_model(InnerLoop(), Vessel()))
+    ctrl = make_inner_loop(name, NOMINAL, **TUNING[name])
     commands = COMMANDS[:400]
     plant_a, plant_b = _plant("surge-yaw", 0.5), _plant("surge-yaw", 1.5)
     first = _closed_loop(ctrl, plant_a, commands)
@@ -495,7 +491,7 @@ def test_state_lives_outside_the_controller(name: str) -> None:
 
 
 def test_mrac_initial_state_can_start_from_a_moving_vessel() -> None:
-    ctrl = MRACController(NOMINAL)
+    ctrl = MRACController(NOMINAL, MRAC)
     state = ctrl.initial_state(surge_mps=1.2, yaw_rate_rps=-0.1)
     assert (state.surge_ref_mps, state.yaw_rate_ref_rps) == (1.2, -0.1)
     assert state[2:] == ctrl.matching_gains()
@@ -507,7 +503,7 @@ def test_mrac_initial_state_can_start_from_a_moving_vessel() -> None:
 
 
 def test_pi_output_has_no_reference_or_gains() -> None:
-    out = PIController(NOMINAL).step(PIState(0.0, 0.0), 0.5, 0.1, 0.0, 0.0, DT_S)
+    out = PIController(NOMINAL, PI).step(PIState(0.0, 0.0), 0.5, 0.1, 0.0, 0.0, DT_S)
     assert out.surge_ref_mps is None and out.yaw_rate_ref_rps is None and out.gains is None
 
 
@@ -516,36 +512,34 @@ def test_pi_output_has_no_reference_or_gains() -> None:
 
 
 def test_nominal_model_defaults_equal_the_simulator_vessel() -> None:
-    nom, vessel = nominal_model(InnerLoop(), Vessel()), vessel_params(Vessel())
+    nom, vessel = NOMINAL, vessel_params(Vessel())
     for f in dataclasses.fields(NominalModel):
         assert getattr(nom, f.name) == getattr(vessel, f.name), f.name
 
 
 def test_registry_builds_each_controller_with_its_parameters() -> None:
     assert set(INNER_LOOP_CONTROLLERS) == {"mrac", "pi"}
-    nom = replace(nominal_model(InnerLoop(), Vessel()), mass_kg=200.0)
-    mrac = make_inner_loop("mrac", nom, adaptation_rate=2.0)
+    nom = replace(NOMINAL, mass_kg=200.0)
+    mrac = make_inner_loop("mrac", nom, **{**TUNING["mrac"], "adaptation_rate": 2.0})
     assert isinstance(mrac, MRACController)
     assert mrac.params.adaptation_rate == 2.0 and mrac.nominal is nom
-    pi = make_inner_loop("pi", nom, surge_ref_rate_rps=0.4)
+    pi = make_inner_loop("pi", nom, **{**TUNING["pi"], "surge_ref_rate_rps": 0.4})
     assert isinstance(pi, PIController) and pi.params.surge_ref_rate_rps == 0.4
 
 
 def test_unknown_controller_name_lists_the_options() -> None:
     with pytest.raises(UnknownNameError) as info:
-        make_inner_loop("mracc", nominal_model(InnerLoop(), Vessel()))
+        make_inner_loop("mracc", NOMINAL)
     message = str(info.value)
     assert "'mracc'" in message and "mrac, pi" in message and "did you mean 'mrac'" in message
 
 
 def test_unknown_parameter_is_rejected_not_ignored() -> None:
     with pytest.raises(UnknownNameError) as info:
-        make_inner_loop("mrac", nominal_model(InnerLoop(), Vessel()), adaptation_rte=2.0)
+        make_inner_loop("mrac", NOMINAL, adaptation_rte=2.0)
     assert "adaptation_rate" in str(info.value)
     with pytest.raises(UnknownNameError):
-        make_inner_loop(
-            "pi", nominal_model(InnerLoop(), Vessel()), adaptation_rate=2.0
-        )  # an MRAC-only parameter
+        make_inner_loop("pi", NOMINAL, adaptation_rate=2.0)  # an MRAC-only parameter
 
 
 @pytest.mark.parametrize(
@@ -564,7 +558,7 @@ def test_unknown_parameter_is_rejected_not_ignored() -> None:
     ],
 )
 def test_bad_parameter_values_name_the_field(cls: type, field: str, value: object) -> None:
-    valid = NOMINAL if cls is NominalModel else cls()
+    valid = {MRACParams: MRAC, PIParams: PI, NominalModel: NOMINAL}[cls]
     with pytest.raises(ScenarioError, match=field):
         replace(valid, **{field: value})
 

@@ -59,9 +59,6 @@ __all__ = [
 
 S = TypeVar("S")
 
-# reference-model poles a_m shared by the MRAC and the PI defaults (see MRACParams)
-_SURGE_REF_RATE_RPS = 0.5
-_YAW_REF_RATE_RPS = 2.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -159,7 +156,8 @@ def _check(owner: str, name: str, value: object, minimum: float, *, strict: bool
 
 @dataclass(frozen=True, slots=True)
 class MRACParams:
-    """Tuning of :class:`MRACController`; the defaults are the tested design.
+    """Tuning of :class:`MRACController` (scenario: ``control.inner_loop.mrac``, whose defaults
+    are the tested design).
 
     ``surge_ref_rate_rps``, ``yaw_ref_rate_rps``
         Reference-model poles ``a_m`` (1/s), 0.5 and 2.0: time constants 2 s and 0.5 s, 1.5
@@ -191,13 +189,13 @@ class MRACParams:
         true.
     """
 
-    surge_ref_rate_rps: float = _SURGE_REF_RATE_RPS
-    yaw_ref_rate_rps: float = _YAW_REF_RATE_RPS
-    adaptation_rate: float = 1.0
-    normalization_fraction: float = 0.1
-    leakage: float = 0.1
-    gain_bound_factor: float = 3.0
-    saturation_feedback: bool = True
+    surge_ref_rate_rps: float
+    yaw_ref_rate_rps: float
+    adaptation_rate: float
+    normalization_fraction: float
+    leakage: float
+    gain_bound_factor: float
+    saturation_feedback: bool
 
     def __post_init__(self) -> None:
         _check("mrac", "surge_ref_rate_rps", self.surge_ref_rate_rps, 0.0, strict=True)
@@ -364,9 +362,9 @@ class MRACController:
         """Controller for ``nominal`` with :class:`MRACParams` built from ``params``."""
         return cls(nominal, MRACParams(**params))
 
-    def __init__(self, nominal: NominalModel, params: MRACParams | None = None):
+    def __init__(self, nominal: NominalModel, params: MRACParams):
         self.nominal = nominal
-        self.params = params if params is not None else MRACParams()
+        self.params = params
         n, p = self.nominal, self.params
         self._limit = n.force_limit
         self._sat_feedback = p.saturation_feedback
@@ -447,17 +445,17 @@ class MRACController:
 
 @dataclass(frozen=True, slots=True)
 class PIParams:
-    """Tuning of :class:`PIController`.
+    """Tuning of :class:`PIController` (scenario: ``control.inner_loop.pi``).
 
     ``surge_ref_rate_rps``, ``yaw_ref_rate_rps``: the closed-loop speed ``a_m`` (1/s); the
-    defaults equal :class:`MRACParams`' reference-model poles, which is what makes the
+    scenario's defaults equal the MRAC's reference-model poles, which is what makes the
     comparison fair. ``antiwindup_gain``: back-calculation gain ``k_aw`` (1/s) with which the
     integrator is pulled back by the saturation deficit.
     """
 
-    surge_ref_rate_rps: float = _SURGE_REF_RATE_RPS
-    yaw_ref_rate_rps: float = _YAW_REF_RATE_RPS
-    antiwindup_gain: float = 2.0
+    surge_ref_rate_rps: float
+    yaw_ref_rate_rps: float
+    antiwindup_gain: float
 
     def __post_init__(self) -> None:
         _check("pi", "surge_ref_rate_rps", self.surge_ref_rate_rps, 0.0, strict=True)
@@ -539,9 +537,9 @@ class PIController:
         """Controller for ``nominal`` with :class:`PIParams` built from ``params``."""
         return cls(nominal, PIParams(**params))
 
-    def __init__(self, nominal: NominalModel, params: PIParams | None = None):
+    def __init__(self, nominal: NominalModel, params: PIParams):
         self.nominal = nominal
-        self.params = params if params is not None else PIParams()
+        self.params = params
         n, p = self.nominal, self.params
         self._limit = n.force_limit
         self._gains_u = self._design(n.mass_kg, n.surge_drag_nspm, p.surge_ref_rate_rps)

@@ -11,6 +11,8 @@ from seahelm.schema.base import Physical, Section
 
 __all__ = [
     "InnerLoop",
+    "MracTuning",
+    "PiTuning",
     "Safety",
 ]
 
@@ -56,6 +58,80 @@ class Safety(Section):
     advanced: SafetyAdvanced = SafetyAdvanced()
 
 
+_Rate = Annotated[float, Field(gt=0.0, le=100.0)]
+
+
+class MracTuning(Section):
+    """The MRAC's tuning (seahelm.control.inner_loop.MRACParams derives each choice); the
+    defaults are the tested design."""
+
+    surge_ref_rate_rps: Annotated[
+        _Rate, Field(description="reference-model pole a_m of the surge channel [1/s]: 2 s")
+    ] = 0.5
+    yaw_ref_rate_rps: Annotated[
+        _Rate, Field(description="reference-model pole a_m of the yaw channel [1/s]: 0.5 s")
+    ] = 2.0
+    adaptation_rate: Annotated[
+        float,
+        Field(
+            ge=0.0,
+            le=100.0,
+            description="gamma of the normalised adaptive law; 0 freezes the gains at the "
+            "nominal matching gains",
+        ),
+    ] = 1.0
+    normalization_fraction: Annotated[
+        float,
+        Field(
+            gt=0.0,
+            le=10.0,
+            description="eps of the normaliser: adaptation fades out for signals below eps "
+            "times the nominal speed (yaw rate) at full force",
+        ),
+    ] = 0.1
+    leakage: Annotated[
+        float,
+        Field(
+            ge=0.0,
+            le=100.0,
+            description="nu of the e-modification pulling the gains back to the nominal "
+            "matching gains; 0 switches it off",
+        ),
+    ] = 0.1
+    gain_bound_factor: Annotated[
+        float,
+        Field(
+            gt=1.0,
+            le=100.0,
+            description="each gain is kept between the matching gains of the plants whose "
+            "mass (inertia) and drag lie within this factor of nominal",
+        ),
+    ] = 3.0
+    saturation_feedback: Annotated[
+        bool, Field(description="feed the saturation deficit into the reference model")
+    ] = True
+
+
+class PiTuning(Section):
+    """The fixed-gain PI baseline's tuning (seahelm.control.inner_loop.PIParams)."""
+
+    surge_ref_rate_rps: Annotated[
+        _Rate, Field(description="closed-loop speed a_m of the surge channel [1/s]")
+    ] = 0.5
+    yaw_ref_rate_rps: Annotated[
+        _Rate, Field(description="closed-loop speed a_m of the yaw channel [1/s]")
+    ] = 2.0
+    antiwindup_gain: Annotated[
+        float,
+        Field(
+            ge=0.0,
+            le=100.0,
+            description="back-calculation gain k_aw [1/s] pulling the integrator back by the "
+            "saturation deficit",
+        ),
+    ] = 2.0
+
+
 class InnerLoop(Section):
     """Report eq. 16-17: ``mrac`` or the fixed-gain ``pi`` baseline, tuned on the nominal model."""
 
@@ -65,3 +141,5 @@ class InnerLoop(Section):
     nominal_surge_drag_nspm: Physical = 50.0
     nominal_yaw_inertia_kgm2: Physical = 60.0
     nominal_yaw_drag_nmsprad: Physical = 80.0
+    mrac: Annotated[MracTuning, Field(description="the tuning of kind mrac")] = MracTuning()
+    pi: Annotated[PiTuning, Field(description="the tuning of kind pi")] = PiTuning()
