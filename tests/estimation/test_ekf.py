@@ -230,7 +230,7 @@ def test_velocity_and_acceleration_tracked(nominal: tuple[Track, Measurements, R
 
 def test_consistent_on_its_own_process_model() -> None:
     """Truth drawn from the filter's own model: the mean NEES of all 8 states is about 8."""
-    params = replace(fusion_params(Fusion(), Sensors()), gnss_bias_walk_m_per_sqrt_s=0.0)
+    params = replace(PARAMS, gnss_bias_walk_m_per_sqrt_s=0.0)
     rng = np.random.default_rng(3)
     dt = 0.1
     truth = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 3.0, 0.05])
@@ -292,7 +292,7 @@ def _predicted_from_zero(params: FusionParams, dt: float, P0: np.ndarray) -> np.
 @pytest.mark.parametrize("dt", [1e-3, 0.05, 0.1, 0.37, 1.5])
 def test_discretisation_is_exact(tau_s: float, dt: float) -> None:
     params = replace(
-        fusion_params(Fusion(), Sensors()),
+        PARAMS,
         accel_time_constant_s=tau_s,
         yaw_rate_time_constant_s=tau_s * 1.3,
     )
@@ -309,7 +309,7 @@ def test_discretisation_is_exact(tau_s: float, dt: float) -> None:
 
 def test_constant_acceleration_limit_is_the_textbook_white_jerk_model() -> None:
     params = replace(
-        fusion_params(Fusion(), Sensors()),
+        PARAMS,
         accel_time_constant_s=math.inf,
         gnss_bias_walk_m_per_sqrt_s=0.0,
     )
@@ -328,7 +328,7 @@ def test_constant_acceleration_limit_is_the_textbook_white_jerk_model() -> None:
 @pytest.mark.parametrize("dt", [0.05, 0.2, 3.0])
 def test_constant_turn_follows_the_circle(dt: float) -> None:
     """Surge 2 m/s, sway 0.3 m/s, yaw rate 0.2 rad/s, no noise: a circle through the origin."""
-    params = replace(fusion_params(Fusion(), Sensors()), yaw_rate_time_constant_s=math.inf)
+    params = replace(PARAMS, yaw_rate_time_constant_s=math.inf)
     u, v, r, yaw0 = 2.0, 0.3, 0.2, 1.0
     s = FusionState(
         np.array([0.0, 0.0, u, v, 0.0, 0.0, yaw0, r]), np.zeros((8, 8)), 0.0, True, 0, True, True
@@ -424,7 +424,7 @@ def test_gross_gnss_outlier_is_gated(nominal: tuple[Track, Measurements, Run]) -
     assert out.rejected == state.rejected + 1
     assert out.position_streak == state.position_streak + 1
     np.testing.assert_array_equal(out.x, state.x)
-    ungated = replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
+    ungated = replace(PARAMS, gate_probability=1.0)
     moved = update_position(state, state.x[0] + 50.0, state.x[1], ungated)
     assert moved.x[0] > state.x[0] + 0.5
 
@@ -524,15 +524,9 @@ def test_functions_do_not_mutate_their_input(nominal: tuple[Track, Measurements,
     state = nominal[2].final
     x, P = state.x.copy(), state.P.copy()
     s = predict(state, state.stamp_s + 0.1, PARAMS)
-    s = update_position(
-        s, 1.0, 1.0, replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
-    )
-    s = update_heading(
-        state, 1.0, replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
-    )
-    s = update_body_velocity(
-        state, 0.0, 1.0, 0.3, replace(fusion_params(Fusion(), Sensors()), gate_probability=1.0)
-    )
+    s = update_position(s, 1.0, 1.0, replace(PARAMS, gate_probability=1.0))
+    s = update_heading(state, 1.0, replace(PARAMS, gate_probability=1.0))
+    s = update_body_velocity(state, 0.0, 1.0, 0.3, replace(PARAMS, gate_probability=1.0))
     np.testing.assert_array_equal(state.x, x)
     np.testing.assert_array_equal(state.P, P)
     assert s is not state
@@ -582,4 +576,4 @@ def test_chi2_quantile_matches_scipy(dof: int, p: float) -> None:
 )
 def test_params_are_validated(field: str, value: float) -> None:
     with pytest.raises(SeahelmError, match=field):
-        replace(fusion_params(Fusion(), Sensors()), **{field: value})  # type: ignore[arg-type]
+        replace(PARAMS, **{field: value})  # type: ignore[arg-type]
