@@ -372,18 +372,10 @@ class OracleDetector(Detector):
         return np.column_stack([out, np.ones(len(out)), np.full(len(out), float(BOAT))])
 
 
-def _committed_model(camera: CameraParams | None, **kwargs: float) -> Detector:
-    return OnnxDetector(default_model_path(), camera=camera, **kwargs)  # type: ignore[arg-type]
-
-
-def _truth_boxes(camera: CameraParams | None) -> Detector:
-    return OracleDetector(noise_px=0.0)
-
-
 #: detectors by name (the scenario's ``perception.detector``); any other is an .onnx file's path
 DETECTORS: dict[str, Callable[..., Detector]] = {
-    "model": _committed_model,
-    "oracle-boxes": _truth_boxes,
+    "model": lambda camera, **kw: OnnxDetector(default_model_path(), camera=camera, **kw),
+    "oracle-boxes": lambda camera: OracleDetector(noise_px=0.0),
 }
 
 
