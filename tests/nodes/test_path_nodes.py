@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seahelm.graph import (
+from seahelm.parameters import (
     arrival_params,
     berthing_params,
     path_following_params,

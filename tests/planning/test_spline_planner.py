@@ -11,7 +11,7 @@ import pytest
 
 from seahelm import interrupt
 from seahelm.bench.planner import random_problem, shifted
-from seahelm.graph import planner_params
+from seahelm.parameters import planner_params
 from seahelm.planning import bspline
 from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance

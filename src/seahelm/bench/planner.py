@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from seahelm.geometry import polygon_signed_distance, rectangle_corners
-from seahelm.graph import planner_params
+from seahelm.parameters import planner_params
 from seahelm.planning import bspline
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePlanner

@@ -99,15 +99,12 @@ def bench_faults(
 
     from seahelm.bench.faults import run as run_bench
     from seahelm.cli.checks import output_folder, parse_seeds
-    from seahelm.errors import UnknownNameError
-    from seahelm.graph import PERCEPTION_MODES
+    from seahelm.errors import lookup
+    from seahelm.graph import PERCEPTION
 
     modes = tuple(perception.split(","))
     for mode in modes:
-        if mode not in PERCEPTION_MODES:
-            raise UnknownNameError(
-                f"--perception: expected {', '.join(PERCEPTION_MODES)} or both, got {mode!r}"
-            )
+        lookup(PERCEPTION, mode, "--perception")
     chosen = parse_seeds(seeds)
     jobs = min(jobs, len(chosen), os.cpu_count() or 1)
     figures = run_bench(output_folder(out), chosen, modes, jobs=jobs)

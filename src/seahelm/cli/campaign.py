@@ -27,12 +27,11 @@ def campaign(
 ) -> None:
     """Monte Carlo: run a scenario for many seeds and print one aggregate JSON object."""
     from seahelm.campaign import CampaignInterrupted, aggregate, run_campaign
-    from seahelm.graph import PERCEPTION_MODES
+    from seahelm.errors import lookup
+    from seahelm.graph import PERCEPTION
 
-    if perception is not None and perception not in PERCEPTION_MODES:
-        raise UnknownNameError(
-            f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
-        )
+    if perception is not None:
+        lookup(PERCEPTION, perception, "--perception")
     chosen = parse_seeds(seeds)
     if jobs < 1:
         raise SeahelmError(f"--jobs: expected at least 1, got {jobs}")

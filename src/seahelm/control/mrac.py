@@ -161,9 +161,9 @@ class MRACController:
         """Controller for ``nominal`` with :class:`MRACParams` built from ``params``."""
         return cls(nominal, MRACParams(**params))
 
-    def __init__(self, nominal: NominalModel | None = None, params: MRACParams | None = None):
-        self.nominal = nominal if nominal is not None else NominalModel()
-        self.params = params if params is not None else MRACParams()
+    def __init__(self, nominal: NominalModel, params: MRACParams):
+        self.nominal = nominal
+        self.params = params
         n, p = self.nominal, self.params
         self._limit = n.force_limit
         self._sat_feedback = p.saturation_feedback
