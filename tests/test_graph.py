@@ -12,7 +12,9 @@ from typing import Any
 import pytest
 from pydantic import BaseModel
 
-from seahelm.control.inner_loop import INNER_LOOP_CONTROLLERS, MRACController, PIController
+from seahelm.control.inner_loop_registry import INNER_LOOP_CONTROLLERS
+from seahelm.control.mrac import MRACController
+from seahelm.control.pi_baseline import PIController
 from seahelm.errors import ScenarioError, UnknownNameError
 from seahelm.graph import PERCEPTION, build_graph
 from seahelm.perception.detector import DETECTORS

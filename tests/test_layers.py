@@ -22,8 +22,10 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("ros.convert",),  # ROS message formats, no middleware: the logs write them too
     ("estimation", "perception", "planning"),
     ("control", "sim"),
+    ("schema",),  # the scenario's sections, one module per part
     ("scenario", "training"),
     ("nodes",),
+    ("parameters",),  # each algorithm's parameters from its section
     ("graph", "gemini", "video"),
     ("summary", "run_loop"),
     ("runner",),

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from seahelm.control.path_following import PathFollowingParams
 from seahelm.errors import lookup
 from seahelm.geometry import yaw_from_heading_deg
 from seahelm.interface import BoundarySigns

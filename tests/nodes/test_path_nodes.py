@@ -9,6 +9,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from seahelm.messages import MissionGoal, MissionProgress, Obstacle, ObstacleArray, Odometry
+from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, OBSTACLES, PATH, PLANNER, PROGRESS, STATE
+from seahelm.nodes.path_follower import PathFollowerNode
+from seahelm.nodes.path_planner import PathPlannerNode
 from seahelm.parameters import (
     arrival_params,
     berthing_params,
@@ -16,10 +20,6 @@ from seahelm.parameters import (
     planner_params,
     replanning_params,
 )
-from seahelm.messages import MissionGoal, MissionProgress, Obstacle, ObstacleArray, Odometry
-from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, OBSTACLES, PATH, PLANNER, PROGRESS, STATE
-from seahelm.nodes.path_follower import PathFollowerNode
-from seahelm.nodes.path_planner import PathPlannerNode
 from seahelm.planning.keep_out import KeepOut
 from seahelm.planning.mission import MissionPlan
 from seahelm.planning.spline_planner import SplinePlanner

@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seahelm.parameters import planner_params, replanning_params
 from seahelm.messages import Obstacle
+from seahelm.parameters import planner_params, replanning_params
 from seahelm.planning.keep_out import KeepOut
 from seahelm.planning.mission import MissionPlan
 from seahelm.planning.problem import PlanningProblem

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from seahelm.cli.checks import output_folder, parse_seeds
-from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.errors import SeahelmError
 
 __all__ = ["campaign"]
 
