@@ -134,9 +134,12 @@ class Recorder:
         taps[DETECTIONS] = self.on_detections
         taps[OBSTACLES] = self.on_obstacles
         taps[SAFETY] = self.on_safety
-        taps[POSE] = self.heard(POSE)
-        taps[TWIST] = self.heard(TWIST)
         return taps
+
+    def sensor_taps(self) -> dict[str, Callable[[float, Any], None]]:
+        """The callbacks that time the sensor topics (the message is not read): apart from
+        :meth:`taps`, since a log keeps those topics in their ROS formats."""
+        return {POSE: self.heard(POSE), TWIST: self.heard(TWIST)}
 
     def heard(self, topic: str) -> Callable[[float, Any], None]:
         def callback(t_s: float, msg: Any) -> None:
@@ -302,7 +305,7 @@ def run_scenario(
     graph = build_graph(scenario, perception)
     executor = Executor(graph.nodes, seed)
     rec = Recorder(graph)
-    for topic, callback in rec.taps().items():
+    for topic, callback in {**rec.taps(), **rec.sensor_taps()}.items():
         executor.tap(topic, callback)
     if observe is not None:
         observe(graph, executor)

@@ -229,7 +229,8 @@ def test_report_reads_a_ros1_bag_of_the_same_messages(tmp_path: Path) -> None:
     published: list[tuple[float, str, Any]] = []
 
     def observe(graph: Graph, executor: Executor) -> None:
-        for topic in Recorder(graph).taps():
+        recorder = Recorder(graph)  # what the recorder reads, the sensor topics too
+        for topic in {**recorder.taps(), **recorder.sensor_taps()}:
             executor.tap(topic, lambda t, m, topic=topic: published.append((t, topic, m)))
 
     result = run_scenario(scenario, 0, observe=observe)
@@ -261,7 +262,8 @@ def test_report_reads_a_ros2_bag_of_the_same_messages(
     published: list[tuple[float, str, Any]] = []
 
     def observe(graph: Graph, executor: Executor) -> None:
-        for topic in Recorder(graph).taps():
+        recorder = Recorder(graph)  # what the recorder reads, the sensor topics too
+        for topic in {**recorder.taps(), **recorder.sensor_taps()}:
             executor.tap(topic, lambda t, m, topic=topic: published.append((t, topic, m)))
 
     result = run_scenario(scenario, 0, observe=observe)

@@ -33,11 +33,14 @@ from seahelm import messages
 from seahelm.errors import SeahelmError
 from seahelm.graph import build_graph
 from seahelm.logs.mcap_log import END_METADATA, RUN_METADATA, SCHEMA_PREFIX
+from seahelm.nodes import POSE, TWIST
 from seahelm.runner import Recorder, RunResult, finish
 from seahelm.scenario import Scenario
 
 __all__ = ["KILLED", "LoggedRun", "read_bag", "read_log", "read_mcap", "replay", "stream_mcap"]
 
+#: timed for the summary's silences, not decoded; a log without one of them: figure None
+SENSOR_TOPICS = {POSE: "pose_silence_max_s", TWIST: "twist_silence_max_s"}
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _BAG_MAGIC = b"#ROSBAG V2.0\n"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -58,6 +61,8 @@ class LoggedRun:
     interrupted_by: str | None = None
     #: a cut log: the simulated time of its last message (None: the log is whole)
     cut_at_s: float | None = None
+    #: (t_s, topic) of every message on the sensor topics (/nav/pose, /nav/twist)
+    sensor_times: tuple[tuple[float, str], ...] = ()
 
 
 #: ``interrupted_by`` of a log cut short: the run was killed without finishing it
@@ -130,6 +135,7 @@ def read_mcap(path: Path) -> LoggedRun:
             raise SeahelmError(f"{path}: no {RUN_METADATA} metadata: not a seahelm run log")
         run = meta[RUN_METADATA]
         logged: list[tuple[float, str, Any]] = []
+        sensed = tuple(sorted((t * 1e-9, top) for t, top, _, _ in found if top in SENSOR_TOPICS))
         for log_time, topic, schema, data in found:
             if not schema.startswith(SCHEMA_PREFIX):
                 continue
@@ -148,6 +154,7 @@ def read_mcap(path: Path) -> LoggedRun:
             json.loads(end.get("real_time_factor", "null")),
             end.get("interrupted_by") or (None if whole else KILLED),
             cut_at_s,
+            sensed,
         )
     except (McapError, msgspec.MsgspecError, OSError, ValueError, KeyError, AttributeError) as exc:
         detail = " ".join(str(exc).split())  # one line
@@ -178,12 +185,17 @@ def read_bag(path: Path, scenario: Scenario, seed: int, perception: str | None =
     wanted = {topic: kinds[topic] for topic in Recorder(graph).taps() if topic in kinds}
     store = RosbagsTypes(get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_KILTED)).store
     logged: list[tuple[float, str, Any]] = []
+    sensed: list[tuple[float, str]] = []
     t_s = 0.0
     try:
         with AnyReader([path], default_typestore=store) as reader:
-            connections = [c for c in reader.connections if c.topic in wanted]
+            connections = [c for c in reader.connections if c.topic in {*wanted, *SENSOR_TOPICS}]
             for connection, _, raw in reader.messages(connections=connections):
-                ros = reader.deserialize(raw, connection.msgtype)
+                ros: Any = reader.deserialize(raw, connection.msgtype)
+                if connection.topic in SENSOR_TOPICS:
+                    stamp = ros.header.stamp
+                    sensed.append((stamp.sec + stamp.nanosec * 1e-9, connection.topic))
+                    continue
                 msg: Any = from_ros(wanted[connection.topic], ros)
                 t_s = _stamp_s(msg, t_s)
                 logged.append((t_s, connection.topic, msg))
@@ -192,7 +204,7 @@ def read_bag(path: Path, scenario: Scenario, seed: int, perception: str | None =
     except Exception as exc:  # rosbags raises its own error types for broken bags
         detail = " ".join(str(exc).split())
         raise SeahelmError(f"{path}: not a readable {flavour}: {detail}") from None
-    return LoggedRun(scenario, seed, perception, logged)
+    return LoggedRun(scenario, seed, perception, logged, sensor_times=tuple(sorted(sensed)))
 
 
 def _is_run_log(path: Path) -> bool:
@@ -241,7 +253,13 @@ def replay(run: LoggedRun) -> RunResult:
         callback = taps.get(topic)
         if callback is not None:
             callback(t_s, msg)
+    sensors = rec.sensor_taps()
+    for t_s, topic in run.sensor_times:
+        sensors[topic](t_s, None)
+    unlogged = set(SENSOR_TOPICS) - {topic for _, topic in run.sensor_times}
     result = finish(rec, run.scenario, run.seed, 0.0, run.fault, run.interrupted_by)
+    for topic in unlogged:  # the log holds no message of it: how long it was silent is unknown
+        result.summary[SENSOR_TOPICS[topic]] = None
     result.summary["wall_time_s"] = run.wall_time_s  # the run's, as logged (None: unknown)
     result.summary["real_time_factor"] = run.real_time_factor
     if run.cut_at_s is not None:

@@ -321,7 +321,7 @@ def run_coordinated(
 ) -> RunResult:
     """Drive the run with the in-process run loop and score it the same way; the remote nodes
     are told to stop whatever happens."""
-    for topic, callback in recorder.taps().items():
+    for topic, callback in {**recorder.taps(), **recorder.sensor_taps()}.items():
         coordinator.tap(topic, callback)
     coordinator.wait_ready()
     try:
