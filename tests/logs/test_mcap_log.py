@@ -244,7 +244,9 @@ def test_report_reads_a_ros1_bag_of_the_same_messages(tmp_path: Path) -> None:
                     topic, ros.__msgtype__, typestore=types.store
                 )
             raw = types.store.serialize_ros1(ros, ros.__msgtype__)
-            writer.write(connections[topic], WALL_NS + round(t_s * 1e9) + i % 1000, raw)
+            writer.write(
+                connections[topic], WALL_NS + round(t_s * 1e9) + i, raw
+            )  # publication order
     again = replay(read_log(bag, scenario))
     assert again.table.shape == result.table.shape
     np.testing.assert_allclose(again.table, result.table, rtol=1e-9, atol=1e-5)
