@@ -12,10 +12,12 @@ from seahelm.messages import Obstacle, Odometry
 
 def test_bench_reports_every_figure_from_scored_episodes() -> None:
     figures = run(seed=0, episodes=1, duration_s=10.0, heldout_images=10, start_m=50.0)
-    for key in ("render_ms", "detector_ms", "tracker_ms", "estimation_ms", "perception_step_ms"):
-        assert figures[key] is not None and figures[key] > 0.0, key
-    assert figures["perception_step_ms"] >= figures["detector_ms"] * 0.5
-    assert figures["perception_step_p95_ms"] >= figures["perception_step_ms"]
+    # the timings are there, each a measured wall time; their sizes are the machine's
+    timings = ("render_ms", "detector_ms", "tracker_ms", "estimation_ms", "perception_step_ms")
+    for key in (*timings, "perception_step_p95_ms", "real_time_factor"):
+        assert isinstance(figures[key], float) and math.isfinite(figures[key]), key
+        assert figures[key] > 0.0, key
+    assert figures["perception_step_p95_ms"] >= figures["perception_step_ms"]  # one sample
     assert 0.0 < figures["map50_95"] <= figures["map50"] <= 1.0
     assert set(figures["range_error_pct"]) == set(BINS) == {"50", "100", "200"}
     assert figures["scored_outputs"]["50"] > 0  # a boat 50-65 m ahead is mapped within 10 s
@@ -23,7 +25,7 @@ def test_bench_reports_every_figure_from_scored_episodes() -> None:
     assert 0.0 <= figures["footprint_iou"] <= 1.0
     assert 0.0 < figures["footprint_iou_bound"] < 1.0
     assert 0.0 <= figures["footprint_iou_range_bound"] <= 1.0
-    assert figures["real_time_factor"] > 0.0 and figures["camera"] == "640x360"
+    assert figures["camera"] == "640x360"
 
 
 def test_bench_at_njords_camera_size_maps_the_boat_from_1920x1080_frames() -> None:

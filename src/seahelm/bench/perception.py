@@ -42,8 +42,10 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
+from unittest.mock import patch
 
 import cv2
 import numpy as np
@@ -54,9 +56,10 @@ from seahelm.messages import Image, Obstacle, ObstacleArray, Odometry
 from seahelm.nodes import CAMERA, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
 from seahelm.nodes.camera_perception import CameraPerceptionNode, camera_matrix
 from seahelm.nodes.simulator import CameraNode
+from seahelm.perception import camera_pipeline
 from seahelm.perception.camera_pipeline import CameraPipelineState, perceive
 from seahelm.perception.detector_eval import evaluate
-from seahelm.perception.tracking import track
+from seahelm.perception.tracking import TrackerOutput, track
 from seahelm.perception.triangulation import CameraPose
 from seahelm.perception.working_frame import working_frame
 from seahelm.runner import footprint_scores
@@ -321,11 +324,20 @@ def _stage_times(
         t1 = time.perf_counter()
         work = working_frame(image.data, camera_matrix(node.camera, image), p.working_width_px)
         boxes = work.boxes(detections)
-        t_track = time.perf_counter()
-        track(pipeline.tracker, work.image, boxes, p.tracker)
+        tracked = track(pipeline.tracker, work.image, boxes, p.tracker)
         t2 = time.perf_counter()
-        perceive(pipeline, work.image, pose, boxes, work.K, p, image.header.stamp_s)
-        t3 = time.perf_counter()
+        with _tracking_done(tracked):  # perceive past its tracking step: the estimation alone
+            t3 = time.perf_counter()
+            perceive(pipeline, work.image, pose, boxes, work.K, p, image.header.stamp_s)
+            t4 = time.perf_counter()
         detector_ms.append(1e3 * (t1 - t0))
         tracker_ms.append(1e3 * (t2 - t1))  # the working frame's resize included
-        estimation_ms.append(1e3 * max((t3 - t2) - (t2 - t_track), 0.0))
+        estimation_ms.append(1e3 * (t4 - t3))
+
+
+@contextmanager
+def _tracking_done(tracked: TrackerOutput) -> Iterator[None]:
+    """While inside, :func:`perceive`'s tracking step returns ``tracked``: the step's result on
+    the same frame, boxes and tracker state (``track`` is a pure function), already timed."""
+    with patch.object(camera_pipeline, "track", lambda *args: tracked):
+        yield
