@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test lint install clean
+.PHONY: demo test acceptance lint install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -41,6 +41,10 @@ lint: $(VENV)/.installed-test
 
 test: lint
 	$(BIN)/pytest -q -n auto
+
+# the closed-loop acceptance runs in full (every seed; `make test` runs them reduced: the first)
+acceptance: $(VENV)/.installed-test
+	SEAHELM_ACCEPTANCE=full $(BIN)/pytest -q -n auto -m acceptance
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache

@@ -5,6 +5,7 @@ of the report's scenarios. The whole scenarios over ten seeds are in the closing
 
 from __future__ import annotations
 
+import os
 from functools import cache
 from typing import Any
 
@@ -14,6 +15,14 @@ import yaml
 from seahelm.nodes import CAMERA, DETECTIONS, OBSTACLES
 from seahelm.runner import run_scenario
 from seahelm.scenario import bundled_scenarios, parse_scenario
+
+# The acceptance runs (marked `acceptance`): every case with SEAHELM_ACCEPTANCE=full
+# (`make acceptance`), otherwise (`make test`) each stretch on seed 0.
+FULL = os.environ.get("SEAHELM_ACCEPTANCE") == "full"
+
+
+def _cases(cases: list[tuple[str, int]]) -> list[tuple[str, int]]:
+    return cases if FULL else [(name, seed) for name, seed in cases if seed == 0]
 
 
 @cache
@@ -38,10 +47,11 @@ def _run(name: str, seed: int) -> dict[str, Any]:
     return run_scenario(parse_scenario(data, name), seed).summary
 
 
+@pytest.mark.acceptance
 @pytest.mark.parametrize(
     ("name", "seed"),
     # head-on seed 0 passed at 0.09 m before the closing speed (session 15)
-    [("ahead", 0), ("ahead", 1), ("two-boats", 0), ("two-boats", 1), ("head-on", 0)],
+    _cases([("ahead", 0), ("ahead", 1), ("two-boats", 0), ("two-boats", 1), ("head-on", 0)]),
 )
 def test_camera_perception_gets_there_without_touching(name: str, seed: int) -> None:
     s = _run(name, seed)
@@ -53,6 +63,7 @@ def test_camera_perception_gets_there_without_touching(name: str, seed: int) -> 
     assert s["range_error_pct_mean"] < 15.0
 
 
+@pytest.mark.acceptance
 @pytest.mark.parametrize("frozen", [False, True], ids=["silent", "frozen"])
 def test_the_map_holds_the_boat_while_the_camera_is_silent(frozen: bool) -> None:
     """A camera dropout (``sensors.dropouts`` on the image topic) as the vessel closes on its

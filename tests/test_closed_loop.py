@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 from functools import cache
@@ -14,16 +15,21 @@ import numpy as np
 import pytest
 import yaml
 
+from seahelm.control.inner_loop import MRACController, PIController
+from seahelm.graph import build_graph
 from seahelm.nodes import POSE
+from seahelm.nodes.control import InnerLoopNode
+from seahelm.nodes.simulator import VesselSimNode
 from seahelm.runner import COLUMNS, RunResult, run_scenario
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario, bundled_scenarios, load_scenario, parse_scenario
 
-# Three seeds per scenario here: the acceptance's ten (seeds 0-9) took about six of the suite's
-# ten minutes on two cores, so they are a campaign,
+# The tests marked `acceptance` are the acceptance campaign's closed-loop runs: with
+# SEAHELM_ACCEPTANCE=full (`make acceptance`) on its seeds 0-9, as
 # `seahelm campaign NAME --seeds 0-9 --perception oracle` (the filter alone: a copy of the
-# scenario with `control: {planner: {kind: waypoints}}`); their figures are in the closing notes.
-SEEDS = range(3)
+# scenario with `control: {planner: {kind: waypoints}}`); otherwise (`make test`) on seed 0.
+FULL = os.environ.get("SEAHELM_ACCEPTANCE") == "full"
+SEEDS = range(10) if FULL else range(1)
 
 
 @cache
@@ -49,6 +55,7 @@ def _variant(name: str, **sections: Any) -> Scenario:
     return parse_scenario(data, name)
 
 
+@pytest.mark.acceptance
 @pytest.mark.parametrize("seed", SEEDS)
 def test_open_water_reaches_every_goal(seed: int) -> None:
     s = _run("open-water", seed).summary
@@ -57,6 +64,7 @@ def test_open_water_reaches_every_goal(seed: int) -> None:
     assert s["path_error_rms_m"] < 1.0
 
 
+@pytest.mark.acceptance
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", ["paper-single-obstacle", "paper-multi-obstacle"])
 def test_safety_filter_alone_keeps_hull_clear(name: str, seed: int) -> None:
@@ -74,6 +82,7 @@ def test_safety_filter_alone_keeps_hull_clear(name: str, seed: int) -> None:
     assert s["all_goals_reached"]
 
 
+@pytest.mark.acceptance
 def test_single_obstacle_timeline_resembles_the_report() -> None:
     table = _run_filter_only("paper-single-obstacle", 0).table
     t = table[:, COLUMNS.index("t_s")]
@@ -147,13 +156,31 @@ def test_a_frozen_sensor_is_fused_as_a_dropout(topic: str) -> None:
 
 @pytest.mark.parametrize("kind", ["pi", "mrac"])
 @pytest.mark.parametrize("model", ["surge-yaw", "rigid-body-3dof"])
-def test_inner_loop_and_model_are_selectable(kind: str, model: str) -> None:
+def test_inner_loop_and_model_are_selected_by_name(kind: str, model: str) -> None:
+    """The graph that runs holds the controller and the vessel model the scenario names."""
+    graph = build_graph(_variant("open-water", control__inner_loop__kind=kind, vessel__model=model))
+    (inner,) = [node for node in graph.nodes if isinstance(node, InnerLoopNode)]
+    (vessel,) = [node for node in graph.nodes if isinstance(node, VesselSimNode)]
+    assert isinstance(inner.controller, {"pi": PIController, "mrac": MRACController}[kind])
+    assert vessel.params.model == model
+
+
+# in full every combination; reduced every name once, (pi, surge-yaw) and (mrac, rigid-body-3dof)
+KINDS, MODELS = ("pi", "mrac"), ("surge-yaw", "rigid-body-3dof")
+PAIRS = list(zip(KINDS, MODELS, strict=True))
+COMBINATIONS = [(k, m) for k in KINDS for m in MODELS] if FULL else PAIRS
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize(("kind", "model"), COMBINATIONS)
+def test_every_inner_loop_tracks_the_surge_on_every_model(kind: str, model: str) -> None:
     sc = _variant("open-water", control__inner_loop__kind=kind, vessel__model=model)
     s = run_scenario(sc, 1, "oracle").summary
     assert s["all_goals_reached"], (kind, model, s)
     assert s["surge_error_rms_mps"] < 0.2
 
 
+@pytest.mark.acceptance
 def test_goal_reached_means_stop() -> None:
     table = _run("open-water", 0).table
     t = table[:, COLUMNS.index("t_s")]
@@ -189,6 +216,7 @@ def test_cli_run_writes_results(tmp_path: Path) -> None:
     assert math.isfinite(summary["min_clearance_m"])
 
 
+@pytest.mark.acceptance
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize(
     "name", ["paper-single-obstacle", "paper-multi-obstacle", "dock", "crossing", "head-on"]
@@ -206,6 +234,7 @@ def test_planner_does_the_avoiding(name: str, seed: int) -> None:
     assert s["planner_fallbacks"]["hold"] == 0 or s["all_goals_reached"]
 
 
+@pytest.mark.acceptance
 @pytest.mark.parametrize("seed", SEEDS)
 def test_dock_ends_at_the_berth(seed: int) -> None:
     s = _run("dock", seed).summary
