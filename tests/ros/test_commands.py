@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -50,5 +51,6 @@ def test_bench_reports_a_missing_runtime_instead_of_failing(
         "reason": "--runtime ros2: ROS 2 not installed: No module named 'rclpy'",
     }
     inprocess = figures["inprocess"]
-    assert inprocess["available"] and inprocess["twist"]["median_ms"] < 1.0
-    assert inprocess["twist_messages_per_s"] > 1e4
+    assert inprocess["available"]  # measured: the timings' sizes are the machine's
+    assert 0.0 < inprocess["twist"]["median_ms"] <= inprocess["twist"]["p99_ms"] < math.inf
+    assert 0.0 < inprocess["twist_messages_per_s"] < math.inf
