@@ -5,6 +5,7 @@ boat is ranged."""
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -176,7 +177,11 @@ def _approach(camera: CameraParams, seed: int) -> list[tuple[float, float]]:
     return out
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+FULL = os.environ.get("SEAHELM_ACCEPTANCE") == "full"  # `make acceptance`: seeds 0-2, else 0
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize("seed", [0, 1, 2] if FULL else [0])
 @pytest.mark.parametrize("camera", [NJORD, CameraParams()], ids=["1920x1080", "640x360"])
 def test_the_detectors_boat_approached_from_100_m_is_ranged_at_any_frame_size(
     camera: CameraParams, seed: int
