@@ -20,9 +20,10 @@ from seahelm.graph import build_graph
 from seahelm.nodes import POSE
 from seahelm.nodes.control import InnerLoopNode
 from seahelm.nodes.simulator import VesselSimNode
-from seahelm.runner import COLUMNS, RunResult, run_scenario
+from seahelm.runner import RunResult, run_scenario
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario, bundled_scenarios, load_scenario, parse_scenario
+from seahelm.summary import COLUMNS
 
 # The tests marked `acceptance` are the acceptance campaign's closed-loop runs: with
 # SEAHELM_ACCEPTANCE=full (`make acceptance`) on its seeds 0-9, as

@@ -105,7 +105,8 @@ def _run(
     from seahelm.interrupt import exit_code
     from seahelm.logs.mcap_log import RunLog
     from seahelm.nodes.simulator import CameraNode
-    from seahelm.runner import run_scenario, write_results
+    from seahelm.results import write_results
+    from seahelm.runner import run_scenario
     from seahelm.runtime.executor import Executor
     from seahelm.video import VideoRecorder
 
@@ -186,7 +187,7 @@ def report(
 ) -> None:
     """Re-create summary.json, timeseries.csv and the plots of a run from its log."""
     from seahelm.logs.report import read_log, replay
-    from seahelm.runner import write_results
+    from seahelm.results import write_results
 
     run = read_log(log, None if scenario is None else load_scenario(scenario), seed)
     result = replay(run)
@@ -484,7 +485,7 @@ def detector_train(
 ) -> None:
     """Train the detector on rendered frames and export it to ONNX (needs the train extra)."""
     try:
-        from seahelm.perception.detector_train import train
+        from seahelm.training.detector_train import train
     except ModuleNotFoundError as exc:
         raise SeahelmError(
             f"detector train: expected torch to be installed (pip install -e '.[train]'), "
@@ -519,9 +520,9 @@ def detector_eval(
 ) -> None:
     """COCO mAP (pycocotools), precision, recall and latency on held-out rendered frames, from
     a camera at that height and pitch, the detector searching the rows the graph gives it."""
+    from seahelm.perception.camera_model import CameraParams
     from seahelm.perception.detector import make_detector
-    from seahelm.perception.detector_eval import evaluate
-    from seahelm.sim.camera import CameraParams
+    from seahelm.training.detector_eval import evaluate
 
     base = CameraParams()
     camera = CameraParams(

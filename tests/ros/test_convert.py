@@ -160,9 +160,10 @@ def test_generalized_force_is_njords_wire_format() -> None:
     assert from_ros(M.GeneralizedForce, njord.deserialize_ros1(wire, msg.__msgtype__)) == force
     ros2 = get_typestore(Stores.ROS2_KILTED)
     wrench = to_ros(force, RosbagsTypes(ros2), ros2=True)
-    assert ros2.serialize_cdr(wrench, "geometry_msgs/msg/Wrench").tobytes()[4:] == np.array(
-        values, "<f8"
-    ).tobytes()
+    assert (
+        ros2.serialize_cdr(wrench, "geometry_msgs/msg/Wrench").tobytes()[4:]
+        == np.array(values, "<f8").tobytes()
+    )
 
 
 @pytest.mark.usefixtures("genpy_available")
@@ -253,7 +254,7 @@ def test_round_trip_through_genpy(kind: type) -> None:
 def test_round_trip_through_rclpy(kind: type) -> None:
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from seahelm.runtime.ros2 import Ros2Types
+    from seahelm.ros.ros2 import Ros2Types
 
     types = Ros2Types()
     ros = to_ros(SAMPLES[kind], types, ros2=True)
