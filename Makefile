@@ -40,11 +40,11 @@ lint: $(VENV)/.installed-test
 	$(BIN)/mypy
 
 test: lint
-	$(BIN)/pytest -q -n auto
+	$(BIN)/pytest -q -n auto -m "not realtime"
 
-# the closed-loop acceptance runs in full (every seed; `make test` runs them reduced: the first)
+# the acceptance runs in full (make test runs them on their first seed) and the wall-clock runs
 acceptance: $(VENV)/.installed-test
-	SEAHELM_ACCEPTANCE=full $(BIN)/pytest -q -n auto -m acceptance
+	SEAHELM_ACCEPTANCE=full $(BIN)/pytest -q -n auto -m "acceptance or realtime"
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache

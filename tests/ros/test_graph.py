@@ -70,6 +70,7 @@ def test_ros1_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.Mon
     _assert_no_children_left(f"ROS_MASTER_URI={uri}")
 
 
+@pytest.mark.realtime
 @pytest.mark.usefixtures("ros1")
 def test_ros1_nodes_run_free_on_ros_time(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """As against Njord's simulator: the nodes step at their rates on /clock, which ours only
@@ -364,6 +365,7 @@ def _interrupt_and_wait(proc: subprocess.Popen[bytes]) -> int:
     return proc.wait(30)
 
 
+@pytest.mark.realtime
 @pytest.mark.usefixtures("ros2")
 def test_ros2_vessel_side_runs_free_against_another_simulator(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
