@@ -17,7 +17,7 @@ import numpy as np
 
 from seahelm.geometry import wrap_angle
 from seahelm.messages import PlannerStatus
-from seahelm.nodes.outer_loop import MissionPlan
+from seahelm.planning.mission import MissionPlan
 from seahelm.scenario import Scenario
 
 __all__ = ["COLUMNS", "berth_errors", "finite_figures", "planner_figures", "summarize"]

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.perception.boxes import box_iou
 from seahelm.perception.detector import (
     Detector,
     DetectorFileError,
@@ -17,10 +18,9 @@ from seahelm.perception.detector import (
     default_model_path,
     letterbox,
     make_detector,
-    nms,
     searched_rows,
 )
-from seahelm.perception.tracking import box_iou
+from seahelm.perception.nms import nms
 from seahelm.training.detector_data import HELDOUT_SEED0, make_sample, train_seeds
 from seahelm.training.detector_eval import bottom_errors, overlapping, precision_recall
 

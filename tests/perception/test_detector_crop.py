@@ -12,6 +12,7 @@ import pytest
 
 from seahelm.graph import build_graph
 from seahelm.nodes.camera_perception import CameraPerceptionNode
+from seahelm.perception.boxes import box_iou
 from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics, project
 from seahelm.perception.detector import (
     SEARCH_FORWARD_M,
@@ -19,7 +20,6 @@ from seahelm.perception.detector import (
     make_detector,
     search_rows,
 )
-from seahelm.perception.tracking import box_iou
 from seahelm.scenario import Scenario, load_scenario
 from seahelm.training.detector_data import Sample, heldout_seeds, make_sample, make_samples
 from seahelm.training.detector_eval import _matches, precision_recall
