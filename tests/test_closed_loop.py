@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 import yaml
 
-from seahelm.control.inner_loop import MRACController, PIController
+from seahelm.control.mrac import MRACController
+from seahelm.control.pi_baseline import PIController
 from seahelm.graph import build_graph
 from seahelm.nodes import POSE
 from seahelm.nodes.control import InnerLoopNode

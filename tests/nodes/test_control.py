@@ -8,15 +8,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seahelm.control.inner_loop import NominalModel, make_inner_loop
+from seahelm.control.inner_loop import NominalModel
+from seahelm.control.inner_loop_registry import make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safe_speed import SafeSpeedParams
-from seahelm.control.safety_filter import (
-    SafetyFilterParams,
-    barrier,
-    barrier_gradient,
-    ellipse_for_obstacle,
-)
+from seahelm.control.safety_filter import SafetyFilterParams, barrier, barrier_gradient
 from seahelm.interface import NJORD, BoundarySigns, body_force
 from seahelm.messages import (
     GeneralizedForce,
@@ -31,11 +27,17 @@ from seahelm.messages import (
 )
 from seahelm.nodes import CMD_NOMINAL, CMD_SAFE, FORCE, OBSTACLES, SAFETY, STATE
 from seahelm.nodes.control import InnerLoopNode, SafetyNode
+from seahelm.planning.keep_out import KeepOut, ellipse_for_obstacle
 from seahelm.runtime.node import Inputs
 
-FILTER = SafetyFilterParams()  # alpha 0.3 /s, surge in [-0.3, 2] m/s, yaw rate within 0.6 rad/s
-FOLLOWER = PathFollowingParams()  # the control point 1 m ahead of the centre
-AXIS_RATIO, INFLATION_M = 0.5, 1.5
+FILTER = SafetyFilterParams(
+    alpha_per_s=0.3, surge_min_mps=-0.3, surge_max_mps=2.0, yaw_rate_max_rps=0.6
+)
+FOLLOWER = PathFollowingParams(eps1_m=1.0, eps2_m=0.0, kp=0.3, k_e=0.5)  # x_eps 1 m ahead
+#: the nominal hull of eq. 16: m v' = u - k_v v, I omega' = tau - k_w omega
+HULL = {"mass_kg": 150.0, "surge_drag_nspm": 50.0, "yaw_inertia_kgm2": 60.0}
+HULL |= {"yaw_drag_nmsprad": 80.0}
+KEEP_OUT = KeepOut(axis_ratio=0.5, inflation_m=1.5)
 BLIND = SafeSpeedParams(blind_after_s=1.0, sight_m=10.0, unseen_speed_mps=1.0, decel_mps2=0.2)
 
 
@@ -56,7 +58,7 @@ def _inputs(new: dict[str, Any]) -> Inputs:
 
 
 def _safety(safe_speed: SafeSpeedParams = BLIND) -> tuple[SafetyNode, Any]:
-    node = SafetyNode(FILTER, FOLLOWER, AXIS_RATIO, INFLATION_M, safe_speed=safe_speed)
+    node = SafetyNode(FILTER, FOLLOWER, KEEP_OUT, safe_speed=safe_speed)
     return node, node.initial_state(np.random.default_rng(0))
 
 
@@ -102,7 +104,7 @@ def test_safety_bounds_a_command_toward_a_boat_by_the_barrier_rate() -> None:
     cmd, status = _filtered(node, state, 0.5, obstacles, _cmd(0.5, 2.0))
     v, w = cmd.twist.linear.x, cmd.twist.angular.z
     assert status.active and 0.0 <= v < 2.0
-    ellipse = ellipse_for_obstacle(BOAT_AHEAD, AXIS_RATIO, INFLATION_M)
+    ellipse = ellipse_for_obstacle(BOAT_AHEAD, KEEP_OUT.axis_ratio, KEEP_OUT.inflation_m)
     x_eps = np.array([FOLLOWER.eps1_m, FOLLOWER.eps2_m])  # at yaw 0, in world axes
     velocity = np.array([v - FOLLOWER.eps2_m * w, FOLLOWER.eps1_m * w])  # eq. 8
     h = barrier(x_eps, ellipse)
@@ -133,7 +135,8 @@ def test_safety_caps_the_surge_while_perception_is_silent() -> None:
 
 
 def test_safety_without_the_safe_speed_rule_never_caps() -> None:
-    node, state = _safety(SafeSpeedParams(blind_after_s=0.0))
+    off = SafeSpeedParams(blind_after_s=0.0, sight_m=10.0, unseen_speed_mps=1.0, decel_mps2=0.2)
+    node, state = _safety(off)
     cmd, status = _filtered(node, state, 100.0, ObstacleArray(100.0, (), 0.0), _cmd(100.0, 2.0))
     assert status.speed_cap_mps is None and cmd.twist.linear.x == 2.0
 
@@ -141,7 +144,9 @@ def test_safety_without_the_safe_speed_rule_never_caps() -> None:
 def _inner(
     kind: str, rate_hz: float = 20.0, signs: BoundarySigns = NJORD, limit: float = 100.0
 ) -> tuple[InnerLoopNode, Any]:
-    node = InnerLoopNode(make_inner_loop(kind, NominalModel(force_limit=limit)), rate_hz, signs)
+    node = InnerLoopNode(
+        make_inner_loop(kind, NominalModel(**HULL, force_limit=limit)), rate_hz, signs
+    )
     return node, node.initial_state(np.random.default_rng(0))
 
 
@@ -163,7 +168,7 @@ def test_inner_loop_publishes_zero_force_without_a_command_or_a_state(kind: str)
 def test_inner_loop_force_reduces_the_velocity_error(kind: str) -> None:
     """On the nominal hull (eq. 16: m v' = u - k_v v), the surge force accelerates the vessel
     towards the commanded surge, and the yaw moment turns it towards the commanded yaw rate."""
-    model = NominalModel()
+    model = NominalModel(**HULL, force_limit=100.0)
     for v, v_d in [
         (0.0, 1.0),
         (0.0, 1.8),
