@@ -12,7 +12,7 @@ from seahelm.control.path_following import (
     control_point_velocity,
     follow_path,
 )
-from seahelm.graph import path_following_params
+from seahelm.parameters import path_following_params
 from seahelm.planning.path import PathEvaluator
 from seahelm.planning.waypoint_path import waypoint_path
 from seahelm.scenario import PathFollowing

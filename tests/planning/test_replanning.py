@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seahelm.graph import planner_params, replanning_params
+from seahelm.parameters import planner_params, replanning_params
 from seahelm.messages import Obstacle
 from seahelm.planning.keep_out import KeepOut
 from seahelm.planning.mission import MissionPlan

@@ -58,13 +58,12 @@ def run(
     """Run the closed loop headless and write summary.json, timeseries.csv, plots and run.mcap.
 
     Ctrl-C or SIGTERM ends the run at once with all of them, up to there (exit 130, 143)."""
-    from seahelm.graph import PERCEPTION_MODES
+    from seahelm.errors import lookup
+    from seahelm.graph import PERCEPTION
     from seahelm.interrupt import signals_stop_runs
 
-    if perception is not None and perception not in PERCEPTION_MODES:
-        raise UnknownNameError(
-            f"--perception: expected one of {', '.join(PERCEPTION_MODES)}, got {perception!r}"
-        )
+    if perception is not None:
+        lookup(PERCEPTION, perception, "--perception")
     sc = load_scenario(scenario)
     seed = check_seed(sc.seed if seed is None else seed)
     if live and not (math.isfinite(live_rate) and live_rate > 0.0):

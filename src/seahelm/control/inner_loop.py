@@ -10,8 +10,8 @@ Design model (eq. 16), one first-order plant per channel, parameters unknown::
     m v'     = -k_v v     + u_f          (surge)
     I omega' = -k_w omega + u_tau        (yaw)
 
-The controllers only know the :class:`NominalModel` (by default the simulator's
-``VesselParams()`` defaults).
+The controllers only know the :class:`NominalModel` (the scenario's defaults equal its
+simulated vessel's).
 
 Two controllers implement the :class:`InnerLoopController` protocol:
 
@@ -52,9 +52,6 @@ __all__ = [
 
 S = TypeVar("S")
 
-# reference-model poles a_m shared by the MRAC and the PI defaults (see MRACParams)
-_SURGE_REF_RATE_RPS = 0.5
-_YAW_REF_RATE_RPS = 2.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -63,18 +60,19 @@ _YAW_REF_RATE_RPS = 2.0
 
 @dataclass(frozen=True, slots=True)
 class NominalModel:
-    """What the controller believes about the hull (eq. 16), SI units.
+    """What the controller believes about the hull (eq. 16), SI units (scenario:
+    ``control.inner_loop.nominal_*`` and ``vessel.force_limit``).
 
-    The defaults equal the defaults of :class:`seahelm.sim.vessel.VesselParams` (a 3 m, 150 kg
-    survey boat): surge time constant ``m / k_v`` = 3 s, yaw time constant ``I / k_w`` = 0.75 s,
-    2 m/s and 1.25 rad/s at full force.
+    The scenario's defaults equal its simulated vessel's (a 3 m, 150 kg survey boat): surge
+    time constant ``m / k_v`` = 3 s, yaw time constant ``I / k_w`` = 0.75 s, 2 m/s and
+    1.25 rad/s at full force.
     """
 
-    mass_kg: float = 150.0
-    surge_drag_nspm: float = 50.0
-    yaw_inertia_kgm2: float = 60.0
-    yaw_drag_nmsprad: float = 80.0
-    force_limit: float = 100.0
+    mass_kg: float
+    surge_drag_nspm: float
+    yaw_inertia_kgm2: float
+    yaw_drag_nmsprad: float
+    force_limit: float
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -151,7 +149,8 @@ def _check(owner: str, name: str, value: object, minimum: float, *, strict: bool
 
 @dataclass(frozen=True, slots=True)
 class MRACParams:
-    """Tuning of :class:`MRACController`; the defaults are the tested design.
+    """Tuning of :class:`MRACController` (scenario: ``control.inner_loop.mrac``, whose defaults
+    are the tested design).
 
     ``surge_ref_rate_rps``, ``yaw_ref_rate_rps``
         Reference-model poles ``a_m`` (1/s), 0.5 and 2.0: time constants 2 s and 0.5 s, 1.5
@@ -183,13 +182,13 @@ class MRACParams:
         true.
     """
 
-    surge_ref_rate_rps: float = _SURGE_REF_RATE_RPS
-    yaw_ref_rate_rps: float = _YAW_REF_RATE_RPS
-    adaptation_rate: float = 1.0
-    normalization_fraction: float = 0.1
-    leakage: float = 0.1
-    gain_bound_factor: float = 3.0
-    saturation_feedback: bool = True
+    surge_ref_rate_rps: float
+    yaw_ref_rate_rps: float
+    adaptation_rate: float
+    normalization_fraction: float
+    leakage: float
+    gain_bound_factor: float
+    saturation_feedback: bool
 
     def __post_init__(self) -> None:
         _check("mrac", "surge_ref_rate_rps", self.surge_ref_rate_rps, 0.0, strict=True)
@@ -211,17 +210,17 @@ class MRACParams:
 
 @dataclass(frozen=True, slots=True)
 class PIParams:
-    """Tuning of :class:`PIController`.
+    """Tuning of :class:`PIController` (scenario: ``control.inner_loop.pi``).
 
     ``surge_ref_rate_rps``, ``yaw_ref_rate_rps``: the closed-loop speed ``a_m`` (1/s); the
-    defaults equal :class:`MRACParams`' reference-model poles, which is what makes the
+    scenario's defaults equal the MRAC's reference-model poles, which is what makes the
     comparison fair. ``antiwindup_gain``: back-calculation gain ``k_aw`` (1/s) with which the
     integrator is pulled back by the saturation deficit.
     """
 
-    surge_ref_rate_rps: float = _SURGE_REF_RATE_RPS
-    yaw_ref_rate_rps: float = _YAW_REF_RATE_RPS
-    antiwindup_gain: float = 2.0
+    surge_ref_rate_rps: float
+    yaw_ref_rate_rps: float
+    antiwindup_gain: float
 
     def __post_init__(self) -> None:
         _check("pi", "surge_ref_rate_rps", self.surge_ref_rate_rps, 0.0, strict=True)

@@ -84,9 +84,9 @@ class PIController:
         """Controller for ``nominal`` with :class:`PIParams` built from ``params``."""
         return cls(nominal, PIParams(**params))
 
-    def __init__(self, nominal: NominalModel | None = None, params: PIParams | None = None):
-        self.nominal = nominal if nominal is not None else NominalModel()
-        self.params = params if params is not None else PIParams()
+    def __init__(self, nominal: NominalModel, params: PIParams):
+        self.nominal = nominal
+        self.params = params
         n, p = self.nominal, self.params
         self._limit = n.force_limit
         self._gains_u = self._design(n.mass_kg, n.surge_drag_nspm, p.surge_ref_rate_rps)

@@ -18,6 +18,7 @@ import abc
 import ast
 import importlib.resources
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.errors import SeahelmError, UnknownNameError
+from seahelm.errors import SeahelmError, UnknownNameError, did_you_mean
 from seahelm.perception.camera_model import CameraParams, sea_row
 from seahelm.perception.nms import merge_windows
 
@@ -329,14 +330,19 @@ class OracleDetector(Detector):
         return np.column_stack([out, np.ones(len(out)), np.full(len(out), float(BOAT))])
 
 
-DETECTORS = ("model",)
+#: detectors by name (the scenario's ``perception.detector``); any other is an .onnx file's path
+DETECTORS: dict[str, Callable[..., Detector]] = {
+    "model": lambda camera, **kw: OnnxDetector(default_model_path(), camera=camera, **kw),
+    "oracle-boxes": lambda camera: OracleDetector(noise_px=0.0),
+}
 
 
 def make_detector(
     name_or_path: str | Path, camera: CameraParams | None = None, **kwargs: float
 ) -> Detector:
-    """``"model"``: the committed ONNX model; a path to an ``.onnx`` file: that model (this
-    project's format or an Ultralytics export, see :class:`OnnxDetector`).
+    """``"model"``: the committed ONNX model; ``"oracle-boxes"``: the exact boxes of the
+    camera's ground truth; a path to an ``.onnx`` file: that model (this project's format or an
+    Ultralytics export, see :class:`OnnxDetector`).
 
     Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
     :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.
@@ -347,8 +353,8 @@ def make_detector(
     iou_threshold, threads, min_rows).
     """
     name = str(name_or_path)
-    if name == "model":
-        return OnnxDetector(default_model_path(), camera=camera, **kwargs)  # type: ignore[arg-type]
+    if name in DETECTORS:
+        return DETECTORS[name](camera, **kwargs)
     if name.endswith(".onnx") or Path(name).suffix:
         path = Path(name)
         if not path.is_file():
@@ -362,5 +368,6 @@ def make_detector(
             raise DetectorFileError(f"not an ONNX model (expected a .onnx file): {path}")
         return OnnxDetector(path, camera=camera, **kwargs)  # type: ignore[arg-type]
     raise UnknownNameError(
-        f"unknown detector {name!r}: use one of {', '.join(DETECTORS)} or a path to an .onnx file"
+        f"unknown detector {name!r}: use one of {', '.join(DETECTORS)} or a path to an .onnx "
+        f"file{did_you_mean(name, DETECTORS)}"
     )
