@@ -8,8 +8,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seahelm.control.inner_loop import NominalModel
-from seahelm.control.inner_loop_registry import make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safe_speed import SafeSpeedParams
 from seahelm.control.safety_filter import SafetyFilterParams, barrier, barrier_gradient
@@ -27,16 +25,21 @@ from seahelm.messages import (
 )
 from seahelm.nodes import CMD_NOMINAL, CMD_SAFE, FORCE, OBSTACLES, SAFETY, STATE
 from seahelm.nodes.control import InnerLoopNode, SafetyNode
+from seahelm.parameters import inner_loop_controller, nominal_model
 from seahelm.planning.keep_out import KeepOut, ellipse_for_obstacle
 from seahelm.runtime.node import Inputs
+from seahelm.scenario import InnerLoop, Vessel
 
 FILTER = SafetyFilterParams(
-    alpha_per_s=0.3, surge_min_mps=-0.3, surge_max_mps=2.0, yaw_rate_max_rps=0.6
+    alpha_per_s=0.3,
+    surge_min_mps=-0.3,
+    surge_max_mps=2.0,
+    yaw_rate_max_rps=0.6,
+    disturbance_bound_mps=0.0,
+    slack_weight=1e4,
+    active_tolerance=1e-6,
 )
 FOLLOWER = PathFollowingParams(eps1_m=1.0, eps2_m=0.0, kp=0.3, k_e=0.5)  # x_eps 1 m ahead
-#: the nominal hull of eq. 16: m v' = u - k_v v, I omega' = tau - k_w omega
-HULL = {"mass_kg": 150.0, "surge_drag_nspm": 50.0, "yaw_inertia_kgm2": 60.0}
-HULL |= {"yaw_drag_nmsprad": 80.0}
 KEEP_OUT = KeepOut(axis_ratio=0.5, inflation_m=1.5)
 BLIND = SafeSpeedParams(blind_after_s=1.0, sight_m=10.0, unseen_speed_mps=1.0, decel_mps2=0.2)
 
@@ -144,9 +147,9 @@ def test_safety_without_the_safe_speed_rule_never_caps() -> None:
 def _inner(
     kind: str, rate_hz: float = 20.0, signs: BoundarySigns = NJORD, limit: float = 100.0
 ) -> tuple[InnerLoopNode, Any]:
-    node = InnerLoopNode(
-        make_inner_loop(kind, NominalModel(**HULL, force_limit=limit)), rate_hz, signs
-    )
+    """The node with the scenario's default tuning of ``kind``, force limit ``limit``."""
+    controller = inner_loop_controller(InnerLoop(kind=kind), Vessel(force_limit=limit))
+    node = InnerLoopNode(controller, rate_hz, signs)
     return node, node.initial_state(np.random.default_rng(0))
 
 
@@ -168,7 +171,7 @@ def test_inner_loop_publishes_zero_force_without_a_command_or_a_state(kind: str)
 def test_inner_loop_force_reduces_the_velocity_error(kind: str) -> None:
     """On the nominal hull (eq. 16: m v' = u - k_v v), the surge force accelerates the vessel
     towards the commanded surge, and the yaw moment turns it towards the commanded yaw rate."""
-    model = NominalModel(**HULL, force_limit=100.0)
+    model = nominal_model(InnerLoop(), Vessel())  # the hull the controllers are tuned on
     for v, v_d in [
         (0.0, 1.0),
         (0.0, 1.8),

@@ -11,6 +11,7 @@ import pytest
 from seahelm.messages import Obstacle, ObstacleArray, Odometry
 from seahelm.nodes import DETECTIONS, OBSTACLES, STATE
 from seahelm.nodes.perception import MapNode
+from seahelm.perception.obstacle_map import MapParams
 from seahelm.runtime.node import Inputs
 
 
@@ -22,12 +23,18 @@ def _boat(id_: int, x_m: float, y_m: float = 0.0, length_m: float = 10.0) -> Obs
     return Obstacle(id_, x_m, y_m, 0.0, length_m, 0.4 * length_m)
 
 
-class _Map:
-    """A map node, reset with a seed, stepped with what perception published since its last
-    step; returns what it publishes."""
+#: an exact oracle's map: each view taken as it is, no association gate, kept 300 s
+ORACLE_LIKE: dict[str, Any] = {"forget_after_s": 300.0, "gain": 1.0, "velocity_gain": 0.005}
+ORACLE_LIKE |= {"moving_min_mps": 0.1, "moving_min_age_s": 10.0, "gate_fraction": None}
+ORACLE_LIKE |= {"gate_min_m": 5.0, "shrink_gain": None, "velocity_min_range_m": 0.0}
 
-    def __init__(self, **params: Any) -> None:
-        self.node = MapNode(**params)
+
+class _Map:
+    """A map node with ``ORACLE_LIKE`` parameters but ``changed``, reset with a seed, stepped
+    with what perception published since its last step; returns what it publishes."""
+
+    def __init__(self, **changed: Any) -> None:
+        self.node = MapNode(MapParams(**{**ORACLE_LIKE, **changed}), rate_hz=10.0)
         self.state = self.node.initial_state(np.random.default_rng(0))
 
     def step(
