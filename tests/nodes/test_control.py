@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pytest
@@ -28,7 +28,10 @@ from seahelm.nodes.control import InnerLoopNode, SafetyNode
 from seahelm.parameters import inner_loop_controller, nominal_model
 from seahelm.planning.keep_out import KeepOut, ellipse_for_obstacle
 from seahelm.runtime.node import Inputs
-from seahelm.scenario import InnerLoop, Vessel
+from seahelm.schema.control import InnerLoop
+from seahelm.schema.world import Vessel
+
+Kind = Literal["mrac", "pi"]
 
 FILTER = SafetyFilterParams(
     alpha_per_s=0.3,
@@ -145,7 +148,7 @@ def test_safety_without_the_safe_speed_rule_never_caps() -> None:
 
 
 def _inner(
-    kind: str, rate_hz: float = 20.0, signs: BoundarySigns = NJORD, limit: float = 100.0
+    kind: Kind, rate_hz: float = 20.0, signs: BoundarySigns = NJORD, limit: float = 100.0
 ) -> tuple[InnerLoopNode, Any]:
     """The node with the scenario's default tuning of ``kind``, force limit ``limit``."""
     controller = inner_loop_controller(InnerLoop(kind=kind), Vessel(force_limit=limit))
@@ -161,14 +164,14 @@ def _force(
 
 
 @pytest.mark.parametrize("kind", ["pi", "mrac"])
-def test_inner_loop_publishes_zero_force_without_a_command_or_a_state(kind: str) -> None:
+def test_inner_loop_publishes_zero_force_without_a_command_or_a_state(kind: Kind) -> None:
     node, state = _inner(kind)
     for inputs in ({}, {CMD_SAFE: _cmd(0.0, 1.0)}, {STATE: _own(0.0, 1.0)}):
         assert node.step(0.0, state, _inputs(inputs)).outputs == {FORCE: GeneralizedForce()}
 
 
 @pytest.mark.parametrize("kind", ["pi", "mrac"])
-def test_inner_loop_force_reduces_the_velocity_error(kind: str) -> None:
+def test_inner_loop_force_reduces_the_velocity_error(kind: Kind) -> None:
     """On the nominal hull (eq. 16: m v' = u - k_v v), the surge force accelerates the vessel
     towards the commanded surge, and the yaw moment turns it towards the commanded yaw rate."""
     model = nominal_model(InnerLoop(), Vessel())  # the hull the controllers are tuned on
@@ -194,7 +197,7 @@ def test_inner_loop_force_reduces_the_velocity_error(kind: str) -> None:
 
 
 @pytest.mark.parametrize("kind", ["pi", "mrac"])
-def test_inner_loop_yaw_moment_goes_out_with_the_boundarys_sign(kind: str) -> None:
+def test_inner_loop_yaw_moment_goes_out_with_the_boundarys_sign(kind: Kind) -> None:
     """A turn to port (counter-clockwise) is a negative n for Njord (SNAME: n to starboard)."""
     to_port = _cmd(0.0, 1.0, 0.5)
     msg, _ = _force(*_inner(kind), 0.0, to_port, _own(0.0, 1.0))
@@ -207,7 +210,7 @@ def test_inner_loop_yaw_moment_goes_out_with_the_boundarys_sign(kind: str) -> No
 
 @pytest.mark.parametrize("limit", [100.0, 40.0])
 @pytest.mark.parametrize("kind", ["pi", "mrac"])
-def test_inner_loop_force_stays_within_the_force_limit(kind: str, limit: float) -> None:
+def test_inner_loop_force_stays_within_the_force_limit(kind: Kind, limit: float) -> None:
     """A command the vessel cannot follow, held for 20 s: the force and the moment sit at the
     limit and never beyond it."""
     node, state = _inner(kind, limit=limit)
