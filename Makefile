@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test lint install clean
+.PHONY: demo test acceptance lint install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -40,7 +40,11 @@ lint: $(VENV)/.installed-test
 	$(BIN)/mypy
 
 test: lint
-	$(BIN)/pytest -q -n auto
+	$(BIN)/pytest -q -n auto -m "not realtime"
+
+# the acceptance runs in full (make test runs them on their first seed) and the wall-clock runs
+acceptance: $(VENV)/.installed-test
+	SEAHELM_ACCEPTANCE=full $(BIN)/pytest -q -n auto -m "acceptance or realtime"
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache
