@@ -50,7 +50,7 @@ def _run(name: str, seed: int) -> dict[str, Any]:
 @pytest.mark.acceptance
 @pytest.mark.parametrize(
     ("name", "seed"),
-    # head-on seed 0 passed at 0.09 m before the closing speed (session 15)
+    # without the closing-speed estimate, head-on seed 0 passed at 0.09 m (docs/decisions.md)
     _cases([("ahead", 0), ("ahead", 1), ("two-boats", 0), ("two-boats", 1), ("head-on", 0)]),
 )
 def test_camera_perception_gets_there_without_touching(name: str, seed: int) -> None:
