@@ -40,7 +40,9 @@ from seahelm.parameters import (
     arrival_params,
     berthing_params,
     camera_params,
+    detector_misses,
     environment_params,
+    forced_failures,
     fusion_params,
     geodetic_origin,
     inner_loop_controller,
@@ -130,6 +132,7 @@ def build_graph(
         arrival_params(pf),
         keep_out,
         pf.rate_hz,
+        forced_failures=forced_failures(pl),
     )
     nodes: tuple[Node[Any], ...] = (
         TrafficNode(true_obstacles(scenario)),
@@ -151,7 +154,7 @@ def _oracle_perception(scenario: Scenario) -> tuple[Node[Any], ...]:
     """Ground-truth rectangles within range and field of view, and their map."""
     p = scenario.perception
     return (
-        OraclePerceptionNode(oracle_params(p), p.rate_hz),
+        OraclePerceptionNode(oracle_params(p), p.rate_hz, detector_misses(p)),
         MapNode(map_params(p.advanced.oracle_map), p.advanced.oracle_map.rate_hz),
     )
 
@@ -168,7 +171,9 @@ def _camera_perception(scenario: Scenario) -> tuple[Node[Any], ...]:
             tuple((d.start_s, d.end_s) for d in camera_faults if not d.frozen),
             tuple((d.start_s, d.end_s) for d in camera_faults if d.frozen),
         ),
-        CameraPerceptionNode(detector, camera, search_every=p.search_every),
+        CameraPerceptionNode(
+            detector, camera, search_every=p.search_every, misses=detector_misses(p)
+        ),
         MapNode(map_params(p.advanced.camera_map), p.advanced.camera_map.rate_hz),
     )
 

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "FORCED_FAILURE",
     "BSplinePath",
     "CameraDetections",
     "CameraTruth",
@@ -261,6 +262,10 @@ class FusionStatus:
     stale: int
 
 
+#: ``PlannerStatus.solver_status`` of an attempt failed on purpose (``control.planner.faults``)
+FORCED_FAILURE = "forced_failure"
+
+
 @dataclass(frozen=True, slots=True)
 class PlannerStatus:
     """One planning attempt of the outer loop.
@@ -271,6 +276,8 @@ class PlannerStatus:
     "kept" (the previous path is still verified safe and stays), "static" (no path clears the
     moving boats' predicted motion, nor does holding: the path was planned around where they
     are now, the safety filter guarding it) or "hold" (no safe path: zero command).
+    ``solver_status``: IPOPT's return status, or :data:`FORCED_FAILURE` for an attempt whose
+    solves were failed on purpose (fault injection: the scenario's ``control.planner.faults``).
     """
 
     stamp_s: float

@@ -46,7 +46,9 @@ __all__ = [
     "arrival_params",
     "berthing_params",
     "camera_params",
+    "detector_misses",
     "environment_params",
+    "forced_failures",
     "fusion_params",
     "geodetic_origin",
     "inner_loop_controller",
@@ -175,6 +177,11 @@ def oracle_params(p: Perception) -> OracleParams:
     return OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m)
 
 
+def detector_misses(p: Perception) -> tuple[tuple[float, float, float], ...]:
+    """The detector-miss windows (start_s, end_s, probability) of ``perception.faults``."""
+    return tuple((f.start_s, f.end_s, f.probability) for f in p.faults if f.kind == "miss")
+
+
 def map_params(m: ObstacleMapTuning) -> MapParams:
     return MapParams(
         forget_after_s=m.forget_after_s,
@@ -218,6 +225,11 @@ def planner_params(pl: Planner, wall_clock: bool = False) -> PlannerParams:
         route_clearance_factor=pl.route_clearance_factor,
         max_solve_s=pl.max_solve_s if wall_clock else None,
     )
+
+
+def forced_failures(pl: Planner) -> tuple[tuple[float, float], ...]:
+    """The windows (start_s, end_s) of ``control.planner.faults``: every solve fails."""
+    return tuple((f.start_s, f.end_s) for f in pl.faults if f.kind == "fail")
 
 
 def replanning_params(pl: Planner) -> ReplanningParams:

@@ -31,7 +31,7 @@ from pydantic_core import ErrorDetails
 
 from seahelm.errors import ScenarioError, UnknownNameError, did_you_mean
 from seahelm.interface import NJORD, BoundarySigns
-from seahelm.schema.base import Section
+from seahelm.schema.base import Section, Window
 from seahelm.schema.control import InnerLoop, Safety
 from seahelm.schema.fusion import Fusion
 from seahelm.schema.perception import DetectorName, Perception
@@ -77,9 +77,21 @@ class PathFollowing(Section):
         return self
 
 
+class PlannerFault(Window):
+    """Forced planner failures: from ``start_s`` until ``end_s`` every solve of the spline
+    planner fails as if the solver had found no usable path, so each attempt takes the
+    fallbacks of :mod:`seahelm.planning.replanning` (the path kept while it is still verified
+    safe, else hold, a retry every ``retry_s``); its ``/seahelm/planner`` status says
+    ``solver_status: forced_failure``. ``kind``: ``fail`` (the only kind)."""
+
+    kind: Literal["fail"] = "fail"
+
+
 class Planner(Section):
     """Report IV-A: ``spline`` (B-splines and separating hyperplanes, IPOPT) or ``waypoints``
-    (a plain spline through the waypoints: only the safety filter avoids obstacles)."""
+    (a plain spline through the waypoints: only the safety filter avoids obstacles).
+    ``faults``: forced failures of the spline planner (:class:`PlannerFault`); none by
+    default, and none with ``waypoints`` (no solver to fail)."""
 
     kind: Literal["spline", "waypoints"] = "spline"
     degree: Annotated[int, Field(ge=2, le=5)] = 3
@@ -115,6 +127,15 @@ class Planner(Section):
     renew_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
     retry_s: Annotated[float, Field(gt=0.0, le=3600.0)] = 1.0
     shorter_fraction: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.5
+    faults: tuple[PlannerFault, ...] = ()
+
+    @model_validator(mode="after")
+    def _faults_need_a_solver(self) -> Planner:
+        if self.faults and self.kind != "spline":
+            raise ValueError(
+                f"expected no faults with kind {self.kind} (only the spline planner can fail)"
+            )
+        return self
 
 
 class Control(Section):

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from seahelm.geometry import wrap_angle
-from seahelm.messages import PlannerStatus
+from seahelm.messages import FORCED_FAILURE, PlannerStatus
 from seahelm.planning.mission import MissionPlan
 from seahelm.scenario import Scenario
 
@@ -101,13 +101,17 @@ def summarize(
 
 
 def planner_figures(statuses: Sequence[PlannerStatus]) -> dict[str, Any]:
-    """Replans, solve times and fallbacks from every attempt's :class:`PlannerStatus`."""
-    solve_ms = [s.solve_ms for s in statuses]
+    """Replans, solve times and fallbacks from every attempt's :class:`PlannerStatus`; the
+    failures forced by fault injection (``control.planner.faults``) counted apart too, and
+    left out of the solve times (nothing was solved)."""
+    forced = [s.solver_status == FORCED_FAILURE for s in statuses]
+    solve_ms = [s.solve_ms for s, f in zip(statuses, forced, strict=True) if not f]
     return {
         "replans": sum(s.usable for s in statuses),
         "planner_solve_ms_median": float(np.median(solve_ms)) if solve_ms else None,
         "planner_solve_ms_max": float(np.max(solve_ms)) if solve_ms else None,
         "planner_failures": sum(not s.usable for s in statuses),
+        "planner_failures_forced": sum(forced),
         "planner_fallbacks": {
             kind: sum(s.fallback == kind for s in statuses)
             for kind in ("shorter", "kept", "static", "hold")

@@ -102,6 +102,21 @@ def test_searching_the_detector_looks_at_one_frame_in_n_then_at_all_once_ranging
     assert len(drive.state.pipeline.tracker.tracks) == 1
 
 
+def test_in_a_miss_window_the_detectors_boxes_are_lost_before_tracking() -> None:
+    """``perception.faults`` [1, 3) s with probability 1: frames 3-8 (stamps 1.0-2.67 s)
+    track with no box and give no estimate; the boat is ranged again after the window."""
+    detector = OracleDetector(noise_px=0.0)
+    node = CameraPerceptionNode(detector, CameraParams(), misses=((1.0, 3.0, 1.0),))
+    drive = _Drive(node)
+    boxes, published = [], []
+    for k in range(12):
+        out = drive.step(k, k / drive.params.rate_hz)
+        boxes.append(len(out[CAMERA_DETECTIONS].boxes_px))  # type: ignore[attr-defined]
+        published.append(len(out[DETECTIONS].obstacles))  # type: ignore[attr-defined]
+    assert boxes == [1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 1, 1]
+    assert published == [0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 1, 1]
+
+
 NJORD = CameraParams(width_px=1920, height_px=1080)  # Njord's cameras: 1920x1080, 100 deg
 
 

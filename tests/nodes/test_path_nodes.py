@@ -9,7 +9,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seahelm.messages import MissionGoal, MissionProgress, Obstacle, ObstacleArray, Odometry
+from seahelm.messages import (
+    FORCED_FAILURE,
+    MissionGoal,
+    MissionProgress,
+    Obstacle,
+    ObstacleArray,
+    Odometry,
+)
 from seahelm.nodes import CMD_NOMINAL, GOAL, MISSION, OBSTACLES, PATH, PLANNER, PROGRESS, STATE
 from seahelm.nodes.path_follower import PathFollowerNode
 from seahelm.nodes.path_planner import PathPlannerNode
@@ -32,7 +39,12 @@ PF = PathFollowing()
 class _Loop:
     """Both nodes at 10 Hz, fed by hand; ``step`` returns what both published."""
 
-    def __init__(self, mission: MissionPlan, spline: bool = True) -> None:
+    def __init__(
+        self,
+        mission: MissionPlan,
+        spline: bool = True,
+        forced_failures: tuple[tuple[float, float], ...] = (),
+    ) -> None:
         follower = path_following_params(PF)
         planner = SplinePlanner(planner_params(Planner())) if spline else None
         self.planner = PathPlannerNode(
@@ -43,6 +55,7 @@ class _Loop:
             arrival_params(PF),
             KeepOut(0.6, 3.6),
             10.0,
+            forced_failures,
         )
         self.follower = PathFollowerNode(follower, berthing_params(PF), 10.0)
         rng = np.random.default_rng(0)
@@ -119,6 +132,44 @@ def test_a_new_obstacle_triggers_a_replan_around_it_once() -> None:
     assert out[PATH].id == 1 and out[PLANNER].usable and out[PLANNER].fallback == "none"
     out = loop.step(1.1, _at(1.1, 0.0, 1.1, 1.0), obstacles=boat)
     assert PATH not in out and PLANNER not in out
+
+
+def test_forced_failures_hold_then_plan_once_the_window_is_over() -> None:
+    """``control.planner.faults`` from the start: every attempt in the window fails as forced
+    (no path, hold, a retry every ``retry_s``); the first after it plans as usual."""
+    loop = _Loop(_mission((100.0, 0.0)), forced_failures=((0.0, 2.5),))
+    statuses, paths = {}, {}
+    for k in range(40):
+        out = loop.step(k / 10, _at(0.0, 0.0, k / 10))
+        if PLANNER in out:
+            statuses[round(k / 10, 6)] = out[PLANNER]
+        if PATH in out:
+            paths[round(k / 10, 6)] = out[PATH]
+    assert sorted(statuses) == [0.0, 1.0, 2.0, 3.0] and list(paths) == [3.0]
+    for t in (0.0, 1.0, 2.0):
+        s = statuses[t]
+        assert (s.solver_status, s.usable, s.fallback) == (FORCED_FAILURE, False, "hold")
+    assert statuses[3.0].usable and statuses[3.0].solver_status != FORCED_FAILURE
+
+
+def test_a_forced_failure_keeps_a_path_that_is_still_safe() -> None:
+    """A boat appears off the path inside the window: each replan fails as forced and the
+    path is kept (still verified safe); after the window the replan succeeds."""
+    loop = _Loop(_mission((100.0, 0.0)), forced_failures=((0.5, 3.5),))
+    assert loop.step(0.0, _at(0.0, 0.0))[PLANNER].usable
+    boat = ObstacleArray(1.0, (Obstacle(7, 50.0, 40.0, 0.0, 10.0, 4.0),))
+    statuses = {}
+    for k in range(10, 50):
+        t = k / 10
+        out = loop.step(t, _at(0.1 * k, 0.0, t, 1.0), obstacles=boat)
+        assert (PATH in out) == (t == 4.0)
+        if PLANNER in out:
+            statuses[round(t, 6)] = out[PLANNER]
+    assert sorted(statuses) == [1.0, 2.0, 3.0, 4.0]
+    for t in (1.0, 2.0, 3.0):
+        s = statuses[t]
+        assert (s.solver_status, s.usable, s.fallback) == (FORCED_FAILURE, False, "kept")
+    assert statuses[4.0].usable and statuses[4.0].fallback == "none"
 
 
 def test_an_obstacle_that_covers_the_start_does_not_stop_the_vessel() -> None:

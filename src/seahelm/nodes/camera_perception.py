@@ -19,6 +19,8 @@ goes out on ``/seahelm/camera_detections`` for the video, the log and the user. 
 frame: nothing while the camera is silent, nothing for a frame whose camera pose is not finite
 (a NaN state) or whose pixels are the last frame's (a frozen driver: the vessel has moved, the
 image has not, so its boats would seem to move with it); the tracks wait for the next frame.
+In a detector-miss window (the scenario's ``perception.faults``) a frame the detector looks at
+loses its boxes with the window's probability before tracking, as a frame where it found none.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from seahelm.messages import (
     Odometry,
 )
 from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, STATE
+from seahelm.nodes.perception import Miss, Misses
 from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics
 from seahelm.perception.camera_pipeline import (
     BoatEstimate,
@@ -94,6 +97,7 @@ class _State:
     pipeline: CameraPipelineState = field(default_factory=CameraPipelineState)
     frames: int = 0  # frames processed, for ``search_every``
     last: np.ndarray | None = None  # the last frame's pixels
+    misses: Misses | None = None  # detector misses (``perception.faults``)
 
 
 class CameraPerceptionNode(Node[_State]):
@@ -103,6 +107,7 @@ class CameraPerceptionNode(Node[_State]):
         camera: CameraParams,
         params: CameraPipelineParams | None = None,
         search_every: int = 1,
+        misses: tuple[Miss, ...] = (),
     ) -> None:
         if search_every < 1:
             raise ValueError("search_every must be at least 1")
@@ -115,9 +120,10 @@ class CameraPerceptionNode(Node[_State]):
         self.camera = camera
         self.params = params or CameraPipelineParams()
         self.search_every = int(search_every)
+        self.misses = misses
 
     def initial_state(self, rng: np.random.Generator) -> _State:
-        return _State()
+        return _State(misses=Misses.spawned(self.misses, rng))
 
     def camera_pose_for(self, stamp_s: float, est: Odometry) -> CameraPose:
         """Eq. 1 with the fused state moved to the image's stamp (constant velocity)."""
@@ -149,6 +155,9 @@ class CameraPerceptionNode(Node[_State]):
                 detections = self.detector.detect_truth(boxes)
             elif looks:
                 detections = self.detector.detect(image.data)
+            missed = state.misses is not None and state.misses.missed(image.header.stamp_s)
+            if detections is not None and missed:
+                detections = np.zeros((0, 6))  # a detector miss: this frame's boxes lost
             work = working_frame(
                 image.data, camera_matrix(self.camera, image), self.params.working_width_px
             )

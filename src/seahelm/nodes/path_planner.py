@@ -6,6 +6,8 @@ scenario's ``planner.kind: waypoints``) the path is the plain spline through the
 only the safety filter avoids obstacles. Every step, ``/seahelm/progress`` tells the follower
 which path to follow (none while holding), or to turn on the spot onto the berth's heading.
 How far along its path the follower is (gamma) comes back on ``/seahelm/mission``.
+Within a window of ``forced_failures`` (the scenario's ``control.planner.faults``) every
+attempt's solves fail on purpose and its status says so (``FORCED_FAILURE``).
 """
 
 from __future__ import annotations
@@ -50,7 +52,9 @@ class _PlannerState:
 
 
 class PathPlannerNode(Node[_PlannerState]):
-    """``planner`` None: the plain waypoint spline instead of the spline planner."""
+    """``planner`` None: the plain waypoint spline instead of the spline planner;
+    ``forced_failures``: (start_s, end_s) windows, ``start_s <= t < end_s``, in which every
+    planning attempt fails."""
 
     def __init__(
         self,
@@ -61,6 +65,7 @@ class PathPlannerNode(Node[_PlannerState]):
         arrival: ArrivalParams,
         keep_out: KeepOut,
         rate_hz: float,
+        forced_failures: tuple[tuple[float, float], ...] = (),
     ) -> None:
         self.name, self.rate_hz = "path_planner", rate_hz
         self.inputs = {
@@ -73,6 +78,7 @@ class PathPlannerNode(Node[_PlannerState]):
         self.outputs = {PATH: BSplinePath, PLANNER: PlannerStatus, PROGRESS: MissionProgress}
         self.mission, self.follower, self.planner = mission, follower, planner
         self.params, self.arrival, self.keep_out = replanning, arrival, keep_out
+        self.forced_failures = forced_failures
 
     def initial_state(self, rng: np.random.Generator) -> _PlannerState:
         return _PlannerState(self.mission)
@@ -125,8 +131,9 @@ class PathPlannerNode(Node[_PlannerState]):
         now = replanning.Situation(
             t_s, np.array(x), np.array(v), mission, targets, state.waypoint_index, seen, gamma
         )
+        forced = any(t0 <= t_s < t1 for t0, t1 in self.forced_failures)
         state.replan, path, attempt = replanning.plan_step(
-            self.planner, self.params, self.keep_out, state.replan, now, requested
+            self.planner, self.params, self.keep_out, state.replan, now, requested, forced
         )
         out: dict[str, object] = {PATH: path} if path is not None else {}
         return out | ({PLANNER: attempt} if attempt is not None else {})

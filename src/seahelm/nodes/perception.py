@@ -12,32 +12,66 @@ from seahelm.perception.obstacle_map import MapEntry, MapParams, predict_obstacl
 from seahelm.perception.oracle import OracleParams, visible_obstacles
 from seahelm.runtime.node import Inputs, Node, Step
 
-__all__ = ["MapNode", "OraclePerceptionNode"]
+__all__ = ["MapNode", "Misses", "OraclePerceptionNode"]
 
 
-class OraclePerceptionNode(Node[np.random.Generator]):
-    """Ground-truth boats within range and field of view of the true own pose."""
+#: a detector-miss window: (start_s, end_s, probability per update), on for start <= t < end
+Miss = tuple[float, float, float]
 
-    def __init__(self, params: OracleParams, rate_hz: float) -> None:
+
+@dataclass(slots=True)
+class Misses:
+    """Detector misses (the scenario's ``perception.faults``), drawn from a generator of their
+    own, spawned from the node's: the other draws (the oracle's noise) stay those of a run
+    without misses."""
+
+    windows: tuple[Miss, ...]
+    rng: np.random.Generator
+
+    @classmethod
+    def spawned(cls, windows: tuple[Miss, ...], rng: np.random.Generator) -> Misses:
+        return cls(windows, rng.spawn(1)[0])  # spawning leaves ``rng``'s stream as it was
+
+    def missed(self, t_s: float) -> bool:
+        """Whether the update at ``t_s`` loses its detections (one draw per update in a
+        window)."""
+        for t0, t1, probability in self.windows:
+            if t0 <= t_s < t1:
+                return bool(self.rng.random() < probability)
+        return False
+
+
+@dataclass(slots=True)
+class _OracleState:
+    rng: np.random.Generator  # the oracle's noise
+    misses: Misses
+
+
+class OraclePerceptionNode(Node[_OracleState]):
+    """Ground-truth boats within range and field of view of the true own pose; in a
+    detector-miss window (``misses``) an update may see none."""
+
+    def __init__(self, params: OracleParams, rate_hz: float, misses: tuple[Miss, ...] = ()) -> None:
         self.name = "perception"
         self.rate_hz = rate_hz
         self.inputs = {GROUND_TRUTH: Odometry, TRUE_OBSTACLES: ObstacleArray}
         self.outputs = {DETECTIONS: ObstacleArray}
         self.params = params
+        self.misses = misses
 
-    def initial_state(self, rng: np.random.Generator) -> np.random.Generator:
-        return rng
+    def initial_state(self, rng: np.random.Generator) -> _OracleState:
+        return _OracleState(rng, Misses.spawned(self.misses, rng))
 
-    def step(
-        self, t_s: float, state: np.random.Generator, inputs: Inputs
-    ) -> Step[np.random.Generator]:
+    def step(self, t_s: float, state: _OracleState, inputs: Inputs) -> Step[_OracleState]:
         own: Odometry | None = inputs.last(GROUND_TRUTH)
         truth: ObstacleArray | None = inputs.last(TRUE_OBSTACLES)
         if own is None or truth is None:
             return Step(state)
         seen = visible_obstacles(
-            own.x_world_m, own.y_world_m, own.yaw_rad, truth.obstacles, self.params, state
+            own.x_world_m, own.y_world_m, own.yaw_rad, truth.obstacles, self.params, state.rng
         )
+        if state.misses.missed(t_s):  # seen, then lost: the noise of later updates is kept
+            seen = ()
         return Step(state, {DETECTIONS: ObstacleArray(t_s, seen)})
 
 

@@ -29,6 +29,10 @@ path that clears its motion, and holding still in its way is the worst answer, w
 safety filter, which knows its velocity, guards the path that passes it. If no path is left,
 or holding is safe, the fallback is to hold: a zero velocity command (the inner loop brakes,
 the safety filter still acts) and a new attempt every ``retry_s`` (:func:`after`).
+
+A forced failure (the scenario's ``control.planner.faults``, fault injection) makes every solve
+of an attempt fail as if the solver had found no usable path (:func:`forced_failure`), so the
+fallbacks above run; its status says ``solver_status`` :data:`FORCED_FAILURE`.
 """
 
 from __future__ import annotations
@@ -41,13 +45,13 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.messages import BSplinePath, Obstacle, PlannerStatus
+from seahelm.messages import FORCED_FAILURE, BSplinePath, Obstacle, PlannerStatus
 from seahelm.planning.keep_out import KeepOut, polygons_for
 from seahelm.planning.local_goal import Leg, clear_of_start, local_goal
 from seahelm.planning.mission import MissionPlan
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
-from seahelm.planning.verification import MovingPolygon
+from seahelm.planning.verification import MovingPolygon, Verification
 from seahelm.planning.visibility import points_at_arc_length
 
 __all__ = [
@@ -58,6 +62,7 @@ __all__ = [
     "Situation",
     "after",
     "attempt",
+    "forced_failure",
     "near_obstacles",
     "obstacles_changed",
     "plan_step",
@@ -279,6 +284,25 @@ def _horizon_problem(
     )
 
 
+def forced_failure(planner: SplinePlanner, problem: PlanningProblem) -> PlanResult:
+    """A solve of ``problem`` that found no usable path, without solving (fault injection):
+    a path standing at the start, not converged, status :data:`FORCED_FAILURE`."""
+    nan = math.nan
+    return PlanResult(
+        control_points_world_m=np.tile(problem.start_world_m, (planner.control_point_count, 1)),
+        duration_s=problem.duration_s,
+        solver_status=FORCED_FAILURE,
+        converged=False,
+        verification=Verification(False, nan, nan, nan, "forced failure"),
+        solve_ms=0.0,
+        iterations=0,
+        warm=False,
+        _primal=np.zeros(0),
+        _dual_x=np.zeros(0),
+        _dual_g=np.zeros(0),
+    )
+
+
 def attempt(
     planner: SplinePlanner,
     params: ReplanningParams,
@@ -286,9 +310,16 @@ def attempt(
     now: Situation,
     near: tuple[Obstacle, ...],
     current: Current | None,
+    forced: bool = False,
 ) -> Attempt:
     """One planning attempt from the control point's position and velocity, with the fallbacks
-    of the module docstring."""
+    of the module docstring; ``forced``: every solve fails (:func:`forced_failure`)."""
+
+    def solve(problem: PlanningProblem, warm_from: PlanResult | None = None) -> PlanResult:
+        if forced:
+            return forced_failure(planner, problem)
+        return planner.solve(problem, warm_from=warm_from)
+
     x, v, mission = now.x_world_m, now.v_world_mps, now.mission
     clearance = params.safety_distance_m + params.start_margin_m
     shrunk = (clear_of_start(p, x, clearance) for p in polygons_for(near, keep_out))
@@ -305,13 +336,13 @@ def attempt(
         params.goal_clearance_m,
     )
     problem = _horizon_problem(x, v, leg, polygons, planner, params)
-    result = planner.solve(problem, warm_from=current.plan if current is not None else None)
+    result = solve(problem, warm_from=current.plan if current is not None else None)
     if not result.usable and result.warm:
-        result = planner.solve(problem)  # a cold start from the visibility guess
+        result = solve(problem)  # a cold start from the visibility guess
     fallback: Fallback = "none"
     if not result.usable:
         problem = shorter_problem(problem, leg.speed_mps, planner, params.shorter_fraction)
-        result = planner.solve(problem)
+        result = solve(problem)
         fallback = "shorter"
     kept = (
         not result.usable
@@ -328,7 +359,7 @@ def attempt(
         # holding where it is: a path around where they are now, which the safety filter
         # (it knows their velocity) guards, rather than stopping in the way
         problem = static_problem(problem)
-        result = planner.solve(problem)
+        result = solve(problem)
         fallback = "static"
     if not result.usable:
         fallback = "kept" if kept else "hold"
@@ -342,13 +373,15 @@ def plan_step(
     state: ReplanState,
     now: Situation,
     requested: bool,
+    forced: bool = False,
 ) -> tuple[ReplanState, BSplinePath | None, PlannerStatus | None]:
     """One planning step: an attempt when one is due (``requested``: a waypoint was reached or
-    a new mission came), and the state after it, with the path and status to publish."""
+    a new mission came), and the state after it, with the path and status to publish;
+    ``forced``: the attempt's solves fail (:func:`forced_failure`)."""
     near = near_obstacles(now.obstacles, now.x_world_m, params)
     if not replan_due(state, near, now.t_s, now.gamma, params, requested):
         return state, None, None
-    outcome = attempt(planner, params, keep_out, now, near, state.current)
+    outcome = attempt(planner, params, keep_out, now, near, state.current, forced)
     return after(state, outcome, now.t_s, planner.params.degree, params)
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
     "Coordinate",
@@ -20,6 +20,7 @@ __all__ = [
     "Section",
     "Size",
     "Speed",
+    "Window",
 ]
 
 PositiveFloat = Annotated[float, Field(gt=0.0)]
@@ -43,3 +44,20 @@ class Section(BaseModel):
     """A section of a scenario file: unknown fields, NaN and infinities are refused."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Window(Section):
+    """A fault's time window in simulated seconds: on from ``start_s`` until ``end_s``
+    (``start_s <= t < end_s``, as the sensors' dropouts and faults)."""
+
+    start_s: NonNegativeFloat
+    end_s: NonNegativeFloat
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Window:
+        if self.end_s < self.start_s:
+            raise ValueError(f"expected end_s >= start_s, got {self.end_s} < {self.start_s}")
+        return self
+
+    def on(self, t_s: float) -> bool:
+        return self.start_s <= t_s < self.end_s

@@ -6,10 +6,11 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from seahelm.schema.base import Section
+from seahelm.schema.base import Probability, Section, Window
 
 __all__ = [
     "Camera",
+    "DetectorFault",
     "DetectorName",
     "Perception",
     "PerceptionKind",
@@ -123,6 +124,20 @@ class PerceptionAdvanced(Section):
     )
 
 
+class DetectorFault(Window):
+    """Detector misses: from ``start_s`` until ``end_s`` each perception update loses its
+    detections with ``probability`` (drawn from the run's seed). The oracle publishes no
+    obstacle for that update (it saw nothing, as a detector that missed); the camera pipeline
+    tracks that frame with no detector box (as a frame where the detector found none), so the
+    map's entries go stale and are forgotten as after any miss.
+
+    ``kind``: ``miss`` (the only kind); ``probability``: the chance per update (perception
+    frame) that it is lost, 1.0 (the default) every update in the window."""
+
+    kind: Literal["miss"] = "miss"
+    probability: Probability = 1.0
+
+
 class Perception(Section):
     """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
@@ -133,7 +148,8 @@ class Perception(Section):
     through the frames between (their features' flow), which give no estimate. Once a boat is
     ranged, it looks at every frame.
     ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
-    ``fov_deg``, optional noise)."""
+    ``fov_deg``, optional noise).
+    ``faults``: detector misses (:class:`DetectorFault`) for either kind; none by default."""
 
     kind: PerceptionKind = "camera"
     range_m: Annotated[float, Field(gt=0.0, le=1e5)] = 150.0
@@ -144,3 +160,4 @@ class Perception(Section):
     search_every: Annotated[int, Field(ge=1, le=30)] = 2
     camera: Camera = Camera()
     advanced: PerceptionAdvanced = PerceptionAdvanced()
+    faults: tuple[DetectorFault, ...] = ()
