@@ -28,8 +28,14 @@ def test_every_case_loads_and_its_fault_is_on_at_the_encounter(name: str, tmp_pa
     for case in CASES:
         path = tmp_path / f"{case}.yaml"
         path.write_text(yaml.safe_dump(fault_scenario(name, case)), encoding="utf-8")
-        sensors = load_scenario(path).sensors
-        windows = [*sensors.dropouts, *sensors.faults]
+        scenario = load_scenario(path)
+        sensors = scenario.sensors
+        windows = [
+            *sensors.dropouts,
+            *sensors.faults,
+            *scenario.perception.faults,
+            *scenario.control.planner.faults,
+        ]
         assert len(windows) == 1, case
         assert windows[0].start_s <= t_s <= windows[0].end_s, case
 
@@ -41,3 +47,10 @@ def test_nan_fixes_are_counted_and_the_summaries_stay_json(tmp_path: Path) -> No
     assert row["fusion_rejected"] > 0
     for path in (tmp_path / "runs").rglob("*.json"):
         json.loads(path.read_text(encoding="utf-8"))
+
+
+def test_forced_planner_failures_are_counted_and_the_run_goes_on(tmp_path: Path) -> None:
+    figures = run(tmp_path, [0], ("oracle",), ("dock",), ("planner-fail",), jobs=1)
+    (row,) = figures["cases"]
+    assert row["runs"] == 1 and row["crashes"] == 0 and row["invalid_json"] == 0
+    assert row["collisions"] == 0 and row["planner_failures_forced"] > 0

@@ -4,20 +4,26 @@ Each case adds one fault to a bundled scenario that has boats (`ENCOUNTERS`), ti
 encounter: the moment the boat that would come nearest is nearest to the vessel's nominal
 track (waypoints at cruise speed, boats at their constant velocities; `encounter_time_s`), so
 that the fault hits while it matters. The cases (`CASES`), written as scenario files with the
-scenario's own fault settings (``sensors.dropouts``, ``sensors.faults``), so that a user can run
-any of them with ``seahelm run``:
+scenario's own fault settings (``sensors.dropouts``, ``sensors.faults``, ``perception.faults``,
+``control.planner.faults``), so that a user can run any of them with ``seahelm run``:
 
 * ``gnss-dropout-30``, ``gnss-dropout-120``: no fix or heading on ``/nav/pose`` for 30 / 120 s;
 * ``gnss-frozen``: the last fix again and again for 60 s (a hung receiver);
 * ``gnss-nan``, ``gnss-spike``: NaN fixes for 60 s; one fix in five 20 m off for 120 s;
 * ``twist-silent``: no ``/nav/twist`` for 120 s;
 * ``camera-silent``: no camera frame for 60 s (camera perception only: the oracle does not
-  see through the camera).
+  see through the camera);
+* ``detector-miss``: every perception update loses its detections for 30 s (probability 1;
+  the oracle's rectangles, or the camera detector's boxes before tracking);
+* ``planner-fail``: every planning attempt fails for 60 s (forced: the kept path, or hold);
+  60 s, not 30, since the planner renews its path about once a minute when nothing changes,
+  and a 30 s window around the encounter can hold no attempt to fail.
 
 Per case the figures are the runs' collisions, crashes (a run that ended on a fault),
 summaries that are not valid JSON, the least clearance, the goal rate and what the run counted
-of its fault (``fusion_rejected``, ``fusion_stale``, ``blind_steps``, ``safe_speed_steps`` summed
-over the runs; ``pose_silence_max_s``, ``twist_silence_max_s``: the longest silence of a run).
+of its fault (``fusion_rejected``, ``fusion_stale``, ``blind_steps``, ``safe_speed_steps``,
+``detections``, ``planner_failures_forced`` summed over the runs; ``pose_silence_max_s``,
+``twist_silence_max_s``: the longest silence of a run).
 """
 
 from __future__ import annotations
@@ -40,45 +46,42 @@ __all__ = ["CASES", "ENCOUNTERS", "encounter_time_s", "fault_scenario", "run"]
 ENCOUNTERS = ("paper-single-obstacle", "paper-multi-obstacle", "crossing", "head-on", "dock")
 POSE, TWIST, CAMERA = "/nav/pose", "/nav/twist", "/optical/Front/image_raw"
 Window = tuple[float, float]
+#: where in a scenario document each fault list lies (its sections' keys)
+DROPOUTS = ("sensors", "dropouts")
+SENSOR_FAULTS = ("sensors", "faults")
+DETECTOR_FAULTS = ("perception", "faults")
+PLANNER_FAULTS = ("control", "planner", "faults")
+Entries = dict[tuple[str, ...], list[dict[str, Any]]]
+
+
+def _window(
+    at: tuple[str, ...], before_s: float, after_s: float, **entry: Any
+) -> Callable[[float], Entries]:
+    """The fault ``entry`` on from ``before_s`` before the encounter (at the earliest the
+    start) until ``after_s`` after it, added to the list at ``at``."""
+
+    def add(t_s: float) -> Entries:
+        start = max(t_s - before_s, 0.0)
+        return {at: [{**entry, "start_s": start, "end_s": t_s + after_s}]}
+
+    return add
 
 
 def _dropout(
     topic: str, before_s: float, after_s: float, frozen: bool = False
-) -> Callable[[float], dict[str, Any]]:
-    def add(t_s: float) -> dict[str, Any]:
-        start = max(t_s - before_s, 0.0)
-        return {
-            "dropouts": [
-                {"topic": topic, "start_s": start, "end_s": t_s + after_s, "frozen": frozen}
-            ]
-        }
-
-    return add
+) -> Callable[[float], Entries]:
+    return _window(DROPOUTS, before_s, after_s, topic=topic, frozen=frozen)
 
 
 def _fault(
     kind: str, before_s: float, after_s: float, size: float = 0.0
-) -> Callable[[float], dict[str, Any]]:
-    def add(t_s: float) -> dict[str, Any]:
-        start = max(t_s - before_s, 0.0)
-        return {
-            "faults": [
-                {
-                    "topic": POSE,
-                    "start_s": start,
-                    "end_s": t_s + after_s,
-                    "kind": kind,
-                    "size": size,
-                }
-            ]
-        }
-
-    return add
+) -> Callable[[float], Entries]:
+    return _window(SENSOR_FAULTS, before_s, after_s, topic=POSE, kind=kind, size=size)
 
 
-#: case -> the ``sensors`` entries it adds, given the encounter time; the windows end after
-#: the encounter so that the vessel meets the boat with the fault on
-CASES: dict[str, Callable[[float], dict[str, Any]]] = {
+#: case -> the fault entries it adds (by where they lie in the scenario), given the encounter
+#: time; the windows end after the encounter so that the vessel meets the boat with the fault on
+CASES: dict[str, Callable[[float], Entries]] = {
     "gnss-dropout-30": _dropout(POSE, 20.0, 10.0),
     "gnss-dropout-120": _dropout(POSE, 90.0, 30.0),
     "gnss-frozen": _dropout(POSE, 40.0, 20.0, frozen=True),
@@ -86,6 +89,8 @@ CASES: dict[str, Callable[[float], dict[str, Any]]] = {
     "gnss-spike": _fault("spike", 60.0, 60.0, size=20.0),
     "twist-silent": _dropout(TWIST, 60.0, 60.0),
     "camera-silent": _dropout(CAMERA, 40.0, 20.0),
+    "detector-miss": _window(DETECTOR_FAULTS, 20.0, 10.0, kind="miss", probability=1.0),
+    "planner-fail": _window(PLANNER_FAULTS, 40.0, 20.0, kind="fail"),
 }
 CAMERA_ONLY = frozenset({"camera-silent"})
 
@@ -123,9 +128,11 @@ def encounter_time_s(raw: dict[str, Any]) -> float:
 def fault_scenario(name: str, case: str) -> dict[str, Any]:
     """The bundled scenario ``name`` with the fault ``case`` added, as a scenario document."""
     raw: dict[str, Any] = yaml.safe_load(bundled_scenarios()[name].read_text(encoding="utf-8"))
-    sensors = raw.setdefault("sensors", {})
-    for key, entries in CASES[case](encounter_time_s(raw)).items():
-        sensors[key] = [*sensors.get(key, []), *entries]
+    for (*sections, key), entries in CASES[case](encounter_time_s(raw)).items():
+        section = raw
+        for part in sections:
+            section = section.setdefault(part, {})
+        section[key] = [*section.get(key, []), *entries]
     raw["name"] = f"{name}-{case}"
     raw["description"] = f"{raw.get('description', name)}; fault: {case}"
     return raw
@@ -147,7 +154,14 @@ SILENCES = ("pose_silence_max_s", "twist_silence_max_s")
 
 def _figures(summaries: list[dict[str, Any]], folder: Path) -> dict[str, Any]:
     clearance = [s["min_clearance_m"] for s in summaries if s.get("min_clearance_m") is not None]
-    counted = ("fusion_rejected", "fusion_stale", "blind_steps", "safe_speed_steps")
+    counted = (
+        "fusion_rejected",
+        "fusion_stale",
+        "blind_steps",
+        "safe_speed_steps",
+        "detections",
+        "planner_failures_forced",
+    )
     return {
         "runs": len(summaries),
         "collisions": sum(bool(s["collision"]) for s in summaries),

@@ -93,8 +93,9 @@ def bench_faults(
     ] = "oracle,camera",
     jobs: Annotated[int, typer.Option(min=1, help="parallel worker processes")] = 2,
 ) -> None:
-    """The fault-injection matrix: every bundled encounter with each sensor fault timed around
-    its encounter; collisions, crashes, invalid summaries and the faults counted, per case."""
+    """The fault-injection matrix: every bundled encounter with each fault (sensors, detector
+    misses, forced planner failures) timed around its encounter; collisions, crashes, invalid
+    summaries and the faults counted, per case."""
     import os
 
     from seahelm.bench.faults import run as run_bench
