@@ -130,9 +130,11 @@ def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
     assert done.exit_code == 0, done.output
     again = json.loads((tmp_path / "report" / "summary.json").read_text())
     assert again["control_steps"] == summary["control_steps"] > 0
+    # this bag holds seahelm's topics, not /nav/pose and /nav/twist: their silences are unknown
+    assert again["pose_silence_max_s"] is None and again["twist_silence_max_s"] is None
     for key, value in summary.items():
-        if key in ("wall_time_s", "real_time_factor"):
-            continue  # the run's wall clock: not in a bag
+        if key in ("wall_time_s", "real_time_factor", "pose_silence_max_s", "twist_silence_max_s"):
+            continue  # the run's wall clock, and the sensor topics: not in this bag
         if isinstance(value, float):
             assert again[key] == pytest.approx(value, rel=1e-9, abs=1e-6), key
         else:
