@@ -45,13 +45,14 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.messages import FORCED_FAILURE, BSplinePath, Obstacle, PlannerStatus
+from seahelm.messages import BSplinePath, Obstacle, PlannerStatus
+from seahelm.planning.forced_failure import forced_failure
 from seahelm.planning.keep_out import KeepOut, polygons_for
 from seahelm.planning.local_goal import Leg, clear_of_start, local_goal
 from seahelm.planning.mission import MissionPlan
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
-from seahelm.planning.verification import MovingPolygon, Verification
+from seahelm.planning.verification import MovingPolygon
 from seahelm.planning.visibility import points_at_arc_length
 
 __all__ = [
@@ -284,25 +285,6 @@ def _horizon_problem(
     )
 
 
-def forced_failure(planner: SplinePlanner, problem: PlanningProblem) -> PlanResult:
-    """A solve of ``problem`` that found no usable path, without solving (fault injection):
-    a path standing at the start, not converged, status :data:`FORCED_FAILURE`."""
-    nan = math.nan
-    return PlanResult(
-        control_points_world_m=np.tile(problem.start_world_m, (planner.control_point_count, 1)),
-        duration_s=problem.duration_s,
-        solver_status=FORCED_FAILURE,
-        converged=False,
-        verification=Verification(False, nan, nan, nan, "forced failure"),
-        solve_ms=0.0,
-        iterations=0,
-        warm=False,
-        _primal=np.zeros(0),
-        _dual_x=np.zeros(0),
-        _dual_g=np.zeros(0),
-    )
-
-
 def attempt(
     planner: SplinePlanner,
     params: ReplanningParams,
@@ -322,7 +304,7 @@ def attempt(
 
     x, v, mission = now.x_world_m, now.v_world_mps, now.mission
     clearance = params.safety_distance_m + params.start_margin_m
-    shrunk = (clear_of_start(p, x, clearance) for p in polygons_for(near, keep_out))
+    shrunk = (clear_of_start(q, x, clearance) for q in polygons_for(near, keep_out))
     polygons = tuple(p for p in shrunk if p is not None)
     leg = local_goal(
         x,
@@ -355,9 +337,8 @@ def attempt(
     )
     standing = np.tile(x, (planner.control_point_count, 1))  # a path that stays at x
     if not result.usable and not kept and not planner.verify(standing, problem).ok:
-        # no path clears the boats' predicted motion, and one would come at the vessel
-        # holding where it is: a path around where they are now, which the safety filter
-        # (it knows their velocity) guards, rather than stopping in the way
+        # no path clears the boats' predicted motion, nor would holding: a path around where
+        # they are now, guarded by the safety filter (it knows their velocity)
         problem = static_problem(problem)
         result = solve(problem)
         fallback = "static"
