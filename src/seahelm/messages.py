@@ -20,7 +20,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
-    "FORCED_FAILURE",
     "BSplinePath",
     "CameraDetections",
     "CameraTruth",
@@ -262,7 +261,8 @@ class FusionStatus:
     stale: int
 
 
-#: ``PlannerStatus.solver_status`` of an attempt failed on purpose (``control.planner.faults``)
+#: ``PlannerStatus.solver_status`` of an attempt failed on purpose (``control.planner.faults``);
+#: a value, not a message: left out of ``__all__``, which lists the messages
 FORCED_FAILURE = "forced_failure"
 
 
