@@ -65,7 +65,10 @@ from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario
 from seahelm.summary import COLUMNS, berth_errors, finite_figures, planner_figures, summarize
 
-__all__ = ["Recorder", "RunResult", "finish", "footprint_scores", "run_scenario"]
+__all__ = ["SILENCE_FIGURES", "Recorder", "RunResult", "finish", "footprint_scores", "run_scenario"]
+
+#: the summary's figure of each sensor topic's longest silence (:meth:`Recorder.silences`)
+SILENCE_FIGURES = {POSE: "pose_silence_max_s", TWIST: "twist_silence_max_s"}
 
 EXACT_CLEARANCE_M = 50.0  # clearance is exact below this, a lower bound above
 
@@ -357,8 +360,7 @@ def finish(
     summary["fusion_stale"] = fusion.stale
     truth: Odometry | None = rec.latest.get(GROUND_TRUTH)
     silences = rec.silences(truth.stamp_s if truth is not None else 0.0)
-    summary["pose_silence_max_s"] = silences[POSE]
-    summary["twist_silence_max_s"] = silences[TWIST]
+    summary.update({SILENCE_FIGURES[topic]: s for topic, s in silences.items()})
     summary["safety_filter_status"] = dict(sorted(rec.statuses.items()))
     summary["fault"] = fault
     summary["interrupted"] = interrupted_by is not None

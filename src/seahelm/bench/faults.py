@@ -38,6 +38,7 @@ import numpy as np
 import yaml
 
 from seahelm.campaign import run_campaign
+from seahelm.runner import SILENCE_FIGURES
 from seahelm.scenario import bundled_scenarios
 
 __all__ = ["CASES", "ENCOUNTERS", "encounter_time_s", "fault_scenario", "run"]
@@ -149,7 +150,7 @@ def _strict_json(path: Path) -> bool:
     return True
 
 
-SILENCES = ("pose_silence_max_s", "twist_silence_max_s")
+SILENCES = tuple(SILENCE_FIGURES.values())
 
 
 def _figures(summaries: list[dict[str, Any]], folder: Path) -> dict[str, Any]:

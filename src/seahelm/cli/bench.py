@@ -96,10 +96,8 @@ def bench_faults(
     """The fault-injection matrix: every bundled encounter with each fault (sensors, detector
     misses, forced planner failures) timed around its encounter; collisions, crashes, invalid
     summaries and the faults counted, per case."""
-    import os
-
     from seahelm.bench.faults import run as run_bench
-    from seahelm.cli.checks import output_folder, parse_seeds
+    from seahelm.cli.checks import output_folder, parse_seeds, worker_count
     from seahelm.errors import lookup
     from seahelm.graph import PERCEPTION
 
@@ -107,7 +105,7 @@ def bench_faults(
     for mode in modes:
         lookup(PERCEPTION, mode, "--perception")
     chosen = parse_seeds(seeds)
-    jobs = min(jobs, len(chosen), os.cpu_count() or 1)
+    jobs = worker_count(jobs, len(chosen))
     figures = run_bench(output_folder(out), chosen, modes, jobs=jobs)
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 

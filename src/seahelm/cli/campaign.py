@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from seahelm.cli.checks import output_folder, parse_seeds
-from seahelm.errors import SeahelmError
+from seahelm.cli.checks import output_folder, parse_seeds, worker_count
 
 __all__ = ["campaign"]
 
@@ -33,9 +31,7 @@ def campaign(
     if perception is not None:
         lookup(PERCEPTION, perception, "--perception")
     chosen = parse_seeds(seeds)
-    if jobs < 1:
-        raise SeahelmError(f"--jobs: expected at least 1, got {jobs}")
-    jobs = min(jobs, len(chosen), os.cpu_count() or 1)
+    jobs = worker_count(jobs, len(chosen))
     if out is not None:
         out = output_folder(out)
     try:

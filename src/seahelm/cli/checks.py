@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -76,3 +77,11 @@ def check_graph(sc: Scenario, source: str, perception: str | None) -> None:
         raise
     except SeahelmError as exc:
         raise SeahelmError(f"{source}: {exc}") from None
+
+
+def worker_count(jobs: int, runs: int) -> int:
+    """``--jobs`` capped at the runs and the cores: no worker without work, none without a
+    core."""
+    if jobs < 1:
+        raise SeahelmError(f"--jobs: expected at least 1, got {jobs}")
+    return min(jobs, runs, os.cpu_count() or 1)

@@ -33,14 +33,13 @@ from seahelm import messages
 from seahelm.errors import SeahelmError
 from seahelm.graph import build_graph
 from seahelm.logs.mcap_log import END_METADATA, RUN_METADATA, SCHEMA_PREFIX
-from seahelm.nodes import POSE, TWIST
-from seahelm.runner import Recorder, RunResult, finish
+from seahelm.runner import SILENCE_FIGURES, Recorder, RunResult, finish
 from seahelm.scenario import Scenario
 
 __all__ = ["KILLED", "LoggedRun", "read_bag", "read_log", "read_mcap", "replay", "stream_mcap"]
 
 #: timed for the summary's silences, not decoded; a log without one of them: figure None
-SENSOR_TOPICS = {POSE: "pose_silence_max_s", TWIST: "twist_silence_max_s"}
+SENSOR_TOPICS = SILENCE_FIGURES
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _BAG_MAGIC = b"#ROSBAG V2.0\n"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
