@@ -20,7 +20,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("geometry", "interface"),
     ("runtime",),  # the framework: node contract, executor, check_node
     ("ros.convert",),  # ROS message formats, no middleware: the logs write them too
-    ("estimation", "perception", "planning"),
+    ("colreg", "estimation", "perception", "planning"),
     ("control", "sim"),
     ("schema",),  # the scenario's sections, one module per part
     ("scenario", "training"),
