@@ -63,9 +63,23 @@ from seahelm.planning.keep_out import SafetyEllipse, ellipses_for
 from seahelm.run_loop import run_loop
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import Scenario
-from seahelm.summary import COLUMNS, berth_errors, finite_figures, planner_figures, summarize
+from seahelm.summary import (
+    COLUMNS,
+    berth_errors,
+    finite_figures,
+    planner_figures,
+    summarize,
+    target_tracks,
+)
 
-__all__ = ["SILENCE_FIGURES", "Recorder", "RunResult", "finish", "footprint_scores", "run_scenario"]
+__all__ = [
+    "SILENCE_FIGURES",
+    "Recorder",
+    "RunResult",
+    "finish",
+    "footprint_scores",
+    "run_scenario",
+]
 
 #: the summary's figure of each sensor topic's longest silence (:meth:`Recorder.silences`)
 SILENCE_FIGURES = {POSE: "pose_silence_max_s", TWIST: "twist_silence_max_s"}
@@ -81,6 +95,8 @@ class RunResult:
     obstacles: tuple[Obstacle, ...]
     ellipses: tuple[SafetyEllipse, ...]
     waypoints_world_m: tuple[tuple[float, float], ...]
+    #: each true boat's track by id, one row per table row: t, x, y, yaw, vx, vy (world)
+    tracks: dict[int, np.ndarray] = field(default_factory=dict)
 
 
 def footprint_scores(estimate: Obstacle, true: Obstacle, own: Odometry) -> tuple[float, float]:
@@ -100,6 +116,7 @@ class Recorder:
     graph: Graph
     latest: dict[str, Any] = field(default_factory=dict)
     rows: list[tuple[float, ...]] = field(default_factory=list)
+    traffic: list[tuple[float, tuple[Obstacle, ...]]] = field(default_factory=list)  # per row
     paths: list[BSplinePath] = field(default_factory=list)
     true_reached: int = 0
     finished_at: float | None = None
@@ -264,6 +281,7 @@ class Recorder:
         h_est = min(status.barrier_values, default=math.inf)
         clearance = self.clearance(truth, obstacles.obstacles)
         self._row_s = truth.stamp_s
+        self.traffic.append((t_s, obstacles.obstacles))
         self.rows.append(
             (
                 t_s,
@@ -370,5 +388,11 @@ def finish(
     obstacles = obstacles_msg.obstacles if obstacles_msg is not None else ()
     ellipses = rec.true_ellipses(obstacles_msg) if obstacles_msg is not None else ()
     return RunResult(
-        summary, table, rec.paths, obstacles, ellipses, graph.mission.waypoints_world_m
+        summary,
+        table,
+        rec.paths,
+        obstacles,
+        ellipses,
+        graph.mission.waypoints_world_m,
+        target_tracks(rec.traffic),
     )

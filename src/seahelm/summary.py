@@ -16,11 +16,18 @@ from typing import Any
 import numpy as np
 
 from seahelm.geometry import wrap_angle
-from seahelm.messages import FORCED_FAILURE, PlannerStatus
+from seahelm.messages import FORCED_FAILURE, Obstacle, PlannerStatus
 from seahelm.planning.mission import MissionPlan
 from seahelm.scenario import Scenario
 
-__all__ = ["COLUMNS", "berth_errors", "finite_figures", "planner_figures", "summarize"]
+__all__ = [
+    "COLUMNS",
+    "berth_errors",
+    "finite_figures",
+    "planner_figures",
+    "summarize",
+    "target_tracks",
+]
 
 COLUMNS = (
     "t_s",
@@ -154,3 +161,14 @@ def berth_errors(table: np.ndarray, mission: MissionPlan) -> dict[str, float]:
             last[COLUMNS.index("surge_true_mps")], last[COLUMNS.index("sway_true_mps")]
         ),
     }
+
+
+def target_tracks(traffic: list[tuple[float, tuple[Obstacle, ...]]]) -> dict[int, np.ndarray]:
+    """Each boat's track by id from the recorder's samples: rows of t, x, y, yaw, vx, vy."""
+    rows: dict[int, list[tuple[float, ...]]] = {}
+    for t_s, obstacles in traffic:
+        for o in obstacles:
+            rows.setdefault(o.id, []).append(
+                (t_s, o.x_world_m, o.y_world_m, o.yaw_rad, o.vx_world_mps, o.vy_world_mps)
+            )
+    return {i: np.array(r, dtype=float) for i, r in rows.items()}
