@@ -12,6 +12,8 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from seahelm.colreg.encounter import EntryCriteria
+from seahelm.colreg.thresholds import ColregThresholds
 from seahelm.control.berthing import BerthingParams
 from seahelm.control.inner_loop import InnerLoopController, NominalModel
 from seahelm.control.inner_loop_registry import make_inner_loop
@@ -28,6 +30,7 @@ from seahelm.planning.mission import ArrivalParams
 from seahelm.planning.replanning import ReplanningParams
 from seahelm.planning.spline_planner import PlannerParams
 from seahelm.scenario import PathFollowing, Planner
+from seahelm.schema.colreg import Colreg
 from seahelm.schema.control import InnerLoop, Safety
 from seahelm.schema.fusion import (
     FOLLOW_FLOOR_HEADING_RAD,
@@ -46,6 +49,7 @@ __all__ = [
     "arrival_params",
     "berthing_params",
     "camera_params",
+    "colreg_thresholds",
     "detector_misses",
     "environment_params",
     "forced_failures",
@@ -245,4 +249,34 @@ def replanning_params(pl: Planner) -> ReplanningParams:
         start_margin_m=pl.start_margin_m,
         goal_clearance_m=pl.goal_clearance_m,
         shorter_fraction=pl.shorter_fraction,
+    )
+
+
+def colreg_thresholds(c: Colreg) -> ColregThresholds:
+    """The COLREG evaluator's thresholds from the ``colreg`` section (degrees to radians)."""
+    abaft = math.radians(90.0 + c.abaft_beam_deg)
+    return ColregThresholds(
+        entry_range_m=c.entry_range_m,
+        stage3_range_m=c.stage3_range_m,
+        stage4_range_m=c.stage4_range_m,
+        preferred_passing_m=c.preferred_passing_m,
+        min_passing_m=c.min_passing_m,
+        near_miss_m=c.near_miss_m,
+        collision_m=c.collision_m,
+        horizon_s=c.horizon_s,
+        manoeuvre_rad=math.radians(c.manoeuvre_deg),
+        apparent_course_rad=math.radians(c.apparent_course_deg),
+        detectable_course_rad=math.radians(c.detectable_course_deg),
+        apparent_speed_change=c.apparent_speed_change,
+        detectable_speed_change=c.detectable_speed_change,
+        ahead_rad=math.radians(c.ahead_deg),
+        near_miss_score=c.near_miss_score,
+        underway_fraction=c.underway_fraction,
+        target_min_speed_mps=c.target_min_speed_mps,
+        criteria=EntryCriteria(
+            overtaking_rad=math.radians(c.overtaking_deg),
+            head_on_rad=math.radians(c.head_on_deg),
+            crossing_rad=math.radians(c.crossing_deg),
+            aft_sector_rad=(abaft, 2.0 * math.pi - abaft),
+        ),
     )

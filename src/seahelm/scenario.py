@@ -32,6 +32,7 @@ from pydantic_core import ErrorDetails
 from seahelm.errors import ScenarioError, UnknownNameError, did_you_mean
 from seahelm.interface import NJORD, BoundarySigns
 from seahelm.schema.base import Section, Window
+from seahelm.schema.colreg import Colreg
 from seahelm.schema.control import InnerLoop, Safety
 from seahelm.schema.fusion import Fusion
 from seahelm.schema.perception import DetectorName, Perception
@@ -163,6 +164,8 @@ class Scenario(Section):
     #: the vessel's sensor fusion; left out, it follows the simulated ``sensors``
     fusion: Fusion = Fusion()
     control: Control = Control()
+    #: the COLREG evaluator's thresholds (seahelm.colreg.evaluator; docs/colreg.md)
+    colreg: Colreg = Colreg()
     #: the signs of /force_control's y, n and /nav/twist's linear.y, angular.z: "starboard"
     #: or "port", the side a positive value points to or turns the bow to (seahelm.interface)
     interface: BoundarySigns = NJORD
