@@ -2,7 +2,9 @@
 
 Each run is the deterministic closed loop of `seahelm.runner.run_scenario` for one seed, so a
 campaign is reproducible whatever the number of workers. The aggregate answers the questions
-a team asks of a change: does it always arrive, does it ever touch, how close does it come.
+a team asks of a change: does it always arrive, does it ever touch, how close does it come, and
+does it pass by the rules of the road (``colreg``: per encounter type, each COLREG rule's
+passes and pass rate, :func:`seahelm.colreg.section.aggregate_colreg`).
 
 Each run's summary is written to the output folder as soon as the run finishes (whole or not
 at all: written beside and renamed). Interrupted (Ctrl-C, SIGTERM), the campaign stops its
@@ -24,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from seahelm.colreg.section import aggregate_colreg
 from seahelm.runner import run_scenario
 from seahelm.scenario import load_scenario
 
@@ -134,6 +137,7 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         v = values(key)
         if v.size:
             out[f"{key}_max"] = float(v.max())
+    out["colreg"] = aggregate_colreg(summaries)
     return out
 
 

@@ -348,7 +348,7 @@ def finish(
     rec.score_blind()
     table = np.array(rec.rows, dtype=float).reshape(-1, len(COLUMNS))
     summary = summarize(
-        scenario, graph.mission, seed, table, rec.true_reached, wall, len(rec.paths)
+        scenario, graph.mission, seed, table, rec.true_reached, wall, len(rec.paths), rec.traffic
     )
     # the truth of the steps without a row: the simulated clock and the hull's clearance
     summary["blind_steps"] = rec.blind_steps
@@ -387,12 +387,7 @@ def finish(
     obstacles_msg: ObstacleArray | None = rec.latest.get(TRUE_OBSTACLES)
     obstacles = obstacles_msg.obstacles if obstacles_msg is not None else ()
     ellipses = rec.true_ellipses(obstacles_msg) if obstacles_msg is not None else ()
+    tracks = target_tracks(rec.traffic)
     return RunResult(
-        summary,
-        table,
-        rec.paths,
-        obstacles,
-        ellipses,
-        graph.mission.waypoints_world_m,
-        target_tracks(rec.traffic),
+        summary, table, rec.paths, obstacles, ellipses, graph.mission.waypoints_world_m, tracks
     )

@@ -2,8 +2,9 @@
 
 The table has one row per control step and the columns of :data:`COLUMNS` (true state,
 estimate, commands, forces, barrier values, clearance, path error); :func:`summarize` turns it
-into the figures, :func:`berth_errors` adds the final errors against a berth, and
-:func:`finite_figures` makes the whole JSON-safe. Every figure is a function of the scenario
+into the figures (the ``colreg`` section by :func:`colreg_figures`: seahelm.colreg),
+:func:`berth_errors` adds the final errors against a berth, and :func:`finite_figures` makes
+the whole JSON-safe. Every figure is a function of the scenario
 and the seed, except ``wall_time_s`` and ``real_time_factor``.
 """
 
@@ -15,14 +16,18 @@ from typing import Any
 
 import numpy as np
 
+from seahelm.colreg.evaluator import Track, evaluate
+from seahelm.colreg.section import colreg_section
 from seahelm.geometry import wrap_angle
 from seahelm.messages import FORCED_FAILURE, Obstacle, PlannerStatus
+from seahelm.parameters import colreg_thresholds
 from seahelm.planning.mission import MissionPlan
 from seahelm.scenario import Scenario
 
 __all__ = [
     "COLUMNS",
     "berth_errors",
+    "colreg_figures",
     "finite_figures",
     "planner_figures",
     "summarize",
@@ -74,8 +79,10 @@ def summarize(
     true_reached: int,
     wall_time_s: float,
     paths: int,
+    traffic: list[tuple[float, tuple[Obstacle, ...]]],
 ) -> dict[str, Any]:
-    """The figures of ``summary.json`` from a recorded table."""
+    """The figures of ``summary.json`` from a recorded table and the boats' samples
+    (``traffic``: :attr:`seahelm.runner.Recorder.traffic`)."""
     col = {name: table[:, i] for i, name in enumerate(COLUMNS)}
     sim_time = float(col["t_s"][-1]) if len(table) else 0.0
     total = len(mission.waypoints_world_m)
@@ -104,6 +111,7 @@ def summarize(
         "fusion_position_rms_m": _rms(np.hypot(dx, dy)),
         "paths_planned": paths,
         "control_steps": len(table),
+        "colreg": colreg_figures(scenario, table, traffic),
     }
 
 
@@ -172,3 +180,30 @@ def target_tracks(traffic: list[tuple[float, tuple[Obstacle, ...]]]) -> dict[int
                 (t_s, o.x_world_m, o.y_world_m, o.yaw_rad, o.vx_world_mps, o.vy_world_mps)
             )
     return {i: np.array(r, dtype=float) for i, r in rows.items()}
+
+
+def colreg_figures(
+    scenario: Scenario, table: np.ndarray, traffic: list[tuple[float, tuple[Obstacle, ...]]]
+) -> dict[str, Any]:
+    """The ``colreg`` section (seahelm.colreg.section) of the run whose table and boats'
+    samples these are: empty without boats."""
+    col = {name: table[:, i] for i, name in enumerate(COLUMNS)}
+    yaw, surge, sway = col["yaw_true_rad"], col["surge_true_mps"], col["sway_true_mps"]
+    v = scenario.vessel
+    own = Track(
+        col["t_s"],
+        col["x_true_m"],
+        col["y_true_m"],
+        yaw,
+        surge * np.cos(yaw) - sway * np.sin(yaw),
+        surge * np.sin(yaw) + sway * np.cos(yaw),
+        v.length_m,
+        v.width_m,
+    )
+    hulls = {o.id: (o.length_m, o.width_m) for _, obstacles in traffic for o in obstacles}
+    targets = {}
+    for i, track in target_tracks(traffic).items():
+        t, x, y, target_yaw, vx, vy = (track[:, c] for c in range(6))
+        targets[i] = Track(t, x, y, target_yaw, vx, vy, *hulls[i])
+    th = colreg_thresholds(scenario.colreg)
+    return colreg_section(evaluate(own, targets, th, scenario.mission.cruise_speed_mps))
