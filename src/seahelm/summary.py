@@ -4,8 +4,8 @@ The table has one row per control step and the columns of :data:`COLUMNS` (true 
 estimate, commands, forces, barrier values, clearance, path error); :func:`summarize` turns it
 into the figures (the ``colreg`` section by :func:`colreg_figures`: seahelm.colreg),
 :func:`berth_errors` adds the final errors against a berth, and :func:`finite_figures` makes
-the whole JSON-safe. Every figure is a function of the scenario
-and the seed, except ``wall_time_s`` and ``real_time_factor``.
+the whole JSON-safe. Every figure is a function of the scenario and the seed, except
+``wall_time_s`` and ``real_time_factor``.
 """
 
 from __future__ import annotations
