@@ -20,11 +20,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "GeodeticOrigin",
+    "closest_approach",
+    "closest_points",
     "convex_hull",
     "heading_deg_from_yaw",
     "obstacle_corners",
     "polygon_iou",
     "polygon_signed_distance",
+    "pose_corners",
     "rectangle_corners",
     "rot2",
     "wrap_angle",
@@ -68,6 +71,11 @@ def rectangle_corners(
     return np.asarray(half @ rot2(yaw_rad).T + np.array([x_m, y_m]), dtype=np.float64)
 
 
+def pose_corners(pose: FloatArray, size_m: tuple[float, float]) -> FloatArray:
+    """The corners (4, 2) of a hull of ``size_m`` (length, width) at ``pose`` (x, y, yaw)."""
+    return rectangle_corners(float(pose[0]), float(pose[1]), float(pose[2]), *size_m)
+
+
 def obstacle_corners(ob: Obstacle) -> FloatArray:
     """The footprint (4, 2) of an obstacle message: its rectangle, counter-clockwise."""
     return rectangle_corners(ob.x_world_m, ob.y_world_m, ob.yaw_rad, ob.length_m, ob.width_m)
@@ -79,12 +87,17 @@ def _edge_normals(poly: FloatArray) -> FloatArray:
     return np.asarray(normals / np.linalg.norm(normals, axis=1, keepdims=True), dtype=np.float64)
 
 
-def _segment_point_distance(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
-    """Distances from points p (m, 2) to the segments a->b (n, 2): an (n, m) array."""
+def _closest_on_segments(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
+    """The points of the segments a->b (n, 2) nearest to the points p (m, 2): (n, m, 2)."""
     ab = b - a
     ap = p[None, :, :] - a[:, None, :]
     t = np.clip(np.einsum("nmk,nk->nm", ap, ab) / np.einsum("nk,nk->n", ab, ab)[:, None], 0, 1)
-    closest = a[:, None, :] + t[..., None] * ab[:, None, :]
+    return np.asarray(a[:, None, :] + t[..., None] * ab[:, None, :])
+
+
+def _segment_point_distance(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
+    """Distances from points p (m, 2) to the segments a->b (n, 2): an (n, m) array."""
+    closest = _closest_on_segments(a, b, p)
     return np.asarray(np.linalg.norm(p[None, :, :] - closest, axis=2))
 
 
@@ -105,6 +118,53 @@ def polygon_signed_distance(p: FloatArray, q: FloatArray) -> float:
     d1 = _segment_point_distance(p, np.roll(p, -1, axis=0), q).min()
     d2 = _segment_point_distance(q, np.roll(q, -1, axis=0), p).min()
     return float(min(d1, d2))
+
+
+def closest_points(p: FloatArray, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The nearest points of two disjoint convex polygons (n, 2), (m, 2): one on the outline
+    of each, as far apart as :func:`polygon_signed_distance` says (the nearest pair is a
+    vertex of one and a point of an edge of the other)."""
+    on_p = _closest_on_segments(p, np.roll(p, -1, axis=0), q)  # (n edges, m vertices, 2)
+    on_q = _closest_on_segments(q, np.roll(q, -1, axis=0), p)
+    d_p = np.linalg.norm(on_p - q[None, :, :], axis=2)
+    d_q = np.linalg.norm(on_q - p[None, :, :], axis=2)
+    if d_p.min() <= d_q.min():
+        edge, vertex = np.unravel_index(int(d_p.argmin()), d_p.shape)
+        return on_p[edge, vertex], q[vertex].copy()
+    edge, vertex = np.unravel_index(int(d_q.argmin()), d_q.shape)
+    return p[vertex].copy(), on_q[edge, vertex]
+
+
+def closest_approach(
+    own_poses: FloatArray,
+    own_size_m: tuple[float, float],
+    other_poses: FloatArray,
+    other_size_m: tuple[float, float],
+) -> tuple[int, float]:
+    """Where two rectangles moving along their tracks come closest: the row of the least
+    :func:`polygon_signed_distance` of their hulls (negative: they overlap) and that distance.
+
+    ``*_poses``: (n, 3) rows of x, y, yaw at the same n times; ``*_size_m``: length, width.
+    The hulls' distance lies between the centres' distance less both half-diagonals and the
+    centres' distance: the rows are measured exactly in the order of their centres' distance,
+    up to the first whose lower bound cannot beat the least distance found.
+    """
+    n = min(len(own_poses), len(other_poses))
+    if n == 0:
+        raise ValueError("closest_approach: no common row")
+    gap = other_poses[:n, :2] - own_poses[:n, :2]
+    centres = np.hypot(gap[:, 0], gap[:, 1])
+    reach = 0.5 * (math.hypot(*own_size_m) + math.hypot(*other_size_m))
+    best_row, best = 0, math.inf
+    for k in np.argsort(centres, kind="stable"):
+        if centres[k] - reach >= best:
+            break
+        d = polygon_signed_distance(
+            pose_corners(own_poses[k], own_size_m), pose_corners(other_poses[k], other_size_m)
+        )
+        if d < best:
+            best_row, best = int(k), d
+    return best_row, best
 
 
 def convex_hull(points: FloatArray) -> FloatArray:

@@ -95,6 +95,7 @@ class RunResult:
     obstacles: tuple[Obstacle, ...]
     ellipses: tuple[SafetyEllipse, ...]
     waypoints_world_m: tuple[tuple[float, float], ...]
+    vessel_size_m: tuple[float, float]  #: the own hull: length, width [m]
     #: each true boat's track by id, one row per table row: t, x, y, yaw, vx, vy (world)
     tracks: dict[int, np.ndarray] = field(default_factory=dict)
 
@@ -351,8 +352,7 @@ def finish(
         scenario, graph.mission, seed, table, rec.true_reached, wall, len(rec.paths)
     )
     # the truth of the steps without a row: the simulated clock and the hull's clearance
-    summary["blind_steps"] = rec.blind_steps
-    summary["safe_speed_steps"] = rec.safe_speed_steps
+    summary.update(blind_steps=rec.blind_steps, safe_speed_steps=rec.safe_speed_steps)
     if rec.blind_until_s > summary["sim_time_s"]:
         summary["sim_time_s"] = round(rec.blind_until_s, 6)
         summary["real_time_factor"] = round(rec.blind_until_s / wall, 1) if wall > 0 else None
@@ -363,8 +363,7 @@ def finish(
         summary["collision"] = bool(least <= 0.0)
     if not len(table) and rec.blind_steps and fault is None:
         fault = "never localised: no state estimate (/seahelm/state) in the whole run"
-    summary["detections"] = rec.detections
-    summary["obstacles_mapped"] = len(rec.mapped)
+    summary.update(detections=rec.detections, obstacles_mapped=len(rec.mapped))
     summary["footprint_iou_mean"] = float(np.mean(rec.footprint_iou)) if rec.footprint_iou else None
     summary["range_error_pct_mean"] = (
         float(np.mean(rec.range_error_pct)) if rec.range_error_pct else None
@@ -373,9 +372,7 @@ def finish(
     if graph.mission.berth_yaw_rad is not None and len(table):
         summary.update(berth_errors(table, graph.mission))
     fusion: FusionStatus = rec.latest.get(FUSION, FusionStatus(0.0, 0, 0, 0))
-    summary["fusion_rejected"] = fusion.rejected
-    summary["fusion_resets"] = fusion.resets
-    summary["fusion_stale"] = fusion.stale
+    summary.update({f"fusion_{k}": getattr(fusion, k) for k in ("rejected", "resets", "stale")})
     truth: Odometry | None = rec.latest.get(GROUND_TRUTH)
     silences = rec.silences(truth.stamp_s if truth is not None else 0.0)
     summary.update({SILENCE_FIGURES[topic]: s for topic, s in silences.items()})
@@ -394,5 +391,6 @@ def finish(
         obstacles,
         ellipses,
         graph.mission.waypoints_world_m,
+        (graph.vessel.length_m, graph.vessel.width_m),
         target_tracks(rec.traffic),
     )
