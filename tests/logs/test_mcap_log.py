@@ -49,6 +49,7 @@ VIEWS = {
     "/viz/gnss": "foxglove.LocationFix",
     "/viz/path": "foxglove.SceneUpdate",
     "/viz/obstacles": "foxglove.SceneUpdate",
+    "/viz/tracks": "foxglove.SceneUpdate",
     "/viz/camera/image": "foxglove.CompressedImage",
     "/viz/camera/annotations": "foxglove.ImageAnnotations",
 }
@@ -110,6 +111,9 @@ def test_run_mcap_has_every_channel_with_messages(camera_run: Path) -> None:
     entities = {e.id: e for e in _protobuf(schema, message.data).entities}
     assert len(entities["true"].lines) == 1 and len(entities["ellipses"].lines) >= 1
     assert len(entities["estimated"].lines) >= 1
+    schema, _, message = by_topic["/viz/tracks"][-1]
+    tracks = {e.id: e for e in _protobuf(schema, message.data).entities}
+    assert set(tracks) == {"own"}  # the boat lies still: no track of it
     # camera frames: half-size JPEG at 1 Hz, each with the true and the detected boxes
     frames = by_topic["/viz/camera/image"]
     assert 6 <= len(frames) <= 9
@@ -137,6 +141,37 @@ def test_report_reproduces_the_summary_and_table(camera_run: Path, tmp_path: Pat
     assert (tmp_path / "timeseries.csv").read_text() == (camera_run / "timeseries.csv").read_text()
     assert (tmp_path / "trajectory.png").stat().st_size > 0
     assert (tmp_path / "control.png").stat().st_size > 0
+
+
+def test_the_scene_holds_each_boats_track_and_the_report_replays_the_tracks(
+    tmp_path: Path,
+) -> None:
+    """/viz/tracks: a line strip of where each boat has been, from its start to where it is
+    at the message's time; `seahelm report` of the log has the run's tracks, row for row."""
+    scenario = load_scenario("head-on").model_copy(update={"duration_s": 40.0})
+    with RunLog(tmp_path / "run.mcap", scenario, 0, "oracle") as log:
+        result = run_scenario(scenario, 0, "oracle", observe=log.attach)
+        log.finish(result.summary)
+    (start,) = scenario.obstacles
+    (boat,) = result.obstacles
+    messages = _read(tmp_path / "run.mcap")["/viz/tracks"]
+    assert 35 <= len(messages) <= 41  # 1 Hz
+    schema, _, message = messages[-1]
+    entities = {e.id: e for e in _protobuf(schema, message.data).entities}
+    assert set(entities) == {"own", f"boat/{boat.id}"}
+    (line,) = entities[f"boat/{boat.id}"].lines
+    t_s = message.log_time * 1e-9
+    # a straight course at the scenario's velocity: two points, the start and the boat now
+    assert [(p.x, p.y) for p in line.points] == [
+        pytest.approx((start.east_m, start.north_m)),
+        pytest.approx((start.east_m + start.velocity.east_mps * t_s, start.north_m)),
+    ]
+    (own,) = entities["own"].lines
+    assert own.points[0].x == pytest.approx(scenario.vessel.start.east_m, abs=0.1)
+    again = replay(read_log(tmp_path / "run.mcap"))
+    assert set(again.tracks) == set(result.tracks) == {boat.id}
+    # the same rows; the times as logged, in nanoseconds
+    np.testing.assert_allclose(again.tracks[boat.id], result.tracks[boat.id], rtol=0, atol=1e-9)
 
 
 def test_report_of_a_bad_log_is_one_line_and_exit_2(tmp_path: Path) -> None:

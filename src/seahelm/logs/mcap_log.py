@@ -15,9 +15,10 @@ WebSocket server on 127.0.0.1. Two kinds of channels (docs/architecture.md lists
   (the frames of the Foxglove view) at full size as image_transport's ``compressed`` stream of
   the camera topic: sensor_msgs/CompressedImage, JPEG, on ``/optical/Front/image_raw/compressed``.
 * views in Foxglove's own schemas under ``/viz/...``: true and estimated pose, the GNSS fix,
-  the planned path, the obstacles (true, estimated, safety ellipses), decimated in simulated
-  time, and with a camera its frames as JPEG at ``CAMERA_VIEW_HZ``, half size, with the true
-  boxes and the detector's drawn on them.
+  the planned path, the obstacles (true, estimated, safety ellipses), the true tracks of the
+  vessel and of every boat (:mod:`seahelm.logs.track_view`), decimated in simulated time,
+  and with a camera its frames as JPEG at ``CAMERA_VIEW_HZ``, half size, with the true boxes
+  and the detector's drawn on them.
 
 Log times are simulated time in nanoseconds (Foxglove shows them as from 1970-01-01). The
 metadata record ``seahelm.run`` holds the scenario (JSON), seed and perception mode;
@@ -72,6 +73,7 @@ from seahelm.logs.foxglove_marks import (
     timestamp,
 )
 from seahelm.logs.ros_channels import Ros2Channels
+from seahelm.logs.track_view import TRACK_RATE_HZ, TrackView
 from seahelm.messages import (
     BSplinePath,
     ObstacleArray,
@@ -243,6 +245,7 @@ class RunLog:
             STATE: (VIEW_RATE_HZ, self._on_estimate),
             OBSTACLES: (SCENE_RATE_HZ, self._on_obstacles),
             PATH: (math.inf, self._on_path),
+            TRUE_OBSTACLES: (TRACK_RATE_HZ, TrackView(self.context, self._latest).on_traffic),
         }
         types = {topic: kind for node in graph.nodes for topic, kind in node.outputs.items()}
         for topic in dict.fromkeys([*Recorder(graph).taps(), *views]):  # one callback each
