@@ -2,10 +2,10 @@
 
 trajectory.png: the whole run (planned paths, true and estimated track, waypoints, every boat's
 true track with a dot each ``MARK_EVERY_S`` on it and on the own track, the boats' last
-rectangles and safety ellipses), and beside it one panel per moving boat at its closest
-approach (both hulls there, the hull-to-hull distance drawn and labelled) and one at the
-closest static boat. Each boat is labelled with its id and, when the summary has a ``colreg``
-section, its encounter type and COLREG verdict.
+rectangles and safety ellipses), and under it one panel per moving boat at its closest
+approach (both hulls there, an arrow along each heading, the hull-to-hull distance drawn and
+labelled) and one at the closest static boat. Each boat is labelled with its id and, when the
+summary has a ``colreg`` section, its encounter type and COLREG verdict.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from seahelm.summary import COLUMNS
 __all__ = ["Approach", "approaches", "plot_control", "plot_trajectory", "trajectory_figure"]
 
 MARK_EVERY_S = 60.0  # the time dots on the tracks
-MAX_PANELS = 4  # closest-approach panels beside the map
+MAX_PANELS = 4  # closest-approach panels under the map
 STILL_M = 0.1  # a boat whose track spans less than this is static: no track line
 OWN = "tab:blue"
 STATIC = "tab:red"
