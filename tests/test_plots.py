@@ -80,6 +80,33 @@ def test_closest_approach_of_a_crossing_and_a_collision() -> None:
     assert abs(ram[row, 1] - own[row, 1]) <= (BOAT_SIZE[0] - OWN_SIZE[0]) / 2 + 1.0
 
 
+def test_closest_approach_is_the_least_distance_over_every_row() -> None:
+    """Random straight tracks aimed to pass within a few metres of the vessel, many of them
+    through it: the pruned search finds what measuring every row finds."""
+    rng = np.random.default_rng(0)
+    t_s = np.arange(100) * 0.5
+    overlaps = 0
+    for _ in range(40):
+        own = np.column_stack(
+            [t_s * rng.uniform(0.5, 1.5), rng.normal(0.0, 0.3) * t_s, np.full(100, 0.1)]
+        )
+        meet = int(rng.integers(10, 90))
+        velocity = rng.uniform(-2.0, 2.0, 2)
+        start = own[meet, :2] + rng.uniform(-6.0, 6.0, 2) - velocity * t_s[meet]
+        other = np.column_stack(
+            [start[0] + velocity[0] * t_s, start[1] + velocity[1] * t_s, np.full(100, 1.0)]
+        )
+        size = (float(rng.uniform(4.0, 15.0)), float(rng.uniform(1.5, 5.0)))
+        every = [
+            polygon_signed_distance(pose_corners(own[k], OWN_SIZE), pose_corners(other[k], size))
+            for k in range(len(t_s))
+        ]
+        row, d = closest_approach(own, OWN_SIZE, other, size)
+        assert d == pytest.approx(min(every)) and every[row] == pytest.approx(d)
+        overlaps += d < 0.0
+    assert 5 <= overlaps <= 35  # both branches of the search were taken
+
+
 def test_closest_points_are_as_far_apart_as_the_distance() -> None:
     rng = np.random.default_rng(0)
     for _ in range(30):

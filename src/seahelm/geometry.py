@@ -145,19 +145,23 @@ def closest_approach(
     :func:`polygon_signed_distance` of their hulls (negative: they overlap) and that distance.
 
     ``*_poses``: (n, 3) rows of x, y, yaw at the same n times; ``*_size_m``: length, width.
-    The hulls' distance lies between the centres' distance less both half-diagonals and the
-    centres' distance: the rows are measured exactly in the order of their centres' distance,
-    up to the first whose lower bound cannot beat the least distance found.
+    The hulls' distance is at most the centres' distance and at least that less both
+    half-diagonals (``reach``) where the centres are ``reach`` or more apart; nearer, the hulls
+    may overlap, by no more than half a hull's width and the other's half-diagonal (the depth
+    on the axis across that hull). The rows are measured exactly in the order of their
+    centres' distance, up to the first whose lower bound cannot beat the least distance found.
     """
     n = min(len(own_poses), len(other_poses))
     if n == 0:
         raise ValueError("closest_approach: no common row")
     gap = other_poses[:n, :2] - own_poses[:n, :2]
     centres = np.hypot(gap[:, 0], gap[:, 1])
-    reach = 0.5 * (math.hypot(*own_size_m) + math.hypot(*other_size_m))
+    own_r, other_r = 0.5 * math.hypot(*own_size_m), 0.5 * math.hypot(*other_size_m)
+    reach = own_r + other_r
+    deepest = -min(0.5 * min(own_size_m) + other_r, 0.5 * min(other_size_m) + own_r)
     best_row, best = 0, math.inf
     for k in np.argsort(centres, kind="stable"):
-        if centres[k] - reach >= best:
+        if (centres[k] - reach if centres[k] >= reach else deepest) >= best:
             break
         d = polygon_signed_distance(
             pose_corners(own_poses[k], own_size_m), pose_corners(other_poses[k], other_size_m)
