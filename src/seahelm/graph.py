@@ -53,6 +53,7 @@ from seahelm.parameters import (
     replanning_params,
     safety_filter_params,
     sensor_params,
+    traffic_targets,
     vessel_params,
 )
 from seahelm.perception.detector import make_detector
@@ -80,19 +81,8 @@ class Graph:
 
 
 def true_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
-    return tuple(
-        Obstacle(
-            i,
-            o.east_m,
-            o.north_m,
-            yaw_from_heading_deg(o.heading_deg),
-            o.length_m,
-            o.width_m,
-            o.velocity.east_mps,
-            o.velocity.north_mps,
-        )
-        for i, o in enumerate(scenario.obstacles)
-    )
+    """The other boats at t = 0."""
+    return tuple(t.start for t in traffic_targets(scenario.obstacles))
 
 
 def build_graph(
@@ -135,7 +125,7 @@ def build_graph(
         forced_failures=forced_failures(pl),
     )
     nodes: tuple[Node[Any], ...] = (
-        TrafficNode(true_obstacles(scenario)),
+        TrafficNode(traffic_targets(scenario.obstacles)),
         VesselSimNode(
             vessel, environment_params(scenario.environment), start, signs=scenario.interface
         ),

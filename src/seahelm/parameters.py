@@ -20,8 +20,9 @@ from seahelm.control.inner_loop_registry import make_inner_loop
 from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safety_filter import SafetyFilterParams
 from seahelm.estimation.ekf import FusionParams
-from seahelm.geometry import GeodeticOrigin
+from seahelm.geometry import GeodeticOrigin, yaw_from_heading_deg
 from seahelm.interface import BoundarySigns
+from seahelm.messages import Obstacle
 from seahelm.nodes.simulator import SensorParams
 from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.obstacle_map import MapParams
@@ -41,8 +42,9 @@ from seahelm.schema.fusion import (
 )
 from seahelm.schema.perception import Camera, ObstacleMapTuning, Perception
 from seahelm.schema.sensors import Sensors
-from seahelm.schema.world import Environment, Origin, Vessel
+from seahelm.schema.world import Environment, ObstacleSpec, Origin, Vessel
 from seahelm.sim.environment import EnvironmentParams
+from seahelm.sim.traffic import Manoeuvre, Target
 from seahelm.sim.vessel import VesselParams
 
 __all__ = [
@@ -64,6 +66,7 @@ __all__ = [
     "replanning_params",
     "safety_filter_params",
     "sensor_params",
+    "traffic_targets",
     "vessel_params",
 ]
 
@@ -85,6 +88,29 @@ def vessel_params(v: Vessel) -> VesselParams:
 def environment_params(env: Environment) -> EnvironmentParams:
     return EnvironmentParams(
         env.current.east_mps, env.current.north_mps, env.gusts.std_n, env.gusts.time_constant_s
+    )
+
+
+def traffic_targets(obstacles: tuple[ObstacleSpec, ...]) -> tuple[Target, ...]:
+    """The other boats (scenario: ``obstacles``), numbered in file order, for the traffic."""
+    return tuple(
+        Target(
+            Obstacle(
+                i,
+                o.east_m,
+                o.north_m,
+                yaw_from_heading_deg(o.heading_deg),
+                o.length_m,
+                o.width_m,
+                o.velocity.east_mps,
+                o.velocity.north_mps,
+            ),
+            tuple(
+                Manoeuvre(*m.window_s, yaw_from_heading_deg(m.heading_deg), m.speed_mps)
+                for m in o.manoeuvres
+            ),
+        )
+        for i, o in enumerate(obstacles)
     )
 
 

@@ -21,7 +21,6 @@ from seahelm.messages import (
     GeneralizedForce,
     Header,
     Image,
-    Obstacle,
     ObstacleArray,
     Odometry,
     PoseStamped,
@@ -42,6 +41,7 @@ from seahelm.sim.sensors import (
     walk_bias,
 )
 from seahelm.sim.sky_and_sea import SceneParams, random_scene
+from seahelm.sim.traffic import Leg, Target, draw_times, is_static, legs, obstacle_at
 from seahelm.sim.vessel import VesselParams, VesselState, clamp_force, step_vessel
 
 __all__ = ["CameraNode", "SensorParams", "SensorsNode", "TrafficNode", "VesselSimNode"]
@@ -232,32 +232,31 @@ class SensorsNode(Node[_SensorsState]):
         return Step(state, out)
 
 
-class TrafficNode(Node[None]):
-    """The other boats, moving with constant velocity; publishes the true rectangles."""
+class TrafficNode(Node[tuple[tuple[Leg, ...], ...]]):
+    """The other boats, on straight legs changed by their manoeuvres (seahelm.sim.traffic);
+    publishes the true rectangles with their current velocity and yaw. The state is each
+    boat's legs, its manoeuvre times drawn from the node's generator."""
 
-    def __init__(self, obstacles: tuple[Obstacle, ...], rate_hz: float = 10.0) -> None:
+    def __init__(self, targets: tuple[Target, ...], rate_hz: float = 10.0) -> None:
         self.name = "traffic"
         self.rate_hz = rate_hz
         self.inputs = {}
         self.outputs = {TRUE_OBSTACLES: ObstacleArray}
-        self.obstacles = obstacles
+        self.targets = targets
+        self.obstacles = tuple(t.start for t in targets)
+        self.static = all(is_static(t) for t in targets)
 
-    def initial_state(self, rng: np.random.Generator) -> None:
-        return None
+    def initial_state(self, rng: np.random.Generator) -> tuple[tuple[Leg, ...], ...]:
+        return tuple(legs(t, draw_times(t, rng)) for t in self.targets)
 
-    def step(self, t_s: float, state: None, inputs: Inputs) -> Step[None]:
-        if not any(o.vx_world_mps or o.vy_world_mps for o in self.obstacles):
+    def step(
+        self, t_s: float, state: tuple[tuple[Leg, ...], ...], inputs: Inputs
+    ) -> Step[tuple[tuple[Leg, ...], ...]]:
+        if self.static:
             # the same tuple every time: subscribers may cache what they derive from it
-            return Step(None, {TRUE_OBSTACLES: ObstacleArray(t_s, self.obstacles)})
-        moved = tuple(
-            replace(
-                o,
-                x_world_m=o.x_world_m + o.vx_world_mps * t_s,
-                y_world_m=o.y_world_m + o.vy_world_mps * t_s,
-            )
-            for o in self.obstacles
-        )
-        return Step(None, {TRUE_OBSTACLES: ObstacleArray(t_s, moved)})
+            return Step(state, {TRUE_OBSTACLES: ObstacleArray(t_s, self.obstacles)})
+        moved = tuple(obstacle_at(boat, t_s) for boat in state)
+        return Step(state, {TRUE_OBSTACLES: ObstacleArray(t_s, moved)})
 
 
 @dataclass(slots=True)

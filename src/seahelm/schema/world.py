@@ -5,9 +5,10 @@ Headings are degrees clockwise from north; positions metres east and north of th
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from seahelm.schema.base import (
     Coordinate,
@@ -22,6 +23,7 @@ __all__ = [
     "Berth",
     "Environment",
     "Gusts",
+    "Manoeuvre",
     "Mission",
     "ObstacleSpec",
     "Origin",
@@ -78,8 +80,48 @@ class Environment(Section):
     gusts: Gusts = Gusts()
 
 
+#: the latest time [s] a manoeuvre may be set at (the longest run, Scenario.duration_s)
+MAX_MANOEUVRE_S = 1e7
+
+
+class Manoeuvre(Section):
+    """From ``at_s`` on, the boat sails course ``heading_deg`` at ``speed_mps``, its rectangle
+    turned onto the course (seahelm.sim.traffic). ``at_s``: a time [s], or a window
+    ``[earliest, latest]`` in which the time is drawn uniformly from the run's seed."""
+
+    at_s: float | tuple[float, float]
+    heading_deg: Heading
+    speed_mps: Annotated[float, Field(ge=0.0, le=50.0)]
+
+    @field_validator("at_s", mode="before")
+    @classmethod
+    def _time_or_window(cls, value: object) -> float | tuple[float, float]:
+        window = isinstance(value, list | tuple)
+        items = list(value) if isinstance(value, list | tuple) else [value]
+        numbers = [v for v in items if isinstance(v, int | float) and not isinstance(v, bool)]
+        if len(numbers) != len(items) or len(items) not in ((2,) if window else (1,)):
+            raise ValueError(f"expected a time [s] or a window [earliest, latest], got {value!r}")
+        for v in numbers:
+            if not (math.isfinite(v) and 0.0 <= v <= MAX_MANOEUVRE_S):
+                raise ValueError(f"expected finite times within 0-{MAX_MANOEUVRE_S:g} s, got {value!r}")
+        if not window:
+            return float(numbers[0])
+        if numbers[1] < numbers[0]:
+            raise ValueError(
+                f"expected a window [earliest, latest] with earliest <= latest, got {value!r}"
+            )
+        return float(numbers[0]), float(numbers[1])
+
+    @property
+    def window_s(self) -> tuple[float, float]:
+        """``(earliest, latest)``: a given time twice."""
+        return self.at_s if isinstance(self.at_s, tuple) else (self.at_s, self.at_s)
+
+
 class ObstacleSpec(Section):
-    """A boat: an oriented rectangle, optionally moving with a constant velocity."""
+    """A boat: an oriented rectangle moving with a constant velocity (none: moored) until its
+    first manoeuvre, then as its manoeuvres say, each one's time (or window) after the one
+    before's."""
 
     east_m: Coordinate
     north_m: Coordinate
@@ -87,6 +129,18 @@ class ObstacleSpec(Section):
     length_m: Size
     width_m: Size
     velocity: Velocity2D = Velocity2D()
+    manoeuvres: Annotated[tuple[Manoeuvre, ...], Field(max_length=100)] = ()
+
+    @model_validator(mode="after")
+    def _in_time_order(self) -> ObstacleSpec:
+        for i in range(1, len(self.manoeuvres)):
+            before, after = self.manoeuvres[i - 1].window_s[1], self.manoeuvres[i].window_s[0]
+            if after <= before:
+                raise ValueError(
+                    f"expected manoeuvres in time order (each at_s after the one before's), "
+                    f"got manoeuvres.{i}.at_s {self.manoeuvres[i].at_s} after {before:g}"
+                )
+        return self
 
 
 class Waypoint(Section):
