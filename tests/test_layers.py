@@ -24,7 +24,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("control", "sim"),
     ("schema",),  # the scenario's sections, one module per part
     ("scenario", "training"),
-    ("nodes",),
+    ("nodes", "encounters"),  # encounters: generated scenario files (scenario, colreg)
     ("parameters",),  # each algorithm's parameters from its section
     ("graph", "gemini", "video"),
     ("summary", "run_loop"),

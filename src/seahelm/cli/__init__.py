@@ -13,6 +13,7 @@ import typer
 from seahelm.cli import bench
 from seahelm.cli.campaign import campaign
 from seahelm.cli.detector import detector_eval, detector_train
+from seahelm.cli.encounters import encounters
 from seahelm.cli.graph import graph
 from seahelm.cli.report import report
 from seahelm.cli.run import run
@@ -35,6 +36,7 @@ app.command()(report)
 app.command()(graph)
 app.command()(campaign)
 app.command()(scenarios)
+app.command()(encounters)
 bench_app.command("loop")(bench.bench_loop)
 bench_app.command("safety")(bench.bench_safety)
 bench_app.command("planner")(bench.bench_planner)

@@ -6,6 +6,7 @@ Headings are degrees clockwise from north; positions metres east and north of th
 from __future__ import annotations
 
 import math
+import reprlib
 from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
@@ -100,15 +101,20 @@ class Manoeuvre(Section):
         items = list(value) if isinstance(value, list | tuple) else [value]
         numbers = [v for v in items if isinstance(v, int | float) and not isinstance(v, bool)]
         if len(numbers) != len(items) or len(items) not in ((2,) if window else (1,)):
-            raise ValueError(f"expected a time [s] or a window [earliest, latest], got {value!r}")
+            raise ValueError(
+                f"expected a time [s] or a window [earliest, latest], got {reprlib.repr(value)}"
+            )
         for v in numbers:
             if not (math.isfinite(v) and 0.0 <= v <= MAX_MANOEUVRE_S):
-                raise ValueError(f"expected finite times within 0-{MAX_MANOEUVRE_S:g} s, got {value!r}")
+                bounds = f"0-{MAX_MANOEUVRE_S:g} s"
+                raise ValueError(
+                    f"expected finite times within {bounds}, got {reprlib.repr(value)}"
+                )
         if not window:
             return float(numbers[0])
         if numbers[1] < numbers[0]:
             raise ValueError(
-                f"expected a window [earliest, latest] with earliest <= latest, got {value!r}"
+                f"expected a window [earliest, latest] with earliest <= latest, got {list(numbers)}"
             )
         return float(numbers[0]), float(numbers[1])
 
