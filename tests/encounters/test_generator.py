@@ -20,7 +20,9 @@ from seahelm.encounters.families import family_types, parse_range
 from seahelm.encounters.generator import draw_target
 from seahelm.errors import SeahelmError
 from seahelm.geometry import yaw_from_heading_deg
+from seahelm.parameters import colreg_thresholds
 from seahelm.scenario import Scenario, parse_scenario
+from seahelm.schema.colreg import Colreg
 
 Generated = list[tuple[dict[str, Any], Scenario]]
 
@@ -103,10 +105,18 @@ def test_each_target_classifies_as_its_type_at_the_start(generated: Generated) -
         own_course, _ = _own(sc)
         for o, asked in zip(sc.obstacles, p["targets"], strict=True):
             course = math.atan2(o.velocity.north_mps, o.velocity.east_mps)
-            kind = classify((0.0, 0.0), own_course, (o.east_m, o.north_m), course)
+            criteria = colreg_thresholds(sc.colreg).criteria  # the evaluator's entry criteria
+            kind = classify((0.0, 0.0), own_course, (o.east_m, o.north_m), course, criteria)
             assert kind == asked["type"] == p["family"], sc.name
             # the rectangle lies along the course
             assert yaw_from_heading_deg(o.heading_deg) == pytest.approx(course, abs=1e-5)
+
+
+def test_the_generator_classifies_by_the_evaluators_default_criteria() -> None:
+    ours, evaluators = EncounterSettings().criteria, colreg_thresholds(Colreg()).criteria
+    for f in ("overtaking_rad", "head_on_rad", "crossing_rad"):
+        assert getattr(ours, f) == pytest.approx(getattr(evaluators, f))
+    assert ours.aft_sector_rad == pytest.approx(evaluators.aft_sector_rad)
 
 
 def test_bearing_and_speed_are_drawn_in_the_family_ranges(generated: Generated) -> None:
