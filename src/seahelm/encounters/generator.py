@@ -51,9 +51,9 @@ class EncounterTarget:
 
     @property
     def velocity_mps(self) -> tuple[float, float]:
-        return self.speed_mps * math.cos(self.course_rad), self.speed_mps * math.sin(
-            self.course_rad
-        )
+        """World frame, along the course."""
+        c, s = math.cos(self.course_rad), math.sin(self.course_rad)
+        return self.speed_mps * c, self.speed_mps * s
 
 
 @dataclass(frozen=True, slots=True)
