@@ -19,7 +19,7 @@ import multiprocessing
 import os
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -28,9 +28,19 @@ import numpy as np
 
 from seahelm.colreg.section import aggregate_colreg
 from seahelm.runner import run_scenario
-from seahelm.scenario import load_scenario
+from seahelm.scenario import Scenario, load_scenario
 
-__all__ = ["CampaignInterrupted", "aggregate", "run_campaign", "summary_path", "write_summary"]
+__all__ = [
+    "CampaignInterrupted",
+    "Job",
+    "aggregate",
+    "aggregate_by_family",
+    "run_campaign",
+    "run_family",
+    "run_jobs",
+    "summary_path",
+    "write_summary",
+]
 
 
 class CampaignInterrupted(KeyboardInterrupt):
@@ -42,9 +52,14 @@ class CampaignInterrupted(KeyboardInterrupt):
         self.summaries, self.signum = summaries, signum
 
 
-def _one(job: tuple[str, int, str | None]) -> dict[str, Any]:
-    scenario, seed, perception = job
-    return run_scenario(load_scenario(scenario), seed, perception).summary
+#: one run of a campaign: the scenario (a name or path, or generated), its seed, the perception
+Job = tuple[str | Scenario, int, str | None]
+
+
+def _one(numbered: tuple[int, Job]) -> tuple[int, dict[str, Any]]:
+    i, (scenario, seed, perception) = numbered
+    loaded = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    return i, run_scenario(loaded, seed, perception).summary
 
 
 def _worker_init() -> None:
@@ -84,29 +99,76 @@ def run_campaign(
     run finishes (:func:`summary_path`). Raises :class:`CampaignInterrupted` on Ctrl-C or
     SIGTERM, after stopping the workers."""
     load_scenario(scenario)  # fail fast, in this process, on a bad file
+    return run_jobs([(scenario, seed, perception) for seed in seeds], jobs, out)
+
+
+def run_family(
+    encounters: Sequence[tuple[str, Scenario]],
+    jobs: int = 2,
+    perception: str | None = None,
+    out: Path | None = None,
+) -> list[dict[str, Any]]:
+    """The summaries of generated encounters (``(family, scenario)``, each run with its own
+    seed: seahelm.encounters), in their order, each marked with its ``family``; otherwise as
+    :func:`run_campaign`."""
+    family = {sc.name: kind for kind, sc in encounters}
+
+    def marked(summary: dict[str, Any]) -> dict[str, Any]:
+        return {**summary, "family": family[summary["scenario"]]}
+
+    work: list[Job] = [(sc, sc.seed, perception) for _, sc in encounters]
+    return run_jobs(work, jobs, out, marked)
+
+
+def run_jobs(
+    work: Sequence[Job],
+    jobs: int,
+    out: Path | None = None,
+    mark: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+) -> list[dict[str, Any]]:
+    """Every job's summary in the jobs' order, in ``jobs`` worker processes; ``mark``: what to
+    add to each summary before it is kept."""
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    work = [(scenario, seed, perception) for seed in seeds]
     done: dict[int, dict[str, Any]] = {}
 
-    def keep(summary: dict[str, Any]) -> None:
-        done[summary["seed"]] = summary
+    def keep(i: int, summary: dict[str, Any]) -> None:
+        done[i] = summary = mark(summary) if mark is not None else summary
         if out is not None:
             write_summary(summary, out)
 
+    numbered = list(enumerate(work))
     with _sigterm_interrupts() as received:
         try:
             if jobs <= 1:
-                for w in work:
-                    keep(_one(w))
+                for job in numbered:
+                    keep(*_one(job))
             else:  # leaving the block terminates the workers, whatever happened
                 with multiprocessing.Pool(jobs, initializer=_worker_init) as pool:
-                    for summary in pool.imap_unordered(_one, work):
-                        keep(summary)
+                    for i, summary in pool.imap_unordered(_one, numbered):
+                        keep(i, summary)
         except KeyboardInterrupt:
-            finished = [done[s] for s in seeds if s in done]
+            finished = [done[i] for i in range(len(work)) if i in done]
             raise CampaignInterrupted(finished, (received or [signal.SIGINT])[0]) from None
-    return [done[s] for s in seeds]
+    return [done[i] for i in range(len(work))]
+
+
+def aggregate_by_family(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """A campaign of generated encounters: :func:`aggregate` over all runs, and over the runs
+    of each family (``by_family``)."""
+    families: dict[str, list[dict[str, Any]]] = {}
+    for s in summaries:
+        families.setdefault(s["family"], []).append(s)
+    overall = aggregate(summaries)
+    overall["scenario"] = "generated encounters"
+    del overall["seeds"]
+    by_family = {}
+    for kind in sorted(families):
+        group = aggregate(families[kind])
+        group["scenarios"] = [s["scenario"] for s in families[kind]]
+        del group["scenario"], group["seeds"]
+        by_family[kind] = group
+    return {**overall, "by_family": by_family}
 
 
 def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:

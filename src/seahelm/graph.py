@@ -96,9 +96,8 @@ def build_graph(
     """
     v = scenario.vessel
     vessel = vessel_params(v)
-    start = VesselState(
-        v.start.east_m, v.start.north_m, yaw_from_heading_deg(v.start.heading_deg), 0.0, 0.0, 0.0
-    )
+    yaw = yaw_from_heading_deg(v.start.heading_deg)
+    start = VesselState(v.start.east_m, v.start.north_m, yaw, v.start.surge_mps, 0.0, 0.0)
     origin = geodetic_origin(scenario.origin)
     s = scenario.sensors
     pf = scenario.control.path_following

@@ -239,3 +239,17 @@ def test_settings_refuse_unordered_or_non_finite_ranges() -> None:
         EncounterSettings(tcpa_s=(300.0, 200.0))
     with pytest.raises(ValueError, match="dcpa_m"):
         EncounterSettings(dcpa_m=(0.0, math.inf))
+
+
+def test_a_generated_vessel_starts_under_way_at_its_cruise_speed() -> None:
+    """The field's geometry has the own vessel at its cruise speed from t = 0 (a start from rest
+    would leave it behind the line every CPA was placed on)."""
+    from seahelm.runner import run_scenario
+
+    for e in generate("overtaking-stand-on", 2, (1, 1), seed=11):
+        sc = e.scenario().model_copy(update={"duration_s": 2.0})
+        res = run_scenario(sc, sc.seed, "oracle")
+        cruise = sc.mission.cruise_speed_mps
+        assert sc.vessel.start.surge_mps == cruise
+        surge = res.table[:, 4]  # the truth's surge, every control step
+        assert abs(surge[0] - cruise) < 0.05 * cruise

@@ -4,45 +4,94 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from seahelm.cli.checks import output_folder, parse_seeds, worker_count
+from seahelm.cli.checks import check_seed, output_folder, parse_seeds, worker_count
 
 __all__ = ["campaign"]
 
 
+FAMILY_HELP = (
+    "run generated encounters instead of a scenario: head-on, overtaking-give-way, "
+    "overtaking-stand-on, crossing-give-way, crossing-stand-on, or all (docs/encounters.md)"
+)
+
+
 def campaign(
-    scenario: Annotated[str, typer.Argument(help="bundled scenario name or path to a YAML file")],
-    seeds: Annotated[str, typer.Option(help="seeds: a range 0-9 or a list 0,3,7")] = "0-9",
+    scenario: Annotated[
+        str | None, typer.Argument(help="bundled scenario name or path to a YAML file")
+    ] = None,
+    seeds: Annotated[
+        str | None, typer.Option(help="seeds: a range 0-9 or a list 0,3,7 (default 0-9)")
+    ] = None,
     jobs: Annotated[int, typer.Option(help="parallel worker processes")] = 2,
     out: Annotated[Path | None, typer.Option(help="folder for every run's summary")] = None,
     perception: Annotated[
         str | None, typer.Option(help="camera or oracle (default: the scenario's)")
     ] = None,
+    family: Annotated[str | None, typer.Option(help=FAMILY_HELP)] = None,
+    count: Annotated[int, typer.Option(help="with --family: encounters per family")] = 100,
+    targets: Annotated[
+        str, typer.Option(help="with --family: target ships per encounter: 2, or 1-3")
+    ] = "1-3",
+    seed: Annotated[int, typer.Option(help="with --family: the seed of the encounters")] = 0,
 ) -> None:
-    """Monte Carlo: run a scenario for many seeds and print one aggregate JSON object."""
-    from seahelm.campaign import CampaignInterrupted, aggregate, run_campaign
-    from seahelm.errors import lookup
+    """Monte Carlo: run a scenario for many seeds, or generated encounters by family, and
+    print one aggregate JSON object (with --family: by family too)."""
+    from seahelm.campaign import CampaignInterrupted, aggregate, aggregate_by_family
+    from seahelm.errors import SeahelmError, lookup
     from seahelm.graph import PERCEPTION
 
     if perception is not None:
         lookup(PERCEPTION, perception, "--perception")
-    chosen = parse_seeds(seeds)
-    jobs = worker_count(jobs, len(chosen))
+    if (scenario is None) == (family is None):
+        raise SeahelmError(
+            "campaign: expected a scenario or --family, got "
+            + ("both" if family is not None else "neither")
+        )
+    if family is not None and seeds is not None:
+        raise SeahelmError("--seeds: each generated encounter runs with its own seed; use --seed")
     if out is not None:
         out = output_folder(out)
+    run, runs = _family(family, count, targets, seed) if family else _seeds(scenario, seeds)
+    summarise = aggregate_by_family if family else aggregate
     try:
-        summaries = run_campaign(scenario, chosen, jobs, perception, out)
+        summaries = run(worker_count(jobs, runs), perception, out)
     except CampaignInterrupted as stop:  # the finished runs' aggregate, and a failure
         if stop.summaries:
-            print(json.dumps(aggregate(stop.summaries), indent=2))
+            print(json.dumps(summarise(stop.summaries), indent=2))
         kept = f", their summaries in {out}" if out is not None and stop.summaries else ""
         print(
-            f"seahelm: campaign {stop}: {len(stop.summaries)} of {len(chosen)} runs finished{kept}",
+            f"seahelm: campaign {stop}: {len(stop.summaries)} of {runs} runs finished{kept}",
             file=sys.stderr,
         )
         raise typer.Exit(128 + stop.signum) from None
-    print(json.dumps(aggregate(summaries), indent=2))
+    print(json.dumps(summarise(summaries), indent=2))
+
+
+Runs = Callable[[int, str | None, Path | None], list[dict[str, Any]]]
+
+
+def _seeds(scenario: str | None, seeds: str | None) -> tuple[Runs, int]:
+    """A scenario over seeds: how to run them, and how many."""
+    from seahelm.campaign import run_campaign
+
+    assert scenario is not None
+    chosen = parse_seeds(seeds if seeds is not None else "0-9")
+    return partial(run_campaign, scenario, chosen), len(chosen)
+
+
+def _family(family: str, count: int, targets: str, seed: int) -> tuple[Runs, int]:
+    """Generated encounters: how to run them, and how many."""
+    from seahelm.campaign import run_family
+    from seahelm.encounters.families import MAX_TARGETS, generate, parse_range
+
+    lo, hi = parse_range(targets, "--targets", 1, MAX_TARGETS, integers=True)
+    found = generate(family, count, (int(lo), int(hi)), check_seed(seed))
+    encounters = [(str(e.family), e.scenario()) for e in found]
+    return partial(run_family, encounters), len(encounters)

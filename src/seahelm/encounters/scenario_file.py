@@ -104,7 +104,12 @@ class EncounterScenario:
             "seed": self.seed,
             "duration_s": e.duration_s,
             "vessel": {
-                "start": {"east_m": 0.0, "north_m": 0.0, "heading_deg": p["own_heading_deg"]}
+                "start": {
+                    "east_m": 0.0,
+                    "north_m": 0.0,
+                    "heading_deg": p["own_heading_deg"],
+                    "surge_mps": p["own_speed_mps"],
+                }
             },
             "mission": {
                 "cruise_speed_mps": p["own_speed_mps"],

@@ -29,6 +29,7 @@ __all__ = [
     "ObstacleSpec",
     "Origin",
     "Pose2D",
+    "Start",
     "Velocity2D",
     "Vessel",
     "Waypoint",
@@ -49,6 +50,14 @@ class Pose2D(Section):
     heading_deg: Heading = 90.0
 
 
+class Start(Pose2D):
+    """Where the vessel starts, and its speed over ground along its heading then
+    (``surge_mps``; 0: at rest). A generated encounter starts at the cruise speed, as the
+    field's encounter sets and Njord's tasks ("own set speed 2 kn, reached immediately") do."""
+
+    surge_mps: Annotated[float, Field(ge=0.0, le=50.0)] = 0.0
+
+
 class Velocity2D(Section):
     east_mps: Speed = 0.0
     north_mps: Speed = 0.0
@@ -66,7 +75,7 @@ class Vessel(Section):
     sway_drag_nspm: Physical = 200.0
     yaw_drag_nmsprad: Physical = 80.0
     force_limit: Physical = 100.0
-    start: Pose2D = Pose2D()
+    start: Start = Start()
 
 
 class Gusts(Section):
