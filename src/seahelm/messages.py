@@ -273,7 +273,9 @@ class PlannerStatus:
     ``usable``: the solver converged and the path passed the dense-sampling check (it was
     published on ``/seahelm/path`` with id ``path_id``). ``fallback``: "none", "shorter" (the
     path was planned to a goal halfway along the route, after the horizon's problem failed),
-    "kept" (the previous path is still verified safe and stays), "static" (no path clears the
+    "kept" (the previous path is still verified safe and stays), "soft" (no path reaches the
+    goal clear of the boats' predicted motion: the path ends at rest short of it,
+    `seahelm.planning.soft_goal`), "static" (no path clears the
     moving boats' predicted motion, nor does holding: the path was planned around where they
     are now, the safety filter guarding it) or "hold" (no safe path: zero command).
     ``solver_status``: IPOPT's return status, or :data:`FORCED_FAILURE` for an attempt whose

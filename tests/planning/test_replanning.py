@@ -12,16 +12,11 @@ import pytest
 
 from seahelm.messages import Obstacle
 from seahelm.parameters import planner_params, replanning_params
+from seahelm.planning.fallbacks import shorter_problem, static_problem
 from seahelm.planning.keep_out import KeepOut
 from seahelm.planning.mission import MissionPlan
 from seahelm.planning.problem import PlanningProblem
-from seahelm.planning.replanning import (
-    ReplanState,
-    Situation,
-    plan_step,
-    shorter_problem,
-    static_problem,
-)
+from seahelm.planning.replanning import ReplanState, Situation, plan_step
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
 from seahelm.scenario import Planner
@@ -149,12 +144,13 @@ def test_the_static_problem_stops_every_obstacle_and_keeps_the_rest() -> None:
 def test_a_boat_coming_too_close_to_plan_around_its_motion_is_passed_where_it_is() -> None:
     """No path clears the predicted motion of a boat coming at the vessel (at rest, the boat
     14 m ahead and 6.5 m to port, at 1 m/s): it plans around where the boat is now, which the
-    safety filter guards, instead of holding in its way. A boat 10 m ahead going away at
-    0.9 m/s leaves no path either, but it never comes at a vessel that holds: it holds."""
+    safety filter guards, instead of holding in its way (a soft goal does not help: no path
+    clears that boat at all). A boat 10 m ahead going away at 0.9 m/s leaves no path to the
+    goal either, but one that follows it and stops short of the goal clears it: "soft"."""
     cases = (
         (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0), (1.0, -1.0), "static"),
         (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, 0.0, 0.0), (1.0, -1.0), "none"),
-        (Obstacle(3, 10.0, 0.0, 0.0, 4.0, 4.0, 0.9, 0.0), (1.0, 0.0), "hold"),
+        (Obstacle(3, 10.0, 0.0, 0.0, 4.0, 4.0, 0.9, 0.0), (1.0, 0.0), "soft"),
     )
     for boat, x, fallback in cases:
         now = _now(x, (120.0, 0.0), obstacles=(boat,))

@@ -155,7 +155,7 @@ def _constraints(g_fun: Any, par: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) 
 
 def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str, float]:
     """The same NLP through SLSQP: CasADi evaluates f, g and their exact Jacobians."""
-    built = planner._built[(3, 0, 4)]
+    built = planner._built[(3, 0, 4, 0)]
     nlp_f = built.solver_cold
     x = ca.MX.sym("x", built.n_x)
     p = ca.MX.sym("p", nlp_f.size_in("p")[0])

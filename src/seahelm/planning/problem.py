@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from seahelm.planning.verification import MovingPolygon
 from seahelm.planning.visibility import points_at_arc_length, visibility_path
 
-__all__ = ["PlanningProblem", "guess_route", "initial_guess", "nominal_duration"]
+__all__ = ["PlanningProblem", "guess_route", "initial_guess", "nominal_duration", "start_accel"]
 
 FloatArray = NDArray[np.float64]
 
@@ -32,6 +32,9 @@ class PlanningProblem:
 
     ``route_world_m``: the collision-free polyline of `guess_route` from start to goal when the
     caller already has it (it chose T from it); the initial guess then reuses it.
+    ``start_accel_world_mps2``: the acceleration the path starts with; None: zero, as in the
+    report (eq. 3) and in every run. ``soft_goal``: the path need not end at the goal; how far
+    it ends from it is penalised (`seahelm.planning.soft_goal`) instead of imposed.
     """
 
     start_world_m: FloatArray
@@ -42,6 +45,14 @@ class PlanningProblem:
     safety_distance_m: float
     duration_s: float
     route_world_m: FloatArray | None = None
+    start_accel_world_mps2: FloatArray | None = None
+    soft_goal: bool = False
+
+
+def start_accel(problem: PlanningProblem) -> FloatArray:
+    """The acceleration ``problem``'s path starts with (zero when it gives none)."""
+    a0 = problem.start_accel_world_mps2
+    return np.zeros(2) if a0 is None else np.asarray(a0, dtype=np.float64)
 
 
 def guess_route(
@@ -88,7 +99,7 @@ def _boundary_projection(
         [
             prob.start_world_m,
             prob.start_velocity_world_mps * T,
-            np.zeros(2),
+            start_accel(prob) * T**2,
             prob.goal_world_m,
             prob.goal_velocity_world_mps * T,
             np.zeros(2),

@@ -17,18 +17,12 @@ An attempt (:func:`attempt`): a keep-out zone that contains the start (a noisy c
 footprint next to the vessel, a boat closer than planned) is shrunk until the start is
 ``safety_distance_m + start_margin_m`` clear of it (``clear_of_start``): the planner plans with
 the clearance it has rather than stopping where it is. Every returned path is verified by dense
-sampling. When the solver fails or its path fails the check (warm-started, then from the
-visibility-graph guess), it tries once more with a goal ``shorter_fraction`` of the way along
-the same collision-free route (:func:`shorter_problem`): close to an obstacle, the horizon's
-long spline of fixed duration can be infeasible from the vessel's present velocity, which fixes
-its first control points several metres apart. If that fails too, the current path is kept if
-it is still verified safe from where the vessel is on it; otherwise, when holding where it is
-would not clear the boats' predicted motion either, the halfway problem is solved with the
-boats where they are now (:func:`static_problem`): a boat coming at the vessel can leave no
-path that clears its motion, and holding still in its way is the worst answer, while the
-safety filter, which knows its velocity, guards the path that passes it. If no path is left,
-or holding is safe, the fallback is to hold: a zero velocity command (the inner loop brakes,
-the safety filter still acts) and a new attempt every ``retry_s`` (:func:`after`).
+sampling. When the solve fails, the fallbacks of `seahelm.planning.fallbacks` follow: a goal
+``shorter_fraction`` of the way along the route, the current path kept while it is still
+verified safe, a soft goal (a path that clears the boats' predicted motion and ends at rest
+short of the goal), the boats taken where they are now when holding would not clear them
+either, and last hold: a zero velocity command (the inner loop brakes, the safety filter still
+acts) and a new attempt every ``retry_s`` (:func:`after`).
 
 A forced failure (the scenario's ``control.planner.faults``, fault injection) makes every solve
 of an attempt fail as if the solver had found no usable path (:func:`forced_failure`), so the
@@ -40,12 +34,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.messages import BSplinePath, Obstacle, PlannerStatus
+from seahelm.planning.fallbacks import Fallback, Followed, with_fallbacks
 from seahelm.planning.forced_failure import forced_failure
 from seahelm.planning.keep_out import KeepOut, polygons_for
 from seahelm.planning.local_goal import Leg, clear_of_start, local_goal
@@ -53,7 +47,6 @@ from seahelm.planning.mission import MissionPlan
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
-from seahelm.planning.visibility import points_at_arc_length
 
 __all__ = [
     "Attempt",
@@ -68,12 +61,9 @@ __all__ = [
     "obstacles_changed",
     "plan_step",
     "replan_due",
-    "shorter_problem",
-    "static_problem",
 ]
 
 FloatArray = NDArray[np.float64]
-Fallback = Literal["none", "shorter", "static", "kept", "hold"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,61 +187,6 @@ def replan_due(
     return replan and t_s >= state.next_attempt_s
 
 
-def shorter_problem(
-    problem: PlanningProblem,
-    speed_mps: float,
-    planner: SplinePlanner,
-    fraction: float,
-) -> PlanningProblem:
-    """``problem`` with its goal ``fraction`` of the way along its route, passed at
-    ``speed_mps`` in the route's direction there, and the duration of that part of the route.
-
-    The spline's knot intervals shrink with its duration, so its first control points (fixed by
-    the start's position and velocity) come closer together: with a 120 m horizon they lie 4 m
-    apart at 1 m/s, and a boat 11 m ahead of a vessel heading for it can leave no feasible
-    spline at all, where one to a goal halfway along the route exists.
-    """
-    route = np.asarray(
-        problem.route_world_m
-        if problem.route_world_m is not None
-        else guess_route(
-            problem.start_world_m,
-            problem.goal_world_m,
-            problem.obstacles,
-            problem.safety_distance_m,
-            planner.params.route_clearance_factor,
-        ),
-        dtype=np.float64,
-    )
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
-    length = fraction * float(arc[-1])
-    goal = points_at_arc_length(route, np.array([length]))[0]
-    cut = np.vstack([route[arc < length], goal])
-    i = min(max(int(np.searchsorted(arc, length)), 1), len(route) - 1)
-    direction = route[i] - route[i - 1]
-    velocity = direction / max(float(np.hypot(*direction)), 1e-9) * speed_mps
-    duration = nominal_duration(
-        cut,
-        speed_mps,
-        float(np.hypot(*problem.start_velocity_world_mps)),
-        speed_mps,
-        planner.params.max_accel_mps2,
-    )
-    return replace(
-        problem,
-        goal_world_m=goal,
-        goal_velocity_world_mps=velocity,
-        duration_s=duration,
-        route_world_m=cut,
-    )
-
-
-def static_problem(problem: PlanningProblem) -> PlanningProblem:
-    """``problem`` with every obstacle standing where it is now."""
-    still = tuple(MovingPolygon(p.vertices_world_m, np.zeros(2)) for p in problem.obstacles)
-    return replace(problem, obstacles=still)
-
-
 def _horizon_problem(
     x: FloatArray,
     v: FloatArray,
@@ -297,7 +232,7 @@ def attempt(
     """One planning attempt from the control point's position and velocity, with the fallbacks
     of the module docstring; ``forced``: every solve fails (:func:`forced_failure`)."""
 
-    def solve(problem: PlanningProblem, warm_from: PlanResult | None = None) -> PlanResult:
+    def solve(problem: PlanningProblem, warm_from: PlanResult | None) -> PlanResult:
         if forced:
             return forced_failure(planner, problem)
         return planner.solve(problem, warm_from=warm_from)
@@ -318,33 +253,11 @@ def attempt(
         params.goal_clearance_m,
     )
     problem = _horizon_problem(x, v, leg, polygons, planner, params)
-    result = solve(problem, warm_from=current.plan if current is not None else None)
-    if not result.usable and result.warm:
-        result = solve(problem)  # a cold start from the visibility guess
-    fallback: Fallback = "none"
-    if not result.usable:
-        problem = shorter_problem(problem, leg.speed_mps, planner, params.shorter_fraction)
-        result = solve(problem)
-        fallback = "shorter"
-    kept = (
-        not result.usable
-        and current is not None
-        and planner.verify(
-            current.plan.control_points_world_m,
-            replace(current.problem, obstacles=polygons),
-            time_offset_s=now.gamma,
-        ).ok
+    followed = None if current is None else Followed(current.plan, current.problem, now.gamma)
+    outcome = with_fallbacks(
+        planner, problem, leg.speed_mps, params.shorter_fraction, followed, solve
     )
-    standing = np.tile(x, (planner.control_point_count, 1))  # a path that stays at x
-    if not result.usable and not kept and not planner.verify(standing, problem).ok:
-        # no path clears the boats' predicted motion, nor would holding: a path around where
-        # they are now, guarded by the safety filter (it knows their velocity)
-        problem = static_problem(problem)
-        result = solve(problem)
-        fallback = "static"
-    if not result.usable:
-        fallback = "kept" if kept else "hold"
-    return Attempt(result, problem, leg, fallback, near)
+    return Attempt(outcome.result, outcome.problem, leg, outcome.fallback, near)
 
 
 def plan_step(

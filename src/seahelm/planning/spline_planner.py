@@ -4,8 +4,10 @@ The optimal control problem (3) becomes a finite NLP over the control points c_i
 x_d(s) = sum_i c_i B_i(s) (eq. 4), s = t / T in [0, 1], with clamped uniform knots (N knot
 intervals, degree k, n = N + k control points; basis by Cox-de Boor, eq. 5-6):
 
-* boundary conditions: x_d(0) = p0, x_d'(0) = v0, x_d''(0) = 0; x_d(T) = pT, x_d'(T) = vT,
-  x_d''(T) = 0, all linear in c through the constant derivative matrices M, dM;
+* boundary conditions: x_d(0) = p0, x_d'(0) = v0, x_d''(0) = a0 (zero in every run, as in the
+  report); x_d(T) = pT, x_d'(T) = vT, x_d''(T) = 0, all linear in c through the constant
+  derivative matrices M, dM. A soft goal (`seahelm.planning.soft_goal`) drops x_d(T) = pT
+  for a penalty on the cost, in an NLP of its own;
 * kinodynamic limits by the convex-hull property: every coefficient of the velocity spline
   M c / T has norm <= v_max and every coefficient of the acceleration spline dM M c / T^2 has norm
   <= a_max, so the limits hold for every t, not only at samples. The minimum speed of (3) is not
@@ -30,9 +32,9 @@ hyperplane among the equally feasible ones and keeps IPOPT from stalling on that
 The NLP is built once per (number of obstacles, vertices per obstacle) with CasADi and solved by
 IPOPT (start, goal, T, delta and the obstacles are parameters), warm-started from the previous
 solution when there is one. An initial guess comes from the shortest path in the visibility graph
-of the grown obstacles, so the solver starts on a sensible side of each obstacle, with control
-points placed along it by a feasible speed profile. Every solution
-is verified by dense sampling (`seahelm.planning.verification`) before it is returned as usable.
+of the grown obstacles (the solver starts on a sensible side of each), control points placed
+along it by a feasible speed profile. Every solution is verified by dense sampling
+(`seahelm.planning.verification`) before it is returned as usable.
 """
 
 from __future__ import annotations
@@ -49,7 +51,8 @@ from numpy.typing import NDArray
 from seahelm.messages import BSplinePath
 from seahelm.planning import bspline
 from seahelm.planning.ipopt import StopOnSignal, ipopt_options
-from seahelm.planning.problem import PlanningProblem, initial_guess
+from seahelm.planning.problem import PlanningProblem, initial_guess, start_accel
+from seahelm.planning.soft_goal import goal_penalty
 from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
 
 __all__ = ["PlanResult", "PlannerParams", "SplinePlanner"]
@@ -97,7 +100,8 @@ class PlanResult:
     _primal: FloatArray = field(repr=False)
     _dual_x: FloatArray = field(repr=False)
     _dual_g: FloatArray = field(repr=False)
-    shape: tuple[int, int, int] = (0, 0, 0)  # (static obstacles, moving obstacles, vertices)
+    # (static obstacles, moving obstacles, vertices, 1 for a soft goal else 0)
+    shape: tuple[int, int, int, int] = (0, 0, 0, 0)
 
     @property
     def usable(self) -> bool:
@@ -156,7 +160,7 @@ class SplinePlanner:
         self.B0 = bspline.basis_matrix(self.knots, k, s)
         self.B1 = bspline.basis_matrix(self.knots[1:-1], k - 1, s) @ self.M1
         self.B2 = bspline.basis_matrix(self.knots[2:-2], k - 2, s) @ self.M2
-        self._built: dict[tuple[int, int, int], _Built] = {}
+        self._built: dict[tuple[int, int, int, int], _Built] = {}
 
     @property
     def control_point_count(self) -> int:
@@ -164,21 +168,19 @@ class SplinePlanner:
         return self.n
 
     # ----------------------------------------------------------------------------------- build
-    def build(self, static: int, vertices: int, moving: int = 0) -> float:
-        """Build (once) the NLP for ``static`` + ``moving`` obstacles of ``vertices`` vertices.
-
-        Returns the milliseconds the construction took (0 when it was already built). Static
-        obstacles get one set of vertex rows per interval; a moving one gets a set at each end
-        of the interval (for a static one the two sets would be identical, which makes the
-        constraints linearly dependent and IPOPT slow).
-        """
-        key = (static, moving, vertices)
+    def build(self, static: int, vertices: int, moving: int = 0, soft_goal: bool = False) -> float:
+        """Build (once) the NLP for ``static`` + ``moving`` obstacles of ``vertices`` vertices,
+        the goal's position an equality or, ``soft_goal``, penalised; returns the milliseconds it
+        took (0 when already built). Static obstacles get one set of vertex rows per interval; a
+        moving one gets a set at each end of the interval (for a static one the two sets would
+        be identical, which makes the constraints linearly dependent and IPOPT slow)."""
+        key = (static, moving, vertices, int(soft_goal))
         if key not in self._built:
-            self._built[key] = self._build(static, moving, vertices)
+            self._built[key] = self._build(*key)
             return self._built[key].build_ms
         return 0.0
 
-    def _build(self, n_static: int, n_moving: int, n_vert: int) -> _Built:
+    def _build(self, n_static: int, n_moving: int, n_vert: int, soft: int) -> _Built:
         t0 = time.perf_counter()
         p, n, N = self.params, self.n, self.params.intervals
         n_obs = n_static + n_moving
@@ -186,10 +188,10 @@ class SplinePlanner:
         a = ca.SX.sym("a", n_obs * N, 2)
         b = ca.SX.sym("b", n_obs * N)
         x = ca.veccat(c, a, b)
-        # parameters: p0, v0, pT, vT (8), T, delta, then per obstacle vertices (2 n_vert) + velocity
-        par = ca.SX.sym("p", 10 + n_obs * (2 * n_vert + 2))
-        p0, v0, pT, vT = par[0:2].T, par[2:4].T, par[4:6].T, par[6:8].T
-        T = par[8]
+        # parameters: p0, v0, pT, vT (8), T, delta, per obstacle vertices (2 n_vert) + velocity,
+        # then the start's acceleration a0 (2)
+        par = ca.SX.sym("p", 10 + n_obs * (2 * n_vert + 2) + 2)
+        p0, pT = par[0:2].T, par[4:6].T
         g: list[Any] = []
         lb: list[float] = []
         ub: list[float] = []
@@ -200,19 +202,7 @@ class SplinePlanner:
             lb.extend([lo] * m)
             ub.extend([hi] * m)
 
-        M1, M2 = ca.DM(self.M1), ca.DM(self.M2)
-        d1 = ca.mtimes(M1, c)  # velocity coefficients * T
-        d2 = ca.mtimes(M2, c)  # acceleration coefficients * T^2
-        # boundary conditions (eq. 3)
-        add(c[0, :] - p0, 0.0, 0.0)
-        add(d1[0, :] - v0 * T, 0.0, 0.0)
-        add(d2[0, :], 0.0, 0.0)
-        add(c[n - 1, :] - pT, 0.0, 0.0)
-        add(d1[-1, :] - vT * T, 0.0, 0.0)
-        add(d2[-1, :], 0.0, 0.0)
-        # kinodynamic limits on the coefficients (convex-hull property)
-        add(ca.sum2(d1**2) - (p.max_speed_mps * T) ** 2, -ca.inf, 0.0)
-        add(ca.sum2(d2**2) - (p.max_accel_mps2 * T**2) ** 2, -ca.inf, 0.0)
+        self._boundary_and_limits(add, c, par, bool(soft))
         self._separating_hyperplanes(add, c, a, b, par, n_static, n_obs, n_vert)
         Q = ca.DM(self.Q)
         # J = T^-3 sum c^T Q c; T is fixed, so the solver minimises the same J scaled to O(1)
@@ -221,6 +211,8 @@ class SplinePlanner:
         cost = (
             ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
         ) / reach + HYPERPLANE_WEIGHT * ca.sumsqr(a)
+        if soft:
+            cost = cost + goal_penalty(c[n - 1, :] - pT, reach)
         nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
         stop = StopOnSignal(int(x.numel()), len(lb))
         common, warm = ipopt_options(p.max_iterations, p.tolerance, p.max_solve_s, stop)
@@ -235,6 +227,26 @@ class SplinePlanner:
             (time.perf_counter() - t0) * 1e3,
             stop,
         )
+
+    def _boundary_and_limits(
+        self, add: Callable[[Any, float, float], None], c: Any, par: Any, soft: bool
+    ) -> None:
+        """The boundary conditions of eq. 3 (without the goal's position when ``soft``) and the
+        kinodynamic limits on the coefficients (convex-hull property)."""
+        p, n = self.params, self.n
+        p0, v0, pT, vT = par[0:2].T, par[2:4].T, par[4:6].T, par[6:8].T
+        a0, T = par[-2:].T, par[8]
+        d1 = ca.mtimes(ca.DM(self.M1), c)  # velocity coefficients * T
+        d2 = ca.mtimes(ca.DM(self.M2), c)  # acceleration coefficients * T^2
+        add(c[0, :] - p0, 0.0, 0.0)
+        add(d1[0, :] - v0 * T, 0.0, 0.0)
+        add(d2[0, :] - a0 * T**2, 0.0, 0.0)
+        if not soft:
+            add(c[n - 1, :] - pT, 0.0, 0.0)
+        add(d1[-1, :] - vT * T, 0.0, 0.0)
+        add(d2[-1, :], 0.0, 0.0)
+        add(ca.sum2(d1**2) - (p.max_speed_mps * T) ** 2, -ca.inf, 0.0)
+        add(ca.sum2(d2**2) - (p.max_accel_mps2 * T**2) ** 2, -ca.inf, 0.0)
 
     def _separating_hyperplanes(
         self,
@@ -273,7 +285,7 @@ class SplinePlanner:
 
     @staticmethod
     def _parameters(prob: PlanningProblem) -> FloatArray:
-        """p0, v0, pT, vT, T, delta, then per obstacle x0 y0 x1 y1 ... and its velocity."""
+        """p0, v0, pT, vT, T, delta, per obstacle x0 y0 x1 y1 ... and its velocity, then a0."""
         head = np.concatenate(
             [
                 prob.start_world_m,
@@ -292,7 +304,7 @@ class SplinePlanner:
             )
             for o in prob.obstacles
         ]
-        return np.concatenate([head, *body])
+        return np.concatenate([head, *body, start_accel(prob)])
 
     def initial_guess(self, prob: PlanningProblem) -> FloatArray:
         """The NLP's initial guess for ``prob`` (seahelm.planning.problem.initial_guess)."""
@@ -314,8 +326,8 @@ class SplinePlanner:
         n_obs = len(prob.obstacles)
         n_vert = len(prob.obstacles[0].vertices_world_m) if n_obs else 0
         n_moving = sum(_moving(o) for o in prob.obstacles)
-        key = (n_obs - n_moving, n_moving, n_vert)
-        self.build(*key[:1], n_vert, n_moving)
+        key = (n_obs - n_moving, n_moving, n_vert, int(prob.soft_goal))
+        self.build(key[0], n_vert, n_moving, prob.soft_goal)
         built = self._built[key]
         par = self._parameters(prob)
         warm = bool(
