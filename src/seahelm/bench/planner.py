@@ -9,27 +9,34 @@ obstacles moved by up to 0.2 m, warm-started from the previous primal and dual s
 ``baseline_slsqp`` solves the same NLP (the same CasADi expressions, with exact gradients)
 cold, from the same initial guess, for the first ``slsqp_problems`` problems with 3 obstacles
 with ``scipy.optimize.minimize(method="SLSQP")`` (up to 1000 iterations; it needs about 450).
+
+``--scene omg-readme`` (:func:`run_scene_bench`): OMG-tools' README scene instead, replanned
+every 0.1 s (`seahelm.bench.omg_scene`), before and after the soft goal.
 """
 
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import replace
-from typing import Any
+from typing import Any, get_args
 
 import casadi as ca
 import numpy as np
 from scipy.optimize import minimize
 
+from seahelm.bench import omg_scene
+from seahelm.bench.omg_scene import SceneUpdate
 from seahelm.geometry import polygon_signed_distance, rectangle_corners
 from seahelm.parameters import planner_params
 from seahelm.planning import bspline
+from seahelm.planning.fallbacks import Fallback
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
 from seahelm.scenario import Planner
 
-__all__ = ["random_problem", "run"]
+__all__ = ["random_problem", "run", "run_scene_bench"]
 
 CLEARANCE_M = 2.0
 
@@ -232,3 +239,64 @@ def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 10) -> dict[st
     out["cold_start_ms_median"] = round(float(np.median(cold_all)), 3)
     out["baseline_slsqp"] = _slsqp(planner, suite3[:slsqp_problems])
     return out
+
+
+def _cascade_figures(updates: list[SceneUpdate], arrived: bool) -> dict[str, Any]:
+    """One cascade's figures on the scene (see :func:`run_scene_bench`)."""
+    ms = np.array([u.solve_ms for u in updates])
+    warm = [u.solve_ms for u in updates if u.outcome.fallback == "none" and u.outcome.result.warm]
+    missing = [round(u.t_s, 1) for u in updates if u.plan is None]
+    fallbacks = Counter(u.outcome.fallback for u in updates)
+    return {
+        "updates": len(updates),
+        "arrived_s": round(updates[-1].t_s + omg_scene.UPDATE_S, 1) if arrived else None,
+        "without_plan": len(missing),
+        "without_plan_at_s": missing,
+        "fallbacks": {k: fallbacks[k] for k in get_args(Fallback)},
+        "warm_median_ms": round(float(np.median(warm)), 1) if warm else None,
+        "update_median_ms": round(float(np.median(ms)), 1),
+        "update_max_ms": round(float(ms.max()), 1),
+    }
+
+
+def _any_duration(
+    planner: SplinePlanner, updates: list[SceneUpdate], factors: tuple[float, ...]
+) -> dict[str, Any]:
+    """For every update without a plan: is the hard-goal problem feasible with T scaled by one
+    of ``factors`` (what a free T, or time scaling, could find)?"""
+    tried = [u for u in updates if u.plan is None]
+    feasible = 0
+    for u in tried:
+        problem = omg_scene.scene_problem(u.state, u.t_s)
+        feasible += any(
+            planner.solve(replace(problem, duration_s=f * problem.duration_s)).usable
+            for f in factors
+        )
+    return {"updates": len(tried), "feasible": feasible, "duration_factors": list(factors)}
+
+
+def run_scene_bench(until_s: float = 30.0) -> dict[str, Any]:
+    """OMG-tools' README scene (`seahelm.bench.omg_scene`) with each of its cascades: the
+    hard-goal NLP alone, the fallbacks before the soft goal (the old formulation) and with it.
+    The three loops take turns, one update each, so that they share the machine's load; each
+    update's time is that of all its solves (NLP construction not counted). Then, for the
+    updates where the NLP alone has no plan, the same problem with T from 0.5 to 3 times its
+    nominal value."""
+    planner = SplinePlanner(omg_scene.scene_planner_params())
+    loops = {name: omg_scene.SceneLoop(planner, name) for name in omg_scene.CASCADES}
+    updates: dict[str, list[SceneUpdate]] = {name: [] for name in loops}
+    limit = round(until_s / omg_scene.UPDATE_S)
+    while any(not loop.arrived and loop.k <= limit for loop in loops.values()):
+        for name, loop in loops.items():
+            if not loop.arrived and loop.k <= limit:
+                updates[name].append(loop.step())
+    factors = (0.5, 0.75, 1.25, 1.5, 2.0, 3.0)
+    params = planner.params
+    return {
+        "scene": "omg-readme",
+        "update_s": omg_scene.UPDATE_S,
+        "limits": {"max_speed_mps": params.max_speed_mps, "max_accel_mps2": params.max_accel_mps2},
+        "clearance_m": omg_scene.CLEARANCE_M,
+        "cascades": {name: _cascade_figures(u, loops[name].arrived) for name, u in updates.items()},
+        "hard_goal_any_duration": _any_duration(planner, updates["hard"], factors),
+    }

@@ -60,11 +60,21 @@ def bench_planner(
     json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
     problems: int = 100,
     seed: int = 0,
+    scene: Annotated[
+        str, typer.Option(help="random (the seeded suite) or omg-readme (OMG-tools' scene)")
+    ] = "random",
 ) -> None:
-    """Spline planner: cold and warm solves on a seeded suite, and SLSQP on the same NLP."""
+    """Spline planner: cold and warm solves on a seeded suite, and SLSQP on the same NLP; or
+    OMG-tools' README scene replanned every 0.1 s, before and after the soft goal."""
     from seahelm.bench.planner import run as run_bench
+    from seahelm.bench.planner import run_scene_bench
+    from seahelm.errors import lookup
 
-    figures = run_bench(seed=seed, problems=problems)
+    lookup({"random": None, "omg-readme": None}, scene, "--scene")
+    if scene == "omg-readme":
+        figures = run_scene_bench()
+    else:
+        figures = run_bench(seed=seed, problems=problems)
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 
