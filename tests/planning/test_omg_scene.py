@@ -60,7 +60,7 @@ def test_when_the_circle_starts_moving_the_vehicle_at_the_start_gets_a_soft_goal
     that keeps the clearance and arrives at rest short of the goal."""
     planner = _planner()
     state = np.vstack([scene.START, np.zeros(2), np.zeros(2)])
-    outcome, _ = scene.update(planner, "soft goal", scene.scene_problem(state, 3.0), None)
+    outcome, _, _ = scene.update(planner, "soft goal", scene.scene_problem(state, 3.0), None)
     assert outcome.fallback == "soft" and outcome.result.usable
     _check_plan(planner, outcome.result, 3.0, 0.0)
     end = scene.state_at(planner, outcome.result, outcome.result.duration_s)

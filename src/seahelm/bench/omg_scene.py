@@ -33,13 +33,13 @@ loop ends when the vehicle is within 1 cm of the goal at under 1 cm/s, or at ``u
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.planning import bspline
-from seahelm.planning.fallbacks import Followed, Outcome, with_fallbacks
+from seahelm.planning.fallbacks import Fallback, Followed, Outcome, with_fallbacks
 from seahelm.planning.forced_failure import forced_failure
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePlanner
@@ -53,6 +53,7 @@ __all__ = [
     "GOAL",
     "ROOM_HALF_M",
     "START",
+    "TIME_SCALES",
     "UPDATE_S",
     "VEHICLE_RADIUS_M",
     "WALLS",
@@ -78,9 +79,12 @@ VEHICLE_RADIUS_M = 0.1
 CLEARANCE_M = VEHICLE_RADIUS_M + 0.1  # the vehicle's radius + the README's safety distance
 CRUISE_MPS = 0.4
 UPDATE_S = 0.1
-CASCADES = ("hard", "hard-goal fallbacks", "soft goal")
+CASCADES = ("hard", "hard-goal fallbacks", "soft goal", "time scaling")
 """The planning of each update: the hard-goal NLP alone (warm, then cold); the fallbacks of
-`seahelm.planning.fallbacks` without their soft-goal step (the cascade before it); all of it."""
+`seahelm.planning.fallbacks` without their soft-goal step (the cascade before it); all of it;
+and, an alternative to the soft goal, the hard-goal NLP alone, then with T scaled by each of
+:data:`TIME_SCALES` in turn (what a free T, or time scaling, can find)."""
+TIME_SCALES = (1.5, 2.0, 3.0)
 
 _OCTAGON = np.array(
     [[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4 + math.pi / 8]
@@ -139,13 +143,14 @@ def state_at(planner: SplinePlanner, plan: PlanResult, t_s: float) -> FloatArray
 
 @dataclass(frozen=True)
 class SceneUpdate:
-    """One update: when, the vehicle's state (3, 2) then, the cascade's outcome, the plan the
-    vehicle follows from there (None: it stops) and how far along it it starts, and the solve
-    time of the update (every solve of the cascade) [ms]."""
+    """One update: when, the vehicle's state (3, 2) then, the cascade's outcome and the step
+    that gave it, the plan the vehicle follows from there (None: it stops) and how far along
+    it it starts, and the solve time of the update (every solve of the cascade) [ms]."""
 
     t_s: float
     state: FloatArray
     outcome: Outcome
+    step: str
     plan: PlanResult | None
     problem: PlanningProblem | None
     gamma_s: float
@@ -165,9 +170,9 @@ def scene_problem(state: FloatArray, t_s: float) -> PlanningProblem:
 
 def update(
     planner: SplinePlanner, cascade: str, problem: PlanningProblem, followed: Followed | None
-) -> tuple[Outcome, float]:
-    """The outcome of one update's ``cascade`` (one of :data:`CASCADES`) and the time of all
-    its solves [ms]."""
+) -> tuple[Outcome, str, float]:
+    """The outcome of one update's ``cascade`` (one of :data:`CASCADES`), the step that gave
+    it (its fallback, or the scale of T) and the time of all its solves [ms]."""
     spent = [0.0]
 
     def solve(prob: PlanningProblem, warm_from: PlanResult | None) -> PlanResult:
@@ -177,12 +182,20 @@ def update(
         spent[0] += result.solve_ms
         return result
 
-    if cascade != "hard":
-        return with_fallbacks(planner, problem, CRUISE_MPS, 0.5, followed, solve), spent[0]
+    if cascade in ("hard-goal fallbacks", "soft goal"):
+        outcome = with_fallbacks(planner, problem, CRUISE_MPS, 0.5, followed, solve)
+        return outcome, outcome.fallback, spent[0]
     result = solve(problem, followed.plan if followed is not None else None)
     if not result.usable and result.warm:
         result = solve(problem, None)
-    return Outcome(result, problem, "none" if result.usable else "hold"), spent[0]
+    step, nominal = "none", problem.duration_s
+    for scale in TIME_SCALES if cascade == "time scaling" else ():
+        if result.usable:
+            break
+        problem = replace(problem, duration_s=scale * nominal)
+        result, step = solve(problem, None), f"T x{scale:g}"
+    fallback: Fallback = "none" if result.usable else "hold"
+    return Outcome(result, problem, fallback), step if result.usable else "hold", spent[0]
 
 
 class SceneLoop:
@@ -201,16 +214,17 @@ class SceneLoop:
     def step(self) -> SceneUpdate:
         """Plan at the next update, then follow the plan for 0.1 s."""
         t, state = self.k * UPDATE_S, self.state
-        outcome, spent = update(self.planner, self.cascade, scene_problem(state, t), self.followed)
+        problem = scene_problem(state, t)
+        outcome, step, spent = update(self.planner, self.cascade, problem, self.followed)
         if outcome.result.usable:
             self.followed = Followed(outcome.result, outcome.problem, 0.0)
         elif outcome.fallback != "kept":
             self.followed = None
         f = self.followed
         if f is None:
-            record = SceneUpdate(t, state, outcome, None, None, 0.0, spent)
+            record = SceneUpdate(t, state, outcome, step, None, None, 0.0, spent)
         else:
-            record = SceneUpdate(t, state, outcome, f.plan, f.problem, f.gamma, spent)
+            record = SceneUpdate(t, state, outcome, step, f.plan, f.problem, f.gamma, spent)
         if f is None:
             self.state = np.vstack([state[0], np.zeros(2), np.zeros(2)])
         else:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import replace
-from typing import Any, get_args
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -30,7 +30,6 @@ from seahelm.bench.omg_scene import SceneUpdate
 from seahelm.geometry import polygon_signed_distance, rectangle_corners
 from seahelm.parameters import planner_params
 from seahelm.planning import bspline
-from seahelm.planning.fallbacks import Fallback
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
@@ -244,44 +243,27 @@ def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 10) -> dict[st
 def _cascade_figures(updates: list[SceneUpdate], arrived: bool) -> dict[str, Any]:
     """One cascade's figures on the scene (see :func:`run_scene_bench`)."""
     ms = np.array([u.solve_ms for u in updates])
-    warm = [u.solve_ms for u in updates if u.outcome.fallback == "none" and u.outcome.result.warm]
+    warm = [u.solve_ms for u in updates if u.step == "none" and u.outcome.result.warm]
     missing = [round(u.t_s, 1) for u in updates if u.plan is None]
-    fallbacks = Counter(u.outcome.fallback for u in updates)
+    steps = Counter(u.step for u in updates)
     return {
         "updates": len(updates),
         "arrived_s": round(updates[-1].t_s + omg_scene.UPDATE_S, 1) if arrived else None,
         "without_plan": len(missing),
         "without_plan_at_s": missing,
-        "fallbacks": {k: fallbacks[k] for k in get_args(Fallback)},
+        "steps": dict(sorted(steps.items())),
         "warm_median_ms": round(float(np.median(warm)), 1) if warm else None,
         "update_median_ms": round(float(np.median(ms)), 1),
         "update_max_ms": round(float(ms.max()), 1),
     }
 
 
-def _any_duration(
-    planner: SplinePlanner, updates: list[SceneUpdate], factors: tuple[float, ...]
-) -> dict[str, Any]:
-    """For every update without a plan: is the hard-goal problem feasible with T scaled by one
-    of ``factors`` (what a free T, or time scaling, could find)?"""
-    tried = [u for u in updates if u.plan is None]
-    feasible = 0
-    for u in tried:
-        problem = omg_scene.scene_problem(u.state, u.t_s)
-        feasible += any(
-            planner.solve(replace(problem, duration_s=f * problem.duration_s)).usable
-            for f in factors
-        )
-    return {"updates": len(tried), "feasible": feasible, "duration_factors": list(factors)}
-
-
 def run_scene_bench(until_s: float = 30.0) -> dict[str, Any]:
     """OMG-tools' README scene (`seahelm.bench.omg_scene`) with each of its cascades: the
-    hard-goal NLP alone, the fallbacks before the soft goal (the old formulation) and with it.
-    The three loops take turns, one update each, so that they share the machine's load; each
-    update's time is that of all its solves (NLP construction not counted). Then, for the
-    updates where the NLP alone has no plan, the same problem with T from 0.5 to 3 times its
-    nominal value."""
+    hard-goal NLP alone, the fallbacks before the soft goal (the old formulation), with it, and
+    time scaling instead. The loops take turns, one update each, so that they share the
+    machine's load; an update's time is that of all its solves (NLP construction not counted);
+    the warm median is over the updates solved by a warm start of the hard-goal NLP."""
     planner = SplinePlanner(omg_scene.scene_planner_params())
     loops = {name: omg_scene.SceneLoop(planner, name) for name in omg_scene.CASCADES}
     updates: dict[str, list[SceneUpdate]] = {name: [] for name in loops}
@@ -290,7 +272,6 @@ def run_scene_bench(until_s: float = 30.0) -> dict[str, Any]:
         for name, loop in loops.items():
             if not loop.arrived and loop.k <= limit:
                 updates[name].append(loop.step())
-    factors = (0.5, 0.75, 1.25, 1.5, 2.0, 3.0)
     params = planner.params
     return {
         "scene": "omg-readme",
@@ -298,5 +279,4 @@ def run_scene_bench(until_s: float = 30.0) -> dict[str, Any]:
         "limits": {"max_speed_mps": params.max_speed_mps, "max_accel_mps2": params.max_accel_mps2},
         "clearance_m": omg_scene.CLEARANCE_M,
         "cascades": {name: _cascade_figures(u, loops[name].arrived) for name, u in updates.items()},
-        "hard_goal_any_duration": _any_duration(planner, updates["hard"], factors),
     }

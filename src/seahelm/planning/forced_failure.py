@@ -1,7 +1,7 @@
 """A planner that fails on purpose: fault injection (the scenario's ``control.planner.faults``).
 
 Within a window of forced failures every solve of an attempt returns :func:`forced_failure`
-instead of solving, so the fallbacks of `seahelm.planning.replanning` run as when IPOPT finds no
+instead of solving, so the fallbacks of `seahelm.planning.fallbacks` run as when IPOPT finds no
 usable path; the status says so (:data:`~seahelm.messages.FORCED_FAILURE`).
 """
 

@@ -9,9 +9,9 @@ A new path is due (:func:`replan_due`)
   in the report);
 * when the obstacle set changes: an obstacle appears or disappears, or one is more than
   ``moved_m`` away from where the current path assumed it (a new obstacle message, as in the
-  report; a "static" path, below, assumed the boats stay where they were);
-* when the local path is nearly used up (``renew_fraction`` of its duration; a path to a
-  halfway goal, below, is never the last one).
+  report; a "static" path (`seahelm.planning.fallbacks`) assumed the boats stay put);
+* when the local path is nearly used up (``renew_fraction`` of its duration; a path of a
+  fallback, to a halfway goal or short of the goal, is never the last one).
 
 An attempt (:func:`attempt`): a keep-out zone that contains the start (a noisy camera
 footprint next to the vessel, a boat closer than planned) is shrunk until the start is
