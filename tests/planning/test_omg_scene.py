@@ -9,8 +9,11 @@ from functools import cache
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from seahelm.bench import omg_scene as scene
+from seahelm.cli import app
+from seahelm.errors import UnknownNameError
 from seahelm.planning import bspline
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 
@@ -88,3 +91,11 @@ def test_replanned_every_tenth_of_a_second_it_always_has_a_verified_plan_and_arr
         assert final.plan is not None
         last = scene.state_at(planner, final.plan, final.gamma_s + scene.UPDATE_S)
         assert np.hypot(*(last[0] - scene.GOAL)) < 0.01 and np.hypot(*last[1]) < 0.01
+
+
+def test_an_unknown_scene_of_the_planner_bench_is_named_with_the_known_ones() -> None:
+    """`seahelm bench planner --scene omg` fails before any solve, naming the option and the
+    scenes (the CLI's entry point prints it on one line and exits 2)."""
+    result = CliRunner().invoke(app, ["bench", "planner", "--scene", "omg"])
+    assert isinstance(result.exception, UnknownNameError)
+    assert "--scene" in str(result.exception) and "omg-readme" in str(result.exception)
