@@ -18,7 +18,7 @@ from seahelm.planning import bspline
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 
 # With SEAHELM_ACCEPTANCE=full (`make acceptance`) the whole run, until the goal is reached
-# (about 150 updates; 30 s of CPU); otherwise (`make test`) its first second.
+# (147 updates; 16 s of CPU); otherwise (`make test`) its first second.
 FULL = os.environ.get("SEAHELM_ACCEPTANCE") == "full"
 TOLERANCE_M = 1e-3  # the solver's constraint tolerance and the sampling between samples
 
