@@ -9,11 +9,15 @@ obstacles moved by up to 0.2 m, warm-started from the previous primal and dual s
 ``baseline_slsqp`` solves the same NLP (the same CasADi expressions, with exact gradients)
 cold, from the same initial guess, for the first ``slsqp_problems`` problems with 3 obstacles
 with ``scipy.optimize.minimize(method="SLSQP")`` (up to 1000 iterations; it needs about 450).
+
+``--scene omg-readme`` (:func:`run_scene_bench`): OMG-tools' README scene instead, replanned
+every 0.1 s (`seahelm.bench.omg_scene`), before and after the soft goal.
 """
 
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import replace
 from typing import Any
 
@@ -21,6 +25,8 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize
 
+from seahelm.bench import omg_scene
+from seahelm.bench.omg_scene import SceneUpdate
 from seahelm.geometry import polygon_signed_distance, rectangle_corners
 from seahelm.parameters import planner_params
 from seahelm.planning import bspline
@@ -29,7 +35,7 @@ from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePla
 from seahelm.planning.verification import MovingPolygon
 from seahelm.scenario import Planner
 
-__all__ = ["random_problem", "run"]
+__all__ = ["random_problem", "run", "run_scene_bench"]
 
 CLEARANCE_M = 2.0
 
@@ -155,7 +161,7 @@ def _constraints(g_fun: Any, par: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) 
 
 def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str, float]:
     """The same NLP through SLSQP: CasADi evaluates f, g and their exact Jacobians."""
-    built = planner._built[(3, 0, 4)]
+    built = planner._built[(3, 0, 4, 0)]
     nlp_f = built.solver_cold
     x = ca.MX.sym("x", built.n_x)
     p = ca.MX.sym("p", nlp_f.size_in("p")[0])
@@ -232,3 +238,45 @@ def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 10) -> dict[st
     out["cold_start_ms_median"] = round(float(np.median(cold_all)), 3)
     out["baseline_slsqp"] = _slsqp(planner, suite3[:slsqp_problems])
     return out
+
+
+def _cascade_figures(updates: list[SceneUpdate], arrived: bool) -> dict[str, Any]:
+    """One cascade's figures on the scene (see :func:`run_scene_bench`)."""
+    ms = np.array([u.solve_ms for u in updates])
+    warm = [u.solve_ms for u in updates if u.step == "none" and u.outcome.result.warm]
+    missing = [round(u.t_s, 1) for u in updates if u.plan is None]
+    steps = Counter(u.step for u in updates)
+    return {
+        "updates": len(updates),
+        "arrived_s": round(updates[-1].t_s + omg_scene.UPDATE_S, 1) if arrived else None,
+        "without_plan": len(missing),
+        "without_plan_at_s": missing,
+        "steps": dict(sorted(steps.items())),
+        "warm_median_ms": round(float(np.median(warm)), 1) if warm else None,
+        "update_median_ms": round(float(np.median(ms)), 1),
+        "update_max_ms": round(float(ms.max()), 1),
+    }
+
+
+def run_scene_bench(until_s: float = 30.0) -> dict[str, Any]:
+    """OMG-tools' README scene (`seahelm.bench.omg_scene`) with each of its cascades: the
+    hard-goal NLP alone, the fallbacks before the soft goal (the old formulation), with it, and
+    time scaling instead. The loops take turns, one update each, so that they share the
+    machine's load; an update's time is that of all its solves (NLP construction not counted);
+    the warm median is over the updates solved by a warm start of the hard-goal NLP."""
+    planner = SplinePlanner(omg_scene.scene_planner_params())
+    loops = {name: omg_scene.SceneLoop(planner, name) for name in omg_scene.CASCADES}
+    updates: dict[str, list[SceneUpdate]] = {name: [] for name in loops}
+    limit = round(until_s / omg_scene.UPDATE_S)
+    while any(not loop.arrived and loop.k <= limit for loop in loops.values()):
+        for name, loop in loops.items():
+            if not loop.arrived and loop.k <= limit:
+                updates[name].append(loop.step())
+    params = planner.params
+    return {
+        "scene": "omg-readme",
+        "update_s": omg_scene.UPDATE_S,
+        "limits": {"max_speed_mps": params.max_speed_mps, "max_accel_mps2": params.max_accel_mps2},
+        "clearance_m": omg_scene.CLEARANCE_M,
+        "cascades": {name: _cascade_figures(u, loops[name].arrived) for name, u in updates.items()},
+    }
