@@ -163,9 +163,35 @@ def test_the_camera_perception_gets_the_camera_of_the_scenario() -> None:
     camera = {"width_px": 800, "height_px": 450, "mount_m": [0.5, 0.0, 2.0], "rate_hz": 2.0}
     perception = {**BASE["perception"], "camera": camera}
     nodes = _nodes(_scenario(perception=perception), "camera")
-    params = nodes["camera"].params
+    params = nodes["camera"].cameras["Front"]
     assert (params.width_px, params.height_px, params.x_body_m) == (800, 450, (0.5, 0.0, 2.0))
     assert nodes["perception"].rate_hz == 2.0
+
+
+def test_each_camera_is_the_front_one_turned_to_look_out_its_side() -> None:
+    camera = {"mount_m": [0.5, 0.2, 2.0], "pitch_deg": 3.0}
+    cameras = ["Front", "Starboard", "Back", "Port"]
+    perception = {**BASE["perception"], "camera": camera, "cameras": cameras}
+    mounted = _nodes(_scenario(perception=perception), "camera")["camera"].cameras
+    # turned about the hull centre's vertical axis (x forward, y to port): starboard is -y
+    expected = {
+        "Front": ((0.5, 0.2), 0.0),
+        "Starboard": ((0.2, -0.5), -90.0),
+        "Back": ((-0.5, -0.2), 180.0),
+        "Port": ((-0.2, 0.5), 90.0),
+    }
+    assert list(mounted) == cameras
+    for name, ((x, y), yaw_deg) in expected.items():
+        p = mounted[name]
+        assert p.x_body_m == pytest.approx((x, y, 2.0), abs=1e-12), name
+        assert (p.yaw_deg, p.pitch_deg, p.hfov_deg) == (yaw_deg, 3.0, 100.0), name
+
+
+@pytest.mark.parametrize("cameras", [[], ["Front", "Front"], ["Aft"]])
+def test_the_cameras_are_some_of_njords_four_each_once(cameras: list[str]) -> None:
+    perception = {**BASE["perception"], "cameras": cameras}
+    with pytest.raises(ScenarioError, match=r"perception\.cameras"):
+        _scenario(perception=perception)
 
 
 def test_an_unknown_perception_kind_suggests_the_closest() -> None:
@@ -228,3 +254,57 @@ def test_each_variant_named_in_the_schema_has_exactly_one_registry_entry() -> No
 def test_every_tuning_field_is_documented(section: type[BaseModel]) -> None:
     for name, field in section.model_fields.items():
         assert field.description, f"{section.__name__}.{name}"
+
+
+ONE_CAMERA_NODES = ["traffic", "vessel_sim", "sensors", "sensor_fusion", "camera", "perception",
+                    "obstacle_map", "path_planner", "path_follower", "safety_control",
+                    "inner_loop"]  # fmt: skip
+
+
+def _ports(node: Node[Any]) -> tuple[dict[str, str], dict[str, str], set[str]]:
+    return (
+        {topic: kind.__name__ for topic, kind in node.inputs.items()},
+        {topic: kind.__name__ for topic, kind in node.outputs.items()},
+        set(getattr(node, "optional_inputs", ())),
+    )
+
+
+def test_the_front_camera_alone_makes_the_one_camera_graph() -> None:
+    """``cameras: [Front]``: the nodes, in order, and the camera's topics of the one-camera
+    graph (docs/architecture.md, Topics)."""
+    perception = {**BASE["perception"], "cameras": ["Front"]}
+    nodes = {n.name: n for n in build_graph(_scenario(perception=perception), "camera").nodes}
+    assert list(nodes) == ONE_CAMERA_NODES
+    truth = {"/sim/ground_truth": "Odometry", "/sim/obstacles": "ObstacleArray"}
+    frames = {"/optical/Front/image_raw": "Image", "/sim/camera_truth": "CameraTruth"}
+    assert _ports(nodes["camera"]) == (truth, frames, set())
+    seen = {
+        "/seahelm/detections": "ObstacleArray",
+        "/seahelm/camera_detections": "CameraDetections",
+    }
+    assert _ports(nodes["perception"]) == (
+        {**frames, "/seahelm/state": "Odometry"},
+        seen,
+        {"/sim/camera_truth"},
+    )
+
+
+def test_four_cameras_add_three_cameras_topics_and_no_node() -> None:
+    perception = {**BASE["perception"], "cameras": ["Front", "Starboard", "Back", "Port"]}
+    nodes = {n.name: n for n in build_graph(_scenario(perception=perception), "camera").nodes}
+    assert list(nodes) == ONE_CAMERA_NODES
+    frames = {"/optical/Front/image_raw": "Image", "/sim/camera_truth": "CameraTruth"}
+    seen = {
+        "/seahelm/detections": "ObstacleArray",
+        "/seahelm/camera_detections": "CameraDetections",
+    }
+    for name in ("Starboard", "Back", "Port"):
+        frames[f"/optical/{name}/image_raw"] = "Image"
+        frames[f"/sim/camera_truth/{name}"] = "CameraTruth"
+        seen[f"/seahelm/camera_detections/{name}"] = "CameraDetections"
+    assert _ports(nodes["camera"])[1] == frames
+    assert _ports(nodes["perception"]) == (
+        {**frames, "/seahelm/state": "Odometry"},
+        seen,
+        {topic for topic in frames if topic.startswith("/sim/camera_truth")},
+    )

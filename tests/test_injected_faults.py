@@ -62,7 +62,7 @@ def test_both_faults_are_off_by_default_and_refused_when_malformed() -> None:
 
 def _oracle_outputs(misses: tuple[tuple[float, float, float], ...], seed: int = 0) -> list[int]:
     """The obstacles of each update of an oracle 10 m behind a boat, 30 s at 3 Hz."""
-    node = OraclePerceptionNode(OracleParams(150.0, math.radians(100.0), 0.5), 3.0, misses)
+    node = OraclePerceptionNode(OracleParams(150.0, math.radians(100.0), 0.5, (0.0,)), 3.0, misses)
     state = node.initial_state(np.random.default_rng(seed))
     own = Odometry(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     truth = ObstacleArray(0.0, (Obstacle(0, 10.0, 0.0, 0.0, 4.0, 2.0),))

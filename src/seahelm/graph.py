@@ -28,7 +28,7 @@ from seahelm.errors import lookup
 from seahelm.geometry import yaw_from_heading_deg
 from seahelm.interface import BoundarySigns
 from seahelm.messages import Obstacle
-from seahelm.nodes import CAMERA
+from seahelm.nodes import camera_topic
 from seahelm.nodes.camera_perception import CameraPerceptionNode
 from seahelm.nodes.control import InnerLoopNode, SafetyNode
 from seahelm.nodes.fusion import FusionNode
@@ -39,7 +39,7 @@ from seahelm.nodes.simulator import CameraNode, SensorsNode, TrafficNode, Vessel
 from seahelm.parameters import (
     arrival_params,
     berthing_params,
-    camera_params,
+    cameras_params,
     detector_misses,
     environment_params,
     forced_failures,
@@ -160,19 +160,21 @@ def _oracle_perception(scenario: Scenario) -> tuple[Node[Any], ...]:
 
 
 def _camera_perception(scenario: Scenario) -> tuple[Node[Any], ...]:
-    """The simulated front camera, the camera pipeline (report III) and their map."""
+    """The simulated cameras, the camera pipeline (report III) on each and their map."""
     p = scenario.perception
-    camera = camera_params(p.camera)
-    camera_faults = [d for d in scenario.sensors.dropouts if d.topic == CAMERA]
-    detector = make_detector(p.detector, camera=camera)
+    cameras = cameras_params(p)
+    topics = {camera_topic(name) for name in cameras}
+    camera_faults = [d for d in scenario.sensors.dropouts if d.topic in topics]
+    # the cameras differ in their yaw only: one detector searches the same rows in each
+    detector = make_detector(p.detector, camera=next(iter(cameras.values())))
     return (
         CameraNode(
-            camera,
-            tuple((d.start_s, d.end_s) for d in camera_faults if not d.frozen),
-            tuple((d.start_s, d.end_s) for d in camera_faults if d.frozen),
+            cameras,
+            tuple((d.topic, d.start_s, d.end_s) for d in camera_faults if not d.frozen),
+            tuple((d.topic, d.start_s, d.end_s) for d in camera_faults if d.frozen),
         ),
         CameraPerceptionNode(
-            detector, camera, search_every=p.search_every, misses=detector_misses(p)
+            detector, cameras, search_every=p.search_every, misses=detector_misses(p)
         ),
         MapNode(map_params(p.advanced.camera_map), p.advanced.camera_map.rate_hz),
     )

@@ -21,6 +21,10 @@ ros_clients/GeneralizedForce '{n: 20.0}' -r 10``): with ``force_n: starboard`` t
 to starboard, the heading in ``/nav/pose`` increasing, and with ``twist_yaw_rate: starboard``
 ``/nav/twist``'s angular.z must be positive meanwhile.
 
+Njord's cameras (``/optical/{Front,Starboard,Back,Port}/image_raw``, 100 deg each) look
+along the bow, to starboard, astern and to port: :data:`CAMERA_YAW_DEG` gives each one's
+optical axis in seahelm's body frame (degrees counter-clockwise from the bow, to port).
+
 Njord's message and Gemini's gRPC carry the force as float32: ROS 1 and gRPC round it on the
 wire, an in-process run keeps float64 (rounding it there would move the bundled campaigns'
 figures by the chaos of the closed loop, not by anything the rounding means:
@@ -37,14 +41,29 @@ from pydantic import ConfigDict
 from seahelm.messages import GeneralizedForce, Header, Twist, TwistStamped, Vector3
 
 __all__ = [
+    "CAMERA_NAMES",
+    "CAMERA_YAW_DEG",
     "NJORD",
     "BoundarySigns",
+    "CameraName",
     "Side",
     "body_force",
     "body_velocity",
     "force_message",
     "twist_message",
 ]
+
+#: Njord's cameras by name, the ``{name}`` of ``/optical/{name}/image_raw``
+CameraName = Literal["Front", "Starboard", "Back", "Port"]
+CAMERA_NAMES: tuple[CameraName, ...] = ("Front", "Starboard", "Back", "Port")
+#: each camera's optical axis off the bow, counter-clockwise (to port) [deg]: Starboard looks
+#: 90 deg to starboard, Back astern, Port 90 deg to port
+CAMERA_YAW_DEG: dict[CameraName, float] = {
+    "Front": 0.0,
+    "Starboard": -90.0,
+    "Back": 180.0,
+    "Port": 90.0,
+}
 
 #: which way a positive value on a topic points (y) or turns the bow (n, yaw rate)
 Side = Literal["starboard", "port"]

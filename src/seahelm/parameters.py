@@ -19,7 +19,7 @@ from seahelm.control.path_following import PathFollowingParams
 from seahelm.control.safety_filter import SafetyFilterParams
 from seahelm.estimation.ekf import FusionParams
 from seahelm.geometry import GeodeticOrigin
-from seahelm.interface import BoundarySigns
+from seahelm.interface import CAMERA_YAW_DEG, BoundarySigns, CameraName
 from seahelm.nodes.simulator import SensorParams
 from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.obstacle_map import MapParams
@@ -46,6 +46,7 @@ __all__ = [
     "arrival_params",
     "berthing_params",
     "camera_params",
+    "cameras_params",
     "detector_misses",
     "environment_params",
     "forced_failures",
@@ -169,12 +170,28 @@ def inner_loop_controller(il: InnerLoop, v: Vessel) -> InnerLoopController[Any]:
     return make_inner_loop(il.kind, nominal_model(il, v), **tuning.model_dump())
 
 
-def camera_params(c: Camera) -> CameraParams:
-    return CameraParams(c.width_px, c.height_px, c.hfov_deg, c.rate_hz, c.mount_m, c.pitch_deg)
+def camera_params(c: Camera, name: CameraName = "Front") -> CameraParams:
+    """The camera ``name`` (one of Njord's four): the section's camera with its mount turned
+    about the hull centre's vertical axis by the camera's yaw (CAMERA_YAW_DEG), looking out."""
+    yaw_deg = CAMERA_YAW_DEG[name]
+    mount = c.mount_m
+    if yaw_deg != 0.0:  # the front camera's mount as it is, to the last bit
+        cy, sy = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
+        mount = (cy * c.mount_m[0] - sy * c.mount_m[1], sy * c.mount_m[0] + cy * c.mount_m[1],
+                 c.mount_m[2])  # fmt: skip
+    return CameraParams(c.width_px, c.height_px, c.hfov_deg, c.rate_hz, mount, c.pitch_deg, yaw_deg)
+
+
+def cameras_params(p: Perception) -> dict[str, CameraParams]:
+    """Each chosen camera (``perception.cameras``, in that order) by name."""
+    cameras: dict[str, CameraParams] = {name: camera_params(p.camera, name) for name in p.cameras}
+    return cameras
 
 
 def oracle_params(p: Perception) -> OracleParams:
-    return OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m)
+    """Range, field of view and noise; one sector per chosen camera, about its axis."""
+    axes = tuple(math.radians(CAMERA_YAW_DEG[name]) for name in p.cameras)
+    return OracleParams(p.range_m, math.radians(p.fov_deg), p.noise_std_m, axes)
 
 
 def detector_misses(p: Perception) -> tuple[tuple[float, float, float], ...]:

@@ -4,7 +4,8 @@ Each frame shows the detector's boxes (yellow, with their confidence), the featu
 Algorithm 1's forward-backward check (green) and those that failed (red), the true footprints of
 the boats (white) and the estimated ones (magenta), both drawn on the water plane through the
 true camera pose, so that the estimate's error is what one sees. Frames are written as they
-come (MPEG-4, OpenCV's writer), at the camera's rate.
+come (MPEG-4, OpenCV's writer), at the camera's rate. One camera's frames: the front camera's,
+or with ``perception.cameras`` leaving it out the first chosen one's.
 """
 
 from __future__ import annotations
@@ -18,7 +19,13 @@ from numpy.typing import NDArray
 
 from seahelm.geometry import obstacle_corners
 from seahelm.messages import CameraDetections, CameraTruth, Image, ObstacleArray, Odometry
-from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, GROUND_TRUTH
+from seahelm.nodes import (
+    DETECTIONS,
+    GROUND_TRUTH,
+    camera_detections_topic,
+    camera_topic,
+    camera_truth_topic,
+)
 from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics, project
 from seahelm.runtime.executor import Executor
 
@@ -78,20 +85,24 @@ def annotate(
 
 
 class VideoRecorder:
-    """Taps the camera topics of an executor and writes annotated frames to ``path``."""
+    """Taps the topics of the camera ``name`` of an executor and writes annotated frames to
+    ``path``."""
 
-    def __init__(self, path: Path, camera: CameraParams) -> None:
+    def __init__(self, path: Path, camera: CameraParams, name: str = "Front") -> None:
         self.path = path
         self.camera = camera
+        self._image_topic = camera_topic(name)
+        self._truth_topic = camera_truth_topic(name)
+        self._seen_topic = camera_detections_topic(name)
         self.frames = 0
         self._latest: dict[str, Any] = {}
         self._pending: Image | None = None
         self._writer: cv2.VideoWriter | None = None
 
     def attach(self, executor: Executor) -> None:
-        for topic in (GROUND_TRUTH, CAMERA_TRUTH, CAMERA_DETECTIONS):
+        for topic in (GROUND_TRUTH, self._truth_topic, self._seen_topic):
             executor.tap(topic, self._keep(topic))
-        executor.tap(CAMERA, self._on_image)
+        executor.tap(self._image_topic, self._on_image)
         executor.tap(DETECTIONS, self._on_estimates)
 
     def _keep(self, topic: str) -> Any:
@@ -103,10 +114,10 @@ class VideoRecorder:
     def _on_image(self, t_s: float, image: Image) -> None:
         self._flush(None)  # a frame that perception did not answer is drawn bare
         self._pending = image
-        self._latest[CAMERA_TRUTH] = self._latest[CAMERA_DETECTIONS] = None
+        self._latest[self._truth_topic] = self._latest[self._seen_topic] = None
 
     def _on_estimates(self, t_s: float, estimates: ObstacleArray) -> None:
-        seen: CameraDetections | None = self._latest.get(CAMERA_DETECTIONS)
+        seen: CameraDetections | None = self._latest.get(self._seen_topic)
         pending = self._pending
         if seen is not None and pending is not None and seen.stamp_s == pending.header.stamp_s:
             self._flush(estimates)
@@ -116,8 +127,8 @@ class VideoRecorder:
         if image is None or own is None:
             return
         self._pending = None
-        seen = self._latest.get(CAMERA_DETECTIONS) if estimates is not None else None
-        truth = self._latest.get(CAMERA_TRUTH)
+        seen = self._latest.get(self._seen_topic) if estimates is not None else None
+        truth = self._latest.get(self._truth_topic)
         self._write(annotate(image.data, seen, truth, estimates, own, self.camera))
 
     def _write(self, frame: NDArray[np.uint8]) -> None:

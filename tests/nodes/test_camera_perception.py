@@ -10,12 +10,25 @@ import os
 import numpy as np
 import pytest
 
-from seahelm.messages import CameraTruth, Header, Image, Obstacle, Odometry
-from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, STATE
+from seahelm.messages import CameraTruth, Header, Image, Obstacle, ObstacleArray, Odometry
+from seahelm.nodes import (
+    CAMERA,
+    CAMERA_DETECTIONS,
+    CAMERA_TRUTH,
+    DETECTIONS,
+    GROUND_TRUTH,
+    STATE,
+    TRUE_OBSTACLES,
+    camera_topic,
+    camera_truth_topic,
+)
 from seahelm.nodes.camera_perception import CameraPerceptionNode
-from seahelm.perception.camera_model import CameraParams
+from seahelm.nodes.simulator import CameraNode
+from seahelm.parameters import cameras_params
+from seahelm.perception.camera_model import CameraParams, camera_pose
 from seahelm.perception.detector import OracleDetector, make_detector
 from seahelm.runtime.node import Inputs
+from seahelm.schema.perception import Perception
 from seahelm.sim.boat_model import random_appearance
 from seahelm.sim.camera import render
 from seahelm.sim.sky_and_sea import random_scene
@@ -57,9 +70,9 @@ def test_a_frame_without_a_finite_pose_is_skipped_and_the_tracks_wait() -> None:
     drive = _Drive(CameraPerceptionNode(OracleDetector(noise_px=0.0), CameraParams()))
     rate = drive.params.rate_hz
     drive.three_frames()
-    before = drive.state.pipeline
+    before = drive.state.views["Front"].pipeline
     assert drive.step(3, math.nan) == {}  # nothing published, the pipeline as it was
-    assert drive.state.pipeline is before
+    assert drive.state.views["Front"].pipeline is before
     out = drive.step(4, 4 / rate)
     assert CAMERA_DETECTIONS in out
     (seen,) = out[DETECTIONS].obstacles  # type: ignore[attr-defined]
@@ -71,10 +84,10 @@ def test_a_frame_with_the_last_frames_pixels_is_skipped() -> None:
     drive = _Drive(CameraPerceptionNode(OracleDetector(noise_px=0.0), CameraParams()))
     rate = drive.params.rate_hz
     drive.three_frames()
-    before = drive.state.pipeline
+    before = drive.state.views["Front"].pipeline
     for k in (3, 4):
         assert drive.step(k, k / rate, again=True) == {}
-    assert drive.state.pipeline is before
+    assert drive.state.views["Front"].pipeline is before
     assert DETECTIONS in drive.step(5, 5 / rate)
 
 
@@ -100,7 +113,7 @@ def test_searching_the_detector_looks_at_one_frame_in_n_then_at_all_once_ranging
     # frames skipped before; from then on the detector looks at every frame
     assert boxes == [1, 0, 0, 1, 1, 1, 1, 1] and detector.calls == 6
     assert published == [0, 0, 0, 1, 1, 1, 1, 1]
-    assert len(drive.state.pipeline.tracker.tracks) == 1
+    assert len(drive.state.views["Front"].pipeline.tracker.tracks) == 1
 
 
 def test_in_a_miss_window_the_detectors_boxes_are_lost_before_tracking() -> None:
@@ -212,3 +225,40 @@ def test_the_detectors_boat_approached_from_100_m_is_ranged_at_any_frame_size(
     near = [(r, t) for r, t in ranges if t < 75.0]
     assert len(near) >= 0.5 * 45.0 * camera.rate_hz  # about 45 s inside 75 m
     assert float(np.mean([abs(r - t) / t for r, t in ranges])) < 0.15
+
+
+def test_a_boat_seen_by_the_starboard_camera_alone_is_mapped_where_it_is() -> None:
+    """Njord's four cameras, rendered by the simulator's camera node, into the node (exact
+    boxes, the true pose). The vessel goes east at 1 m/s for 15 s past a boat lying 45 m to
+    starboard and 20 m ahead (12 x 4 m, heading north-east): it stays 66-84 deg to starboard,
+    outside the front and back cameras' views, inside the starboard one's. Every footprint is
+    the starboard camera's track (id 1 mod 4), its centre on the boat's bearing within 3 deg,
+    its range within the 10 % of the off-the-bow test above (median), never 20 % off."""
+    cameras = cameras_params(Perception(cameras=("Front", "Starboard", "Back", "Port")))
+    sim, node = CameraNode(cameras), CameraPerceptionNode(OracleDetector(noise_px=0.0), cameras)
+    rng = np.random.default_rng(3)
+    sim_state, state = sim.initial_state(rng), node.initial_state(rng)
+    boat = Obstacle(5, 20.0, -45.0, math.radians(45.0), 12.0, 4.0)
+    boat_xy = np.array([boat.x_world_m, boat.y_world_m])
+    errors, bearings, ids = [], [], set()
+    for k in range(45):  # 15 s
+        t = k / 3.0
+        own = Odometry(t, t, 0.0, 0.0, 1.0, 0.0, 0.0)
+        latest = {GROUND_TRUTH: own, TRUE_OBSTACLES: ObstacleArray(t, (boat,))}
+        frames = sim.step(t, sim_state, Inputs({}, latest))
+        sim_state = frames.state
+        for name in ("Front", "Back", "Port"):
+            assert frames.outputs[camera_truth_topic(name)].ids == ()  # type: ignore[attr-defined]
+        new = {camera_topic(name): (frames.outputs[camera_topic(name)],) for name in cameras}
+        result = node.step(t, state, Inputs(new, {**frames.outputs, STATE: own}))
+        state = result.state
+        for ob in result.outputs[DETECTIONS].obstacles:  # type: ignore[attr-defined]
+            x_c = camera_pose(t, 0.0, 0.0, cameras["Starboard"])[1][:2]
+            true, seen = boat_xy - x_c, np.array([ob.x_world_m, ob.y_world_m]) - x_c
+            errors.append(abs(np.hypot(*seen) - np.hypot(*true)) / np.hypot(*true))
+            off = math.atan2(seen[1], seen[0]) - math.atan2(true[1], true[0])
+            bearings.append(abs(math.remainder(off, math.tau)))
+            ids.add(ob.id % 4)
+    assert len(errors) >= 40 and ids == {1}  # one per frame once the track is confirmed
+    assert float(np.median(errors)) < 0.10 and max(errors) < 0.20
+    assert max(bearings) < math.radians(3.0)

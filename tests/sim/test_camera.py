@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from seahelm.geometry import rectangle_corners
+from seahelm.interface import CAMERA_YAW_DEG
 from seahelm.messages import Obstacle
+from seahelm.parameters import camera_params
 from seahelm.perception.camera_model import (
     R_BC,
     CameraParams,
@@ -18,6 +20,7 @@ from seahelm.perception.camera_model import (
     project,
     sea_row,
 )
+from seahelm.schema.perception import Camera
 from seahelm.sim.boat_model import BOAT_KINDS, BoatAppearance, boat_model, random_appearance
 from seahelm.sim.camera import render
 from seahelm.sim.sky_and_sea import SceneParams, background, random_scene
@@ -226,3 +229,27 @@ def test_texture_corners_track_between_nearby_poses() -> None:
     flow = np.median((fwd - pts)[keep, 0], axis=0)
     assert np.linalg.norm(c1[0] - c0[0]) > 3.0
     assert flow == pytest.approx(c1[0] - c0[0], abs=1.5)
+
+
+@pytest.mark.parametrize("name", ["Front", "Starboard", "Back", "Port"])
+def test_each_camera_sees_a_boat_in_its_sector_and_not_one_outside_it(name: str) -> None:
+    """The vessel heads north-east. One boat 60 m off, 20 deg to port of the camera's axis
+    (inside its 100 deg), one 75 deg to starboard of it (outside; 10 m boats span 5 deg there):
+    the first is boxed wholly inside the image, left of the centre by f tan(20 deg) (port is
+    left), the second not at all."""
+    params = camera_params(Camera(), name)  # type: ignore[arg-type]
+    own = VesselState(5.0, -3.0, math.radians(45.0), 0.0, 0.0, 0.0)
+    axis = own.yaw_rad + math.radians(CAMERA_YAW_DEG[name])  # type: ignore[index]
+    x_c = camera_pose(own.x_world_m, own.y_world_m, own.yaw_rad, params)[1]
+
+    def at(bearing: float, i: int) -> Obstacle:
+        return _boat(i, x_c[0] + 60.0 * math.cos(bearing), x_c[1] + 60.0 * math.sin(bearing),
+                     bearing + 0.5 * math.pi)  # fmt: skip
+
+    inside, outside = at(axis + math.radians(20.0), 1), at(axis - math.radians(75.0), 2)
+    frame = render(own, [(inside, RED), (outside, GREEN)], params, SCENE, 0)
+    assert frame.ids.tolist() == [1]
+    (x0, y0, x1, y1), k = frame.boxes[0], intrinsics(params)
+    assert 0.0 < x0 < x1 < params.width_px - 1 and 0.0 < y0 < y1 < params.height_px - 1
+    assert 0.5 * (x0 + x1) == pytest.approx(k[0, 2] - k[0, 0] * math.tan(math.radians(20.0)),
+                                            abs=3.0)  # fmt: skip

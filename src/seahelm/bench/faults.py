@@ -11,8 +11,8 @@ scenario's own fault settings (``sensors.dropouts``, ``sensors.faults``, ``perce
 * ``gnss-frozen``: the last fix again and again for 60 s (a hung receiver);
 * ``gnss-nan``, ``gnss-spike``: NaN fixes for 60 s; one fix in five 20 m off for 120 s;
 * ``twist-silent``: no ``/nav/twist`` for 120 s;
-* ``camera-silent``: no camera frame for 60 s (camera perception only: the oracle does not
-  see through the camera);
+* ``camera-silent``: no frame from any camera for 60 s (camera perception only: the oracle
+  does not see through the cameras);
 * ``detector-miss``: every perception update loses its detections for 30 s (probability 1;
   the oracle's rectangles, or the camera detector's boxes before tracking);
 * ``planner-fail``: every planning attempt fails for 60 s (forced: the kept path, or hold);
@@ -38,6 +38,8 @@ import numpy as np
 import yaml
 
 from seahelm.campaign import run_campaign
+from seahelm.interface import CAMERA_NAMES
+from seahelm.nodes import camera_topic
 from seahelm.runner import SILENCE_FIGURES
 from seahelm.scenario import bundled_scenarios
 
@@ -45,7 +47,9 @@ __all__ = ["CASES", "ENCOUNTERS", "encounter_time_s", "fault_scenario", "run"]
 
 #: the bundled scenarios with boats to meet
 ENCOUNTERS = ("paper-single-obstacle", "paper-multi-obstacle", "crossing", "head-on", "dock")
-POSE, TWIST, CAMERA = "/nav/pose", "/nav/twist", "/optical/Front/image_raw"
+POSE, TWIST = "/nav/pose", "/nav/twist"
+#: Njord's cameras' topics (a dropout of a camera the scenario does not choose is void)
+CAMERAS = tuple(camera_topic(name) for name in CAMERA_NAMES)
 Window = tuple[float, float]
 #: where in a scenario document each fault list lies (its sections' keys)
 DROPOUTS = ("sensors", "dropouts")
@@ -74,6 +78,16 @@ def _dropout(
     return _window(DROPOUTS, before_s, after_s, topic=topic, frozen=frozen)
 
 
+def _cameras_dropout(before_s: float, after_s: float) -> Callable[[float], Entries]:
+    """Every camera silent over the same window."""
+
+    def add(t_s: float) -> Entries:
+        windows = [_dropout(topic, before_s, after_s)(t_s)[DROPOUTS] for topic in CAMERAS]
+        return {DROPOUTS: [entry for entries in windows for entry in entries]}
+
+    return add
+
+
 def _fault(
     kind: str, before_s: float, after_s: float, size: float = 0.0
 ) -> Callable[[float], Entries]:
@@ -89,7 +103,7 @@ CASES: dict[str, Callable[[float], Entries]] = {
     "gnss-nan": _fault("nan", 40.0, 20.0),
     "gnss-spike": _fault("spike", 60.0, 60.0, size=20.0),
     "twist-silent": _dropout(TWIST, 60.0, 60.0),
-    "camera-silent": _dropout(CAMERA, 40.0, 20.0),
+    "camera-silent": _cameras_dropout(40.0, 20.0),
     "detector-miss": _window(DETECTOR_FAULTS, 20.0, 10.0, kind="miss", probability=1.0),
     "planner-fail": _window(PLANNER_FAULTS, 40.0, 20.0, kind="fail"),
 }

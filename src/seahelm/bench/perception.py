@@ -6,9 +6,11 @@ boat lying ``start_m`` (330 m) down the route at a seeded lateral offset of 15-4
 side, with a seeded heading and size (length 8-16 m, width 0.25-0.4 of it), as the report's
 scenarios meet their boats: seen first far ahead, then from a camera under way. The whole
 closed loop runs with camera perception and the committed detector for ``duration_s`` (360 s:
-until the boat leaves the camera's view); every obstacle the map publishes while the true boat
-is inside the camera's horizontal field of view is scored against it, binned by the true range
-at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
+until the boat leaves the front camera's view), on the scenario's cameras (``cameras``: the
+front one alone by default, as these figures were first measured); every obstacle the map
+publishes while the true boat is inside a chosen camera's horizontal field of view is scored
+against it, binned by the true range at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m,
+``"200"`` 150-300 m.
 
 - ``range_error_pct``: mean |r_est - r_true| / r_true of the mapped obstacle's centre (ranges
   from the true own position), per bin;
@@ -17,11 +19,13 @@ at that time: ``"50"`` 25-75 m, ``"100"`` 75-150 m, ``"200"`` 150-300 m.
 - ``render_ms``, ``detector_ms``, ``tracker_ms`` (the frame's resize to the pipeline's working
   width included, `seahelm.perception.working_frame`), ``estimation_ms`` (triangulation,
   footprints, everything of :func:`perceive` after tracking), ``perception_step_ms`` (the
-  perception node's whole step: detector and pipeline, over every frame, those the detector
-  skips while it searches included): medians per frame (the stage times over one in four of
-  the first episode's frames with a boat being tracked); ``perception_step_p95_ms``, the 95th
-  percentile of the whole step, is that of the frames the detector looks at. The process is
-  pinned to one core (``os.sched_setaffinity``), onnxruntime and OpenCV use one thread;
+  perception node's whole step: detector and pipeline, over every step with frames, those the
+  detector skips while it searches included, all the cameras' frames of the step together):
+  medians (the stage times per frame, over one in four of the first episode's frames of the
+  first camera with a boat being tracked; ``render_ms`` per step, every camera's frame);
+  ``perception_step_p95_ms``, the 95th percentile of the whole step, is that of the frames
+  the detector looks at. The process is pinned to one core (``os.sched_setaffinity``),
+  onnxruntime and OpenCV use one thread;
 - ``real_time_factor``: simulated seconds per wall second of the whole closed loop (every node,
   the camera's rendering included) over all episodes, on the one core;
 - ``camera``: the frames' size (``width_px x height_px``, default the scenario's 640x360; Njord's
@@ -53,9 +57,10 @@ import numpy as np
 from seahelm.geometry import obstacle_corners, polygon_iou, rectangle_corners
 from seahelm.graph import build_graph
 from seahelm.messages import Image, Obstacle, ObstacleArray, Odometry
-from seahelm.nodes import CAMERA, GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES
+from seahelm.nodes import GROUND_TRUTH, OBSTACLES, STATE, TRUE_OBSTACLES, camera_topic
 from seahelm.nodes.camera_perception import CameraPerceptionNode, camera_matrix
 from seahelm.nodes.simulator import CameraNode
+from seahelm.parameters import camera_params
 from seahelm.perception import camera_pipeline
 from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.camera_pipeline import CameraPipelineState, perceive
@@ -117,6 +122,7 @@ def _episode_scenario(
     rng: np.random.Generator,
     search_every: int = 2,
     camera_px: tuple[int, int] | None = None,
+    cameras: tuple[str, ...] = ("Front",),
 ) -> Scenario:
     offset = rng.uniform(15.0, 40.0) * rng.choice([-1.0, 1.0])
     length = rng.uniform(*LENGTH_M)
@@ -132,7 +138,7 @@ def _episode_scenario(
     ]
     data["vessel"]["start"] = {"east_m": 0.0, "north_m": 0.0, "heading_deg": 90.0}
     data["mission"]["waypoints"] = [{"east_m": 1500.0, "north_m": 0.0}]
-    data["perception"].update(kind="camera", search_every=search_every)
+    data["perception"].update(kind="camera", search_every=search_every, cameras=cameras)
     if camera_px is not None:
         data["perception"]["camera"].update(width_px=camera_px[0], height_px=camera_px[1])
     return Scenario.model_validate(data)
@@ -169,9 +175,11 @@ def run(
     progress: Callable[[str], None] | None = None,
     search_every: int = 2,
     camera_px: tuple[int, int] | None = None,
+    cameras: tuple[str, ...] = ("Front",),
 ) -> dict[str, Any]:
     """The figures of the module docstring, as a JSON-ready dict; ``search_every`` is the
-    scenario's ``perception.search_every``, ``camera_px`` its camera's (width, height)."""
+    scenario's ``perception.search_every``, ``camera_px`` its camera's (width, height),
+    ``cameras`` its ``perception.cameras``."""
     base = load_scenario("paper-single-obstacle")
     rng = np.random.default_rng(seed)
     render_ms: list[float] = []
@@ -186,10 +194,8 @@ def run(
     loop_s = 0.0  # wall time of the closed loops
     camera = CameraParams()
     for e in range(episodes):
-        scenario = _episode_scenario(base, start_m, rng, search_every, camera_px)
-        c = scenario.perception.camera
-        camera = CameraParams(c.width_px, c.height_px, c.hfov_deg, c.rate_hz, c.mount_m,
-                              c.pitch_deg)  # fmt: skip
+        scenario = _episode_scenario(base, start_m, rng, search_every, camera_px, cameras)
+        camera = camera_params(scenario.perception.camera)  # the front camera's, for the mAP
         frames: list[_Frame] | None = [] if e == 0 else None  # stage timings: the first's
         t0 = time.perf_counter()
         seeing = _episode(
@@ -210,6 +216,7 @@ def run(
         "perception_step_p95_ms": round(float(np.percentile(step_ms, 95)), 3) if step_ms else None,
         "real_time_factor": round(episodes * duration_s / max(loop_s, 1e-9), 2),
         "camera": f"{camera.width_px}x{camera.height_px}",
+        "cameras": list(cameras),
         **_map_figures(detector, heldout_images, camera),
         **_scores(errors, ious, bounds),
         "episodes": episodes,
@@ -278,6 +285,7 @@ def _episode(
     executor.tap(TRUE_OBSTACLES, lambda t, m: latest.__setitem__("true", m))
 
     half_fov = math.radians(scenario.perception.camera.hfov_deg) / 2.0
+    axes = [math.radians(p.yaw_deg) for p in seeing.cameras.values()]
 
     def score(t_s: float, msg: ObstacleArray) -> None:
         own: Odometry | None = latest.get("own")
@@ -287,7 +295,7 @@ def _episode(
         b = true.obstacles[0]
         dx, dy = b.x_world_m - own.x_world_m, b.y_world_m - own.y_world_m
         bearing = math.atan2(dy, dx) - own.yaw_rad
-        if abs(math.remainder(bearing, math.tau)) > half_fov:
+        if all(abs(math.remainder(bearing - axis, math.tau)) > half_fov for axis in axes):
             return
         r_true = math.hypot(dx, dy)
         iou, range_error_pct = footprint_scores(msg.obstacles[0], b, own)
@@ -306,20 +314,22 @@ def _episode(
 
 
 def _record(node: CameraPerceptionNode, frames: list[_Frame], every: int = 4) -> None:
-    """Append one camera frame in ``every`` (about 1 MB each) with its pipeline state and camera
-    pose, as ``node`` sees them, to ``frames`` (Inputs.latest is the runtime's, it changes
-    later)."""
+    """Append one frame in ``every`` (about 1 MB each) of the node's first camera with its
+    pipeline state and camera pose, as ``node`` sees them, to ``frames`` (Inputs.latest is the
+    runtime's, it changes later)."""
     inner = node.step
     seen = 0
+    name = next(iter(node.cameras))
+    topic = camera_topic(name)
 
     def keep(t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
         nonlocal seen
         est: Odometry | None = inputs.last(STATE)
-        if inputs.new.get(CAMERA) and est is not None:
-            image: Image = inputs.new[CAMERA][-1]
+        if inputs.new.get(topic) and est is not None:
+            image: Image = inputs.new[topic][-1]
             if seen % every == 0:
-                pose = node.camera_pose_for(image.header.stamp_s, est)
-                frames.append((state.pipeline, image, pose))
+                pose = node.camera_pose_for(image.header.stamp_s, est, name)
+                frames.append((state.views[name].pipeline, image, pose))
             seen += 1
         return inner(t_s, state, inputs)
 

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from seahelm.scenario import load_scenario
+from seahelm.scenario import Scenario, load_scenario
 
 __all__ = [
     "bench_faults",
@@ -21,12 +21,40 @@ __all__ = [
 ]
 
 
+CAMERAS_HELP = "the cameras, e.g. Front or Front,Starboard,Back,Port (default: the scenario's)"
+
+
+def _cameras(option: str) -> tuple[str, ...]:
+    """``--cameras``: Njord's camera names, comma-separated, each once."""
+    from seahelm.errors import SeahelmError, lookup
+    from seahelm.interface import CAMERA_NAMES
+
+    names = tuple(name.strip() for name in option.split(","))
+    for name in names:
+        lookup(dict.fromkeys(CAMERA_NAMES), name, "--cameras")
+    if len(set(names)) < len(names):
+        raise SeahelmError(f"--cameras: expected each camera once, got {option}")
+    return names
+
+
+def _with_cameras(sc: Scenario, cameras: str | None) -> Scenario:
+    """``sc`` with ``perception.cameras`` set from ``--cameras`` (None: as it is)."""
+    if cameras is None:
+        return sc
+    perception = sc.perception.model_copy(update={"cameras": _cameras(cameras)})
+    return sc.model_copy(update={"perception": perception})
+
+
 def bench_loop(
     json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
     scenario: str = "paper-single-obstacle",
     perception: Annotated[
         str | None, typer.Option(help="camera or oracle (default: the scenario's)")
     ] = None,
+    cameras: Annotated[str | None, typer.Option(help=CAMERAS_HELP)] = None,
+    one_core: Annotated[
+        bool, typer.Option("--one-core", help="pin to one core, OpenCV on one thread")
+    ] = False,
 ) -> None:
     """Closed-loop speed: simulated seconds per wall-clock second (with run.mcap, as `run`)."""
     import tempfile
@@ -34,7 +62,11 @@ def bench_loop(
     from seahelm.logs.mcap_log import RunLog
     from seahelm.runner import run_scenario
 
-    sc = load_scenario(scenario)
+    if one_core:
+        from seahelm.bench.perception import one_core as pin
+
+        pin()
+    sc = _with_cameras(load_scenario(scenario), cameras)
     with (
         tempfile.TemporaryDirectory() as tmp,
         RunLog(Path(tmp) / "run.mcap", sc, sc.seed, perception) as log,
@@ -42,6 +74,8 @@ def bench_loop(
         s = run_scenario(sc, perception=perception, observe=log.attach).summary
     figures = {k: s[k] for k in ("scenario", "sim_time_s", "wall_time_s", "real_time_factor")}
     figures["perception"] = perception or sc.perception.kind
+    figures["cameras"] = list(sc.perception.cameras)
+    figures["one_core"] = one_core
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 
 
@@ -121,15 +155,25 @@ def bench_perception(
     ] = 2,
     width: Annotated[int, typer.Option(min=64, max=4096, help="camera image width [px]")] = 640,
     height: Annotated[int, typer.Option(min=48, max=4096, help="camera image height [px]")] = 360,
+    cameras: Annotated[
+        str, typer.Option(help="the cameras, e.g. Front,Starboard,Back,Port")
+    ] = "Front",
 ) -> None:
     """Camera perception on one core: stage times, real-time factor, detector mAP, range and
     footprint errors (Njord's cameras: --width 1920 --height 1080)."""
     from seahelm.bench.perception import one_core
     from seahelm.bench.perception import run as run_bench
 
+    chosen = _cameras(cameras)
     one_core()
     figures = run_bench(
-        seed, episodes, duration, heldout, search_every=search_every, camera_px=(width, height)
+        seed,
+        episodes,
+        duration,
+        heldout,
+        search_every=search_every,
+        camera_px=(width, height),
+        cameras=chosen,
     )
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
 

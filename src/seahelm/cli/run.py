@@ -151,7 +151,8 @@ def _observer(
             camera = next((n for n in graph.nodes if isinstance(n, CameraNode)), None)
             if camera is None:
                 raise UnknownNameError("--video: needs camera perception (--perception camera)")
-            recorders.append(VideoRecorder(out / "camera.mp4", camera.params))
+            name = "Front" if "Front" in camera.cameras else next(iter(camera.cameras))
+            recorders.append(VideoRecorder(out / "camera.mp4", camera.cameras[name], name))
             recorders[-1].attach(executor)
 
     return observe

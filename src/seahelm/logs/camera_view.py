@@ -1,9 +1,11 @@
-"""The camera's views in the log: its frames as JPEG with the true and detected boxes, and the
+"""A camera's views in the log: its frames as JPEG with the true and detected boxes, and the
 full-size frames as ROS 2 sensor_msgs/CompressedImage for ``ros2 bag play``.
 
 Both at ``CAMERA_VIEW_HZ`` of simulated time: ``/viz/camera/image`` at ``CAMERA_VIEW_SCALE``
 of the camera's resolution with ``/viz/camera/annotations`` on it (true boxes red, the
-detector's orange), and ``/optical/Front/image_raw/compressed`` at full size.
+detector's orange), and ``/optical/Front/image_raw/compressed`` at full size, for the front
+camera; ``/viz/camera/NAME/image``, ``/viz/camera/NAME/annotations`` and
+``/optical/NAME/image_raw/compressed`` for each other camera (:func:`view_channels`).
 """
 
 from __future__ import annotations
@@ -25,9 +27,9 @@ from seahelm.logs.foxglove_marks import (
 )
 from seahelm.logs.ros_channels import Ros2Channels
 from seahelm.messages import CameraDetections, CameraTruth, Image
-from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH
+from seahelm.nodes import camera_detections_topic, camera_topic, camera_truth_topic
 
-__all__ = ["CAMERA_VIEW_HZ", "CameraView"]
+__all__ = ["CAMERA_VIEW_HZ", "CameraView", "view_channels"]
 
 CAMERA_VIEW_HZ = 1.0  # camera frames and their annotations
 CAMERA_VIEW_SCALE = 0.5  # of the camera's resolution
@@ -41,19 +43,29 @@ class _Taps(Protocol):
     def tap(self, topic: str, callback: Any) -> None: ...
 
 
-class CameraView:
-    """Taps the camera's topics of a run and logs its views on ``context``'s channels."""
+def view_channels(name: str) -> tuple[str, str, str]:
+    """The camera ``name``'s channels: its frames, their annotations, its ROS 2 frames."""
+    view = "/viz/camera" if name == "Front" else f"/viz/camera/{name}"
+    return f"{view}/image", f"{view}/annotations", camera_topic(name) + "/compressed"
 
-    def __init__(self, context: foxglove.Context, ros: Ros2Channels, executor: _Taps) -> None:
-        self._image = CompressedImageChannel("/viz/camera/image", context=context)
-        self._boxes = ImageAnnotationsChannel("/viz/camera/annotations", context=context)
-        self._ros_image = ros.compressed_image(CAMERA + "/compressed")
+
+class CameraView:
+    """Taps the topics of the camera ``name`` of a run and logs its views on ``context``'s
+    channels."""
+
+    def __init__(
+        self, context: foxglove.Context, ros: Ros2Channels, executor: _Taps, name: str = "Front"
+    ) -> None:
+        image, boxes, ros_image = view_channels(name)
+        self._image = CompressedImageChannel(image, context=context)
+        self._boxes = ImageAnnotationsChannel(boxes, context=context)
+        self._ros_image = ros.compressed_image(ros_image)
         self._next_s = -math.inf
         self._frame_stamp_s: float | None = None
         self._truth: CameraTruth | None = None
-        executor.tap(CAMERA, self._on_image)
-        executor.tap(CAMERA_TRUTH, self._on_truth)
-        executor.tap(CAMERA_DETECTIONS, self._on_detections)
+        executor.tap(camera_topic(name), self._on_image)
+        executor.tap(camera_truth_topic(name), self._on_truth)
+        executor.tap(camera_detections_topic(name), self._on_detections)
 
     def _on_truth(self, t_s: float, msg: CameraTruth) -> None:
         self._truth = msg

@@ -13,11 +13,12 @@ WebSocket server on 127.0.0.1. Two kinds of channels (docs/architecture.md lists
   (:mod:`seahelm.logs.ros_channels`), for ``ros2 bag play`` into a team's own nodes:
   ``/nav/pose`` and ``/nav/twist`` as published, and the camera's frames at ``CAMERA_VIEW_HZ``
   (the frames of the Foxglove view) at full size as image_transport's ``compressed`` stream of
-  the camera topic: sensor_msgs/CompressedImage, JPEG, on ``/optical/Front/image_raw/compressed``.
+  each camera's topic: sensor_msgs/CompressedImage, JPEG, on ``/optical/Front/image_raw/compressed``
+  (and ``/optical/NAME/image_raw/compressed`` for each other camera chosen).
 * views in Foxglove's own schemas under ``/viz/...``: true and estimated pose, the GNSS fix,
   the planned path, the obstacles (true, estimated, safety ellipses), decimated in simulated
-  time, and with a camera its frames as JPEG at ``CAMERA_VIEW_HZ``, half size, with the true
-  boxes and the detector's drawn on them.
+  time, and with cameras their frames as JPEG at ``CAMERA_VIEW_HZ``, half size, with the true
+  boxes and the detector's drawn on them (seahelm.logs.camera_view).
 
 Log times are simulated time in nanoseconds (Foxglove shows them as from 1970-01-01). The
 metadata record ``seahelm.run`` holds the scenario (JSON), seed and perception mode;
@@ -256,8 +257,9 @@ class RunLog:
         if self.server is not None:
             executor.tap(GROUND_TRUTH, self._pace)
         executor.tap(GROUND_TRUTH, self._checkpoint)
-        if any(isinstance(n, CameraNode) for n in graph.nodes):
-            CameraView(self.context, ros, executor)
+        for camera in (n for n in graph.nodes if isinstance(n, CameraNode)):
+            for name in camera.cameras:
+                CameraView(self.context, ros, executor, name)
 
     def _lossless(
         self,

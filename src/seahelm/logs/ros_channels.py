@@ -1,12 +1,12 @@
 """Njord's topics in ``run.mcap`` as ROS 2 messages, so that ROS tools can replay a run.
 
-The topics the vessel side reads from a simulator or a vessel (``/nav/pose``, ``/nav/twist`` and,
-with a camera, ``/optical/Front/image_raw``, as its image_transport ``compressed`` stream
-``/optical/Front/image_raw/compressed``: JPEG frames, a sixteenth of the raw ones' size) are
-logged under their own names as ROS 2 messages: CDR-serialised (``message_encoding`` ``cdr``)
-with the ``ros2msg`` schema that rosbag2 writes (name ``pkg/msg/Type``, the definition text of
-the message and every type it uses), the same types and conversions as the ROS 2 runtime
-(:mod:`seahelm.ros.convert`).
+The topics the vessel side reads from a simulator or a vessel (``/nav/pose``, ``/nav/twist``
+and, with cameras, ``/optical/Front/image_raw`` and each other chosen camera's topic, as its
+image_transport ``compressed`` stream ``/optical/Front/image_raw/compressed``: JPEG frames, a
+sixteenth of the raw ones' size) are logged under their own names as ROS 2 messages:
+CDR-serialised (``message_encoding`` ``cdr``) with the ``ros2msg`` schema that rosbag2 writes
+(name ``pkg/msg/Type``, the definition text of the message and every type it uses), the same
+types and conversions as the ROS 2 runtime (:mod:`seahelm.ros.convert`).
 
 Why ROS 2's CDR and not ROS 1's encoding: ``ros2 bag play`` reads an MCAP file directly
 (``ros2 bag play -s mcap run.mcap --topics /nav/pose /nav/twist

@@ -1,4 +1,10 @@
-"""Camera perception node (report III): Njord's front camera in, obstacle footprints out.
+"""Camera perception node (report III): Njord's cameras in, obstacle footprints out.
+
+Each chosen camera (``/optical/NAME/image_raw``, seahelm.interface.CAMERA_NAMES) has its own
+tracker and pipeline state; the frames the cameras take together go to the detector in one
+call (`seahelm.perception.detector.Detector.detect_many`), and the footprints of every camera
+go out in one message, a camera's track ids made unique as ``track_id * n + i`` (camera i of
+n: a single camera keeps its track ids). What follows holds for each camera.
 
 The camera pose of each frame comes from the fused state (eq. 1), extrapolated to the image's
 stamp, and its calibration matrix from the image's own width and height with the configured
@@ -26,6 +32,7 @@ loses its boxes with the window's probability before tracking, as a frame where 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -39,18 +46,25 @@ from seahelm.messages import (
     ObstacleArray,
     Odometry,
 )
-from seahelm.nodes import CAMERA, CAMERA_DETECTIONS, CAMERA_TRUTH, DETECTIONS, STATE
+from seahelm.nodes import (
+    DETECTIONS,
+    STATE,
+    camera_detections_topic,
+    camera_topic,
+    camera_truth_topic,
+)
 from seahelm.nodes.perception import Miss, Misses
 from seahelm.perception.camera_model import CameraParams, camera_pose, intrinsics
 from seahelm.perception.camera_pipeline import (
     BoatEstimate,
     CameraPipelineParams,
     CameraPipelineState,
+    PerceptionOutput,
     perceive,
 )
 from seahelm.perception.detector import Detector, OracleDetector
 from seahelm.perception.triangulation import CameraPose
-from seahelm.perception.working_frame import working_frame
+from seahelm.perception.working_frame import WorkingFrame, working_frame
 from seahelm.runtime.node import Inputs, Node, Step
 
 __all__ = ["CameraPerceptionNode", "camera_matrix", "rectangle_of"]
@@ -93,91 +107,158 @@ def _stack(points: list[np.ndarray]) -> np.ndarray:
 
 
 @dataclass(slots=True)
-class _State:
+class _View:
+    """One camera's: its pipeline, the frames processed (for ``search_every``), the last
+    frame's pixels."""
+
     pipeline: CameraPipelineState = field(default_factory=CameraPipelineState)
-    frames: int = 0  # frames processed, for ``search_every``
-    last: np.ndarray | None = None  # the last frame's pixels
+    frames: int = 0
+    last: np.ndarray | None = None
+
+
+@dataclass(slots=True)
+class _State:
+    views: dict[str, _View] = field(default_factory=dict)
     misses: Misses | None = None  # detector misses (``perception.faults``)
 
 
+@dataclass(slots=True)
+class _Frame:
+    """A camera frame taken into this step: its camera pose and whether the detector looks."""
+
+    name: str
+    image: Image
+    pose: CameraPose
+    looks: bool
+
+
+def _seen(
+    image: Image, detections: np.ndarray | None, out: PerceptionOutput, work: WorkingFrame
+) -> CameraDetections:
+    """What the node saw in the frame: the detector's boxes, the features kept and rejected."""
+    updates = out.tracking.updates
+    return CameraDetections(
+        image.header.stamp_s,
+        np.zeros((0, 6)) if detections is None else np.asarray(detections).reshape(-1, 6),
+        work.frame_pixels(_stack([u.kept_px for u in updates])),
+        work.frame_pixels(_stack([u.rejected_px for u in updates])),
+    )
+
+
 class CameraPerceptionNode(Node[_State]):
+    """``cameras``: name -> camera (one ``CameraParams``: the front camera alone)."""
+
     def __init__(
         self,
         detector: Detector,
-        camera: CameraParams,
+        cameras: CameraParams | Mapping[str, CameraParams],
         params: CameraPipelineParams | None = None,
         search_every: int = 1,
         misses: tuple[Miss, ...] = (),
     ) -> None:
         if search_every < 1:
             raise ValueError("search_every must be at least 1")
+        self.cameras = {"Front": cameras} if isinstance(cameras, CameraParams) else dict(cameras)
+        self.camera = next(iter(self.cameras.values()))  # the first: its rate is the node's
         self.name = "perception"
-        self.rate_hz = camera.rate_hz
-        self.inputs = {CAMERA: Image, STATE: Odometry, CAMERA_TRUTH: CameraTruth}
-        self.optional_inputs = frozenset({CAMERA_TRUTH})
-        self.outputs = {DETECTIONS: ObstacleArray, CAMERA_DETECTIONS: CameraDetections}
+        self.rate_hz = self.camera.rate_hz
+        self.inputs: dict[str, type] = {STATE: Odometry}
+        for name in self.cameras:
+            self.inputs[camera_topic(name)] = Image
+            self.inputs[camera_truth_topic(name)] = CameraTruth
+        self.optional_inputs = frozenset(camera_truth_topic(name) for name in self.cameras)
+        self.outputs: dict[str, type] = {DETECTIONS: ObstacleArray}
+        for name in self.cameras:
+            self.outputs[camera_detections_topic(name)] = CameraDetections
         self.detector = detector
-        self.camera = camera
         self.params = params or CameraPipelineParams()
         self.search_every = int(search_every)
         self.misses = misses
 
     def initial_state(self, rng: np.random.Generator) -> _State:
-        return _State(misses=Misses.spawned(self.misses, rng))
+        views = {name: _View() for name in self.cameras}
+        return _State(views, Misses.spawned(self.misses, rng))
 
-    def camera_pose_for(self, stamp_s: float, est: Odometry) -> CameraPose:
-        """Eq. 1 with the fused state moved to the image's stamp (constant velocity)."""
+    def camera_pose_for(self, stamp_s: float, est: Odometry, name: str = "Front") -> CameraPose:
+        """Eq. 1 for the camera ``name`` with the fused state moved to the image's stamp
+        (constant velocity)."""
         dt = stamp_s - est.stamp_s
         c, s = math.cos(est.yaw_rad), math.sin(est.yaw_rad)
         x = est.x_world_m + (c * est.surge_mps - s * est.sway_mps) * dt
         y = est.y_world_m + (s * est.surge_mps + c * est.sway_mps) * dt
-        return camera_pose(x, y, est.yaw_rad + est.yaw_rate_rps * dt, self.camera)
+        yaw = est.yaw_rad + est.yaw_rate_rps * dt
+        return camera_pose(x, y, yaw, self.cameras[name])
 
     def step(self, t_s: float, state: _State, inputs: Inputs) -> Step[_State]:
         est: Odometry | None = inputs.last(STATE)
         if est is None:
             return Step(state)
         outputs: dict[str, object] = {}
-        for image in inputs.new[CAMERA]:
-            pose = self.camera_pose_for(image.header.stamp_s, est)
-            if not (np.isfinite(pose[0]).all() and np.isfinite(pose[1]).all()):
-                continue  # no pose for this frame (a NaN state): skipped, the tracks wait
-            if _same_pixels(image.data, state.last):
-                continue  # a hung driver's frame again: no news, the tracks wait
-            state.last = image.data
-            ranging = bool(state.pipeline.published)  # a boat's estimates go to the map
-            looks = ranging or state.frames % self.search_every == 0
-            state.frames += 1
-            detections: np.ndarray | None = None  # searching: a frame the detector skips
-            if looks and isinstance(self.detector, OracleDetector):
-                truth: CameraTruth | None = inputs.last(CAMERA_TRUTH)
-                boxes = truth.boxes_px if truth is not None else np.zeros((0, 4))
-                detections = self.detector.detect_truth(boxes)
-            elif looks:
-                detections = self.detector.detect(image.data)
-            missed = state.misses is not None and state.misses.missed(image.header.stamp_s)
-            if detections is not None and missed:
-                detections = np.zeros((0, 6))  # a detector miss: this frame's boxes lost
-            work = working_frame(
-                image.data, camera_matrix(self.camera, image), self.params.working_width_px
-            )
-            out = perceive(
-                state.pipeline,
-                work.image,
-                pose,
-                work.boxes(detections),
-                work.K,
-                self.params,
-                image.header.stamp_s,
-            )
-            state.pipeline = out.state
-            updates = out.tracking.updates
-            outputs[CAMERA_DETECTIONS] = CameraDetections(
-                image.header.stamp_s,
-                np.zeros((0, 6)) if detections is None else np.asarray(detections).reshape(-1, 6),
-                work.frame_pixels(_stack([u.kept_px for u in updates])),
-                work.frame_pixels(_stack([u.rejected_px for u in updates])),
-            )
-            obstacles = tuple(rectangle_of(e, e.track_id) for e in out.estimates)
+        found: dict[str, tuple[Obstacle, ...]] = {}  # each camera's, from its latest frame
+        images = {name: inputs.new.get(camera_topic(name), ()) for name in self.cameras}
+        for k in range(max(map(len, images.values()), default=0)):  # the frames taken together
+            taken = [self._take(name, i[k], est, state) for name, i in images.items() if len(i) > k]
+            frames = [f for f in taken if f is not None]
+            if not frames:
+                continue
+            boxes = self._detect([f for f in frames if f.looks], inputs)
+            for f in frames:
+                seen, obstacles = self._perceive(f, boxes.get(f.name), state)
+                outputs[camera_detections_topic(f.name)] = seen
+                found[f.name] = obstacles
+        if found:
+            obstacles = tuple(o for name in self.cameras for o in found.get(name, ()))
             outputs[DETECTIONS] = ObstacleArray(t_s, obstacles)
         return Step(state, outputs)
+
+    def _take(self, name: str, image: Image, est: Odometry, state: _State) -> _Frame | None:
+        """The frame, unless it has no pose (a NaN state) or is the last one's pixels again (a
+        hung driver): then no news, the tracks wait."""
+        pose = self.camera_pose_for(image.header.stamp_s, est, name)
+        if not (np.isfinite(pose[0]).all() and np.isfinite(pose[1]).all()):
+            return None
+        view = state.views[name]
+        if _same_pixels(image.data, view.last):
+            return None
+        view.last = image.data
+        ranging = bool(view.pipeline.published)  # a boat's estimates go to the map
+        looks = ranging or view.frames % self.search_every == 0
+        view.frames += 1
+        return _Frame(name, image, pose, looks)
+
+    def _detect(self, frames: list[_Frame], inputs: Inputs) -> dict[str, np.ndarray]:
+        """The detector's boxes of each frame it looks at, in one call over them."""
+        if isinstance(self.detector, OracleDetector):
+            truths: list[CameraTruth | None] = [
+                inputs.last(camera_truth_topic(f.name)) for f in frames
+            ]
+            return {
+                f.name: self.detector.detect_truth(
+                    t.boxes_px if t is not None else np.zeros((0, 4))
+                )
+                for f, t in zip(frames, truths, strict=True)
+            }
+        found = self.detector.detect_many([f.image.data for f in frames]) if frames else []
+        return {f.name: d for f, d in zip(frames, found, strict=True)}
+
+    def _perceive(
+        self, f: _Frame, detections: np.ndarray | None, state: _State
+    ) -> tuple[CameraDetections, tuple[Obstacle, ...]]:
+        """Track, triangulate and outline one camera's frame; a detector miss (``misses``)
+        loses its boxes first."""
+        view = state.views[f.name]
+        stamp_s = f.image.header.stamp_s
+        missed = state.misses is not None and state.misses.missed(stamp_s)
+        if detections is not None and missed:
+            detections = np.zeros((0, 6))  # a detector miss: this frame's boxes lost
+        camera = self.cameras[f.name]
+        work = working_frame(
+            f.image.data, camera_matrix(camera, f.image), self.params.working_width_px
+        )
+        out = perceive(
+            view.pipeline, work.image, f.pose, work.boxes(detections), work.K, self.params, stamp_s
+        )
+        view.pipeline = out.state
+        n, i = len(self.cameras), list(self.cameras).index(f.name)
+        obstacles = tuple(rectangle_of(e, e.track_id * n + i) for e in out.estimates)
+        return _seen(f.image, detections, out, work), obstacles

@@ -10,6 +10,7 @@ other boats. A real vessel or the Njord simulator replaces these three nodes and
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -27,7 +28,15 @@ from seahelm.messages import (
     PoseStamped,
     TwistStamped,
 )
-from seahelm.nodes import CAMERA, CAMERA_TRUTH, FORCE, GROUND_TRUTH, POSE, TRUE_OBSTACLES, TWIST
+from seahelm.nodes import (
+    FORCE,
+    GROUND_TRUTH,
+    POSE,
+    TRUE_OBSTACLES,
+    TWIST,
+    camera_topic,
+    camera_truth_topic,
+)
 from seahelm.perception.camera_model import CameraParams
 from seahelm.runtime.node import Inputs, Node, Step
 from seahelm.sim.boat_model import BoatAppearance, random_appearance
@@ -266,29 +275,40 @@ class _CameraState:
     rng: np.random.Generator
     appearances: dict[int, BoatAppearance]
     frame_index: int = 0
-    last: tuple[Image, CameraTruth] | None = None  # the frame a frozen driver repeats
+    #: per camera, the frame a frozen driver repeats
+    last: dict[str, tuple[Image, CameraTruth]] = field(default_factory=dict)
 
 
 class CameraNode(Node[_CameraState]):
-    """Njord's front camera: renders the true scene from the true pose (seahelm.sim.camera).
+    """Njord's cameras (``cameras``: name -> camera, seahelm.interface.CAMERA_NAMES): renders
+    each one's view of the true scene from the true pose (seahelm.sim.camera) on
+    ``/optical/NAME/image_raw``, with its truth (seahelm.nodes.camera_truth_topic). One
+    world: the cameras share the sky, the sea and each boat's look, and take their frames
+    together.
 
-    ``dropouts``: (start_s, end_s) windows without frames (a camera or its driver gone quiet);
-    ``freezes``: windows in which the last frame before is sent again, pixels and truth, under
-    new stamps (a hung driver). The frame count goes on, so the sea moves on as in the frames
-    that were not rendered.
+    ``dropouts``: (topic, start_s, end_s) windows without frames on a camera's image topic (a
+    camera or its driver gone quiet); ``freezes``: windows in which that camera's last frame
+    before is sent again, pixels and truth, under new stamps (a hung driver). The frame count
+    goes on, so the sea moves on as in the frames that were not rendered.
     """
 
     def __init__(
         self,
-        params: CameraParams,
-        dropouts: tuple[tuple[float, float], ...] = (),
-        freezes: tuple[tuple[float, float], ...] = (),
+        cameras: Mapping[str, CameraParams],
+        dropouts: tuple[tuple[str, float, float], ...] = (),
+        freezes: tuple[tuple[str, float, float], ...] = (),
     ) -> None:
+        rates = {p.rate_hz for p in cameras.values()}
+        if len(rates) != 1:
+            raise ValueError(f"expected one or more cameras at one rate, got rates {rates}")
         self.name = "camera"
-        self.rate_hz = params.rate_hz
+        self.rate_hz = rates.pop()
         self.inputs = {GROUND_TRUTH: Odometry, TRUE_OBSTACLES: ObstacleArray}
-        self.outputs = {CAMERA: Image, CAMERA_TRUTH: CameraTruth}
-        self.params = params
+        self.outputs = {}
+        for name in cameras:
+            self.outputs[camera_topic(name)] = Image
+            self.outputs[camera_truth_topic(name)] = CameraTruth
+        self.cameras = dict(cameras)
         self.dropouts = dropouts
         self.freezes = freezes
 
@@ -303,30 +323,37 @@ class CameraNode(Node[_CameraState]):
         for o in truth.obstacles:  # each boat keeps the look it was first given
             if o.id not in state.appearances:
                 state.appearances[o.id] = random_appearance(state.rng)
-        if any(t0 <= t_s < t1 for t0, t1 in self.dropouts):
-            state.frame_index += 1
-            return Step(state)
-        if state.last is not None and any(t0 <= t_s < t1 for t0, t1 in self.freezes):
-            state.frame_index += 1
-            image, gt = state.last
-            header = replace(image.header, stamp_s=t_s)
-            return Step(state, {CAMERA: replace(image, header=header),
-                                CAMERA_TRUTH: replace(gt, stamp_s=t_s)})  # fmt: skip
-        frame = render(
-            own,
-            [(o, state.appearances[o.id]) for o in truth.obstacles],
-            self.params,
-            state.scene,
-            state.frame_index,
-        )
+        boats = [(o, state.appearances[o.id]) for o in truth.obstacles]
+        out: dict[str, object] = {}
+        for name in self.cameras:
+            topic = camera_topic(name)
+            if _within(self.dropouts, topic, t_s):
+                continue
+            last = state.last.get(name)
+            if last is not None and _within(self.freezes, topic, t_s):
+                image, gt = last
+                header = replace(image.header, stamp_s=t_s)
+                out[topic] = replace(image, header=header)
+                out[camera_truth_topic(name)] = replace(gt, stamp_s=t_s)
+                continue
+            image, gt = self._frame(t_s, name, own, boats, state)
+            state.last[name] = (image, gt)
+            out[topic], out[camera_truth_topic(name)] = image, gt
         state.frame_index += 1
-        image = Image(
-            Header(t_s, "camera_front"),
-            frame.image.shape[0],
-            frame.image.shape[1],
-            "bgr8",
-            frame.image,
-        )
+        return Step(state, out)
+
+    def _frame(
+        self,
+        t_s: float,
+        name: str,
+        own: Odometry,
+        boats: list[tuple[Obstacle, BoatAppearance]],
+        state: _CameraState,
+    ) -> tuple[Image, CameraTruth]:
+        """The camera ``name``'s frame at ``t_s`` and its truth."""
+        frame = render(own, boats, self.cameras[name], state.scene, state.frame_index)
+        h, w = frame.image.shape[:2]
+        image = Image(Header(t_s, f"camera_{name.lower()}"), h, w, "bgr8", frame.image)
         gt = CameraTruth(
             t_s,
             tuple(int(i) for i in frame.ids),
@@ -334,5 +361,4 @@ class CameraNode(Node[_CameraState]):
             frame.footprints_world_m,
             frame.distance_m,
         )
-        state.last = (image, gt)
-        return Step(state, {CAMERA: image, CAMERA_TRUTH: gt})
+        return image, gt

@@ -39,7 +39,9 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class CameraParams:
-    """Pinhole camera and its mount (x^B_C: forward, port, up from the hull centre; eq. 1)."""
+    """Pinhole camera and its mount (x^B_C: forward, port, up from the hull centre; eq. 1):
+    pitched down by ``pitch_deg``, its optical axis turned off the bow by ``yaw_deg``
+    (counter-clockwise seen from above, to port: -90 looks to starboard, 180 astern)."""
 
     width_px: int = 640
     height_px: int = 360
@@ -47,6 +49,7 @@ class CameraParams:
     rate_hz: float = 3.0
     x_body_m: tuple[float, float, float] = (1.0, 0.0, 1.5)
     pitch_deg: float = 0.0  # positive: pitched down
+    yaw_deg: float = 0.0  # positive: to port
 
 
 class PlanarPose(Protocol):
@@ -69,10 +72,14 @@ def intrinsics(params: CameraParams) -> FloatArray:
 
 def R_BC(params: CameraParams) -> FloatArray:  # noqa: N802 (the report's name)
     """R^B_C of eq. 1: the forward camera's axes (z = body x, x = body -y, y = body -z),
-    pitched down by ``pitch_deg``."""
+    pitched down by ``pitch_deg``, then turned about the body's z axis by ``yaw_deg``."""
     c, s = math.cos(math.radians(params.pitch_deg)), math.sin(math.radians(params.pitch_deg))
     pitch = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about body y, nose down
-    return np.asarray(pitch @ R_BC_FORWARD, dtype=np.float64)
+    r_bc = pitch @ R_BC_FORWARD
+    if params.yaw_deg != 0.0:
+        cy, sy = math.cos(math.radians(params.yaw_deg)), math.sin(math.radians(params.yaw_deg))
+        r_bc = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]]) @ r_bc
+    return np.asarray(r_bc, dtype=np.float64)
 
 
 def camera_pose(

@@ -18,7 +18,7 @@ import abc
 import ast
 import importlib.resources
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -109,6 +109,10 @@ class Detector(abc.ABC):
     @abc.abstractmethod
     def detect(self, image_bgr: NDArray[np.uint8]) -> FloatArray:
         """Detections in pixels of ``image_bgr`` after NMS, by decreasing confidence."""
+
+    def detect_many(self, images_bgr: Sequence[NDArray[np.uint8]]) -> list[FloatArray]:
+        """:meth:`detect` of each image (the frames several cameras took together)."""
+        return [self.detect(image) for image in images_bgr]
 
 
 def default_model_path() -> Path:

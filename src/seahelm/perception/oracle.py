@@ -1,7 +1,9 @@
-"""Oracle perception: the ground-truth rectangles of the boats the camera could see.
+"""Oracle perception: the ground-truth rectangles of the boats the cameras could see.
 
 A boat is seen when one of its corners lies within ``range_m`` of the own vessel and within the
-camera's horizontal field of view (centred on the bow). Optional white noise
+horizontal field of view of one of the cameras (each centred on its axis: the bow for the front
+camera, abeam for the side ones, astern for the back one), so that the cameras together cover
+the union of their sectors. Optional white noise
 (``noise_std_m``) perturbs the reported centre. This stands in for the camera pipeline of
 report III and publishes the same message.
 """
@@ -22,12 +24,14 @@ __all__ = ["OracleParams", "visible_obstacles"]
 
 @dataclass(frozen=True, slots=True)
 class OracleParams:
-    """Range [m] and full field of view [rad] of the oracle, and the standard deviation [m] of
-    the noise on the rectangles' centres (scenario: ``perception``)."""
+    """Range [m] and full field of view [rad] of each camera, the standard deviation [m] of
+    the noise on the rectangles' centres, and the axes of the cameras' sectors [rad off the
+    bow, counter-clockwise] (scenario: ``perception``)."""
 
     range_m: float
     fov_rad: float
     noise_std_m: float
+    axes_rad: tuple[float, ...]
 
 
 def visible_obstacles(
@@ -38,14 +42,14 @@ def visible_obstacles(
     params: OracleParams,
     rng: np.random.Generator,
 ) -> tuple[Obstacle, ...]:
-    """The obstacles within range and field of view, with noise from ``rng``."""
+    """The obstacles within range and a camera's field of view, with noise from ``rng``."""
     seen = []
     for ob in obstacles:
         corners = obstacle_corners(ob)
         rel = corners - np.array([x_world_m, y_world_m])
         dist = np.hypot(rel[:, 0], rel[:, 1])
-        bearing = np.array([abs(wrap_angle(math.atan2(y, x) - yaw_rad)) for x, y in rel])
-        if np.any((dist <= params.range_m) & (bearing <= params.fov_rad / 2.0)):
+        near = dist <= params.range_m
+        if any(_in_sector(rel, near, yaw_rad + axis, params.fov_rad) for axis in params.axes_rad):
             if params.noise_std_m > 0.0:
                 dx, dy = rng.normal(0.0, params.noise_std_m, 2)
                 ob = replace(
@@ -53,3 +57,9 @@ def visible_obstacles(
                 )
             seen.append(ob)
     return tuple(seen)
+
+
+def _in_sector(rel: np.ndarray, near: np.ndarray, axis_rad: float, fov_rad: float) -> bool:
+    """Whether a corner within range (``near``) lies within ``fov_rad`` about ``axis_rad``."""
+    bearing = np.array([abs(wrap_angle(math.atan2(y, x) - axis_rad)) for x, y in rel])
+    return bool(np.any(near & (bearing <= fov_rad / 2.0)))

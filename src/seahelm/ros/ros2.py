@@ -31,8 +31,9 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from seahelm.interface import CAMERA_NAMES
 from seahelm.messages import Image
-from seahelm.nodes import CAMERA, FORCE, POSE, TWIST
+from seahelm.nodes import FORCE, POSE, TWIST, camera_topic
 from seahelm.ros.convert import ConversionError, message_class, ros_type, to_ros
 from seahelm.ros.drops import receiver
 
@@ -40,7 +41,7 @@ __all__ = ["NJORD_TOPICS", "Ros2Transport", "Ros2Types", "available", "main"]
 
 #: the topics that Njord's side (its drivers, bridge, simulator) publishes: subscribed to with
 #: any publisher's QoS when free
-NJORD_TOPICS = frozenset({POSE, TWIST, CAMERA, FORCE})
+NJORD_TOPICS = frozenset({POSE, TWIST, FORCE, *(camera_topic(name) for name in CAMERA_NAMES)})
 
 
 def available() -> str | None:

@@ -1,14 +1,16 @@
-"""Perception: the front camera and the oracle or camera pipeline."""
+"""Perception: Njord's cameras and the oracle or camera pipeline."""
 
 from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
+from seahelm.interface import CAMERA_NAMES, CameraName
 from seahelm.schema.base import Probability, Section, Window
 
 __all__ = [
+    "DEFAULT_CAMERAS",
     "Camera",
     "DetectorFault",
     "DetectorName",
@@ -19,12 +21,20 @@ __all__ = [
 
 #: the perception kinds (seahelm.graph.PERCEPTION builds each one's nodes)
 PerceptionKind = Literal["oracle", "camera"]
+#: the cameras a scenario sees with when it does not say (``perception.cameras``)
+DEFAULT_CAMERAS: tuple[CameraName, ...] = ("Front",)
 #: the detectors by name (seahelm.perception.detector.DETECTORS); any other is an .onnx path
 DetectorName = Literal["model", "oracle-boxes"]
 
 
 class Camera(Section):
-    """Njord's front camera (100 deg, 3 frames/s); a lower resolution than its 1920x1080."""
+    """Njord's cameras (100 deg, 3 frames/s); a lower resolution than their 1920x1080. Every
+    chosen camera (``perception.cameras``) is this one: ``mount_m`` (forward, port, up from
+    the hull centre) and ``pitch_deg`` are the front camera's, and each other camera's mount
+    is the front one's turned about the hull centre's vertical axis by that camera's yaw
+    (seahelm.interface.CAMERA_YAW_DEG: Starboard 90 deg to starboard, Back 180, Port 90 to
+    port), looking outwards: the default (1, 0, 1.5) puts Starboard 1 m to starboard of the
+    centre, Back 1 m astern of it, Port 1 m to port, all 1.5 m above the water."""
 
     width_px: Annotated[int, Field(ge=64, le=4096)] = 640
     height_px: Annotated[int, Field(ge=48, le=4096)] = 360
@@ -139,7 +149,10 @@ class DetectorFault(Window):
 
 
 class Perception(Section):
-    """``camera`` (the default): the camera pipeline of report III on the simulated front camera,
+    """``cameras``: which of Njord's cameras the vessel sees with, rendered by the simulator and
+    read by the camera pipeline (all four by default; ``[Front]`` the front camera alone); the
+    oracle covers each chosen camera's sector (``fov_deg`` about its axis).
+    ``camera`` (the default kind): the camera pipeline of report III on the simulated cameras,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
     or a path (relative to the scenario file) to an .onnx file with the same outputs or an
     Ultralytics export (YOLOv8/YOLO11, or the end-to-end YOLOv10/YOLO26).
@@ -147,11 +160,12 @@ class Perception(Section):
     view), the detector looks at one camera frame in that many; the tracker carries the boxes
     through the frames between (their features' flow), which give no estimate. Once a boat is
     ranged, it looks at every frame.
-    ``oracle``: ground-truth rectangles within range and field of view (``range_m``,
-    ``fov_deg``, optional noise).
+    ``oracle``: ground-truth rectangles within range and within the field of view of a chosen
+    camera (``range_m``, ``fov_deg`` about each camera's axis, optional noise).
     ``faults``: detector misses (:class:`DetectorFault`) for either kind; none by default."""
 
     kind: PerceptionKind = "camera"
+    cameras: tuple[CameraName, ...] = DEFAULT_CAMERAS
     range_m: Annotated[float, Field(gt=0.0, le=1e5)] = 150.0
     fov_deg: Annotated[float, Field(gt=0.0, le=360.0)] = 100.0
     rate_hz: Annotated[float, Field(ge=0.01, le=100.0)] = 3.0
@@ -161,3 +175,10 @@ class Perception(Section):
     camera: Camera = Camera()
     advanced: PerceptionAdvanced = PerceptionAdvanced()
     faults: tuple[DetectorFault, ...] = ()
+
+    @field_validator("cameras")
+    @classmethod
+    def _cameras(cls, cameras: tuple[CameraName, ...]) -> tuple[CameraName, ...]:
+        if not cameras or len(set(cameras)) < len(cameras):
+            raise ValueError(f"expected one or more of {', '.join(CAMERA_NAMES)}, each once")
+        return cameras

@@ -32,10 +32,18 @@ class VelocitySensor(Section):
 
 class Dropout(Section):
     """No message on ``topic`` between ``start_s`` and ``end_s`` (the GNSS fix and heading,
-    the body twist, or the front camera's frames); with ``frozen`` the last message before it
-    again and again instead, under new stamps (a hung receiver or driver)."""
+    the body twist, or one camera's frames); with ``frozen`` the last message before it
+    again and again instead, under new stamps (a hung receiver or driver). A dropout of a
+    camera that ``perception.cameras`` leaves out has nothing to silence."""
 
-    topic: Literal["/nav/pose", "/nav/twist", "/optical/Front/image_raw"] = "/nav/pose"
+    topic: Literal[
+        "/nav/pose",
+        "/nav/twist",
+        "/optical/Front/image_raw",
+        "/optical/Starboard/image_raw",
+        "/optical/Back/image_raw",
+        "/optical/Port/image_raw",
+    ] = "/nav/pose"
     start_s: NonNegativeFloat
     end_s: NonNegativeFloat
     frozen: bool = False
