@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from seahelm.bench.faults import CASES, ENCOUNTERS, encounter_time_s, fault_scenario, run
+from seahelm.interface import CAMERA_NAMES
 from seahelm.scenario import bundled_scenarios, load_scenario
 
 
@@ -36,8 +37,9 @@ def test_every_case_loads_and_its_fault_is_on_at_the_encounter(name: str, tmp_pa
             *scenario.perception.faults,
             *scenario.control.planner.faults,
         ]
-        assert len(windows) == 1, case
-        assert windows[0].start_s <= t_s <= windows[0].end_s, case
+        # the cameras silent: one dropout per camera, over the same window
+        assert len(windows) == (len(CAMERA_NAMES) if case == "camera-silent" else 1), case
+        assert all(w.start_s <= t_s <= w.end_s for w in windows), case
 
 
 def test_nan_fixes_are_counted_and_the_summaries_stay_json(tmp_path: Path) -> None:

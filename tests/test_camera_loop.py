@@ -69,13 +69,14 @@ def test_the_map_holds_the_boat_while_the_camera_is_silent(frozen: bool) -> None
     """A camera dropout (``sensors.dropouts`` on the image topic) as the vessel closes on its
     boat: no frame (or, ``frozen``, the last one again and again) and no detection in the
     window (the perception node publishes only what a new frame showed), the map keeps
-    publishing the boat, and the vessel passes it."""
+    publishing the boat, and the vessel passes it. The front camera alone: the others would
+    see on (and cost two thirds of the run again)."""
     window = (130.0, 170.0)  # mapped from 112 s on; in the window 66 to 28 m ahead
     data = yaml.safe_load(bundled_scenarios()["paper-single-obstacle"].read_text())
     data["vessel"]["start"] = {"east_m": 370.0, "north_m": 0.0, "heading_deg": 90.0}
     data["mission"]["waypoints"] = [{"east_m": 700.0, "north_m": 0.0}]
     data["duration_s"] = 600.0
-    data["perception"] = {"kind": "camera"}
+    data["perception"] = {"kind": "camera", "cameras": ["Front"]}
     data["sensors"] = {
         "dropouts": [
             {

@@ -19,7 +19,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from seahelm.graph import Graph
 from seahelm.logs.mcap_log import CAMERA_VIEW_HZ, RunLog
 from seahelm.messages import Image, PoseStamped, TwistStamped
-from seahelm.nodes import CAMERA, POSE, TWIST
+from seahelm.nodes import CAMERA, POSE, TWIST, camera_topic
 from seahelm.ros.convert import from_ros
 from seahelm.runner import run_scenario
 from seahelm.runtime.executor import Executor
@@ -74,7 +74,8 @@ def test_njords_topics_are_ros2_messages_of_the_published_values(
 ) -> None:
     path, published = logged
     decoded = _decoded(path)
-    assert set(decoded) == {POSE, TWIST, COMPRESSED}
+    cameras = load_scenario(SCENARIO).perception.cameras  # each camera's compressed stream
+    assert set(decoded) == {POSE, TWIST, *(camera_topic(name) + "/compressed" for name in cameras)}
     for topic in (POSE, TWIST):
         name, kind = ROS_TYPES[topic]
         assert {n for _, n, _ in decoded[topic]} == {name}, topic

@@ -56,8 +56,10 @@ def bench_loop(
         bool, typer.Option("--one-core", help="pin to one core, OpenCV on one thread")
     ] = False,
 ) -> None:
-    """Closed-loop speed: simulated seconds per wall-clock second (with run.mcap, as `run`)."""
+    """Closed-loop speed: simulated seconds per wall-clock second (with run.mcap, as `run`),
+    and per second of this process's CPU time (what a shared machine's load moves less)."""
     import tempfile
+    import time
 
     from seahelm.logs.mcap_log import RunLog
     from seahelm.runner import run_scenario
@@ -67,12 +69,16 @@ def bench_loop(
 
         pin()
     sc = _with_cameras(load_scenario(scenario), cameras)
+    cpu0 = time.process_time()
     with (
         tempfile.TemporaryDirectory() as tmp,
         RunLog(Path(tmp) / "run.mcap", sc, sc.seed, perception) as log,
     ):
         s = run_scenario(sc, perception=perception, observe=log.attach).summary
+    cpu_s = time.process_time() - cpu0
     figures = {k: s[k] for k in ("scenario", "sim_time_s", "wall_time_s", "real_time_factor")}
+    figures["cpu_time_s"] = round(cpu_s, 2)
+    figures["real_time_factor_cpu"] = round(s["sim_time_s"] / max(cpu_s, 1e-9), 1)
     figures["perception"] = perception or sc.perception.kind
     figures["cameras"] = list(sc.perception.cameras)
     figures["one_core"] = one_core

@@ -4,7 +4,9 @@ Each chosen camera (``/optical/NAME/image_raw``, seahelm.interface.CAMERA_NAMES)
 tracker and pipeline state; the frames the cameras take together go to the detector in one
 call (`seahelm.perception.detector.Detector.detect_many`), and the footprints of every camera
 go out in one message, a camera's track ids made unique as ``track_id * n + i`` (camera i of
-n: a single camera keeps its track ids). What follows holds for each camera.
+n: a single camera keeps its track ids). A boat in the overlap of two views goes out once, from
+the camera whose axis is nearer its bearing (`nearest_camera`). What follows holds for each
+camera.
 
 The camera pose of each frame comes from the fused state (eq. 1), extrapolated to the image's
 stamp, and its calibration matrix from the image's own width and height with the configured
@@ -67,7 +69,7 @@ from seahelm.perception.triangulation import CameraPose
 from seahelm.perception.working_frame import WorkingFrame, working_frame
 from seahelm.runtime.node import Inputs, Node, Step
 
-__all__ = ["CameraPerceptionNode", "camera_matrix", "rectangle_of"]
+__all__ = ["CameraPerceptionNode", "camera_matrix", "nearest_camera", "rectangle_of"]
 
 
 def camera_matrix(camera: CameraParams, image: Image) -> np.ndarray:
@@ -100,6 +102,24 @@ def _same_pixels(a: np.ndarray, b: np.ndarray | None) -> bool:
     if b is None or a.shape != b.shape:
         return False
     return bool(np.array_equal(a[::17, ::13], b[::17, ::13]) and np.array_equal(a, b))
+
+
+def nearest_camera(
+    centre_world_m: np.ndarray, pose: CameraPose, name: str, cameras: Mapping[str, CameraParams]
+) -> bool:
+    """Whether a boat seen at ``centre_world_m`` by the camera ``name`` (at ``pose``) is its to
+    publish: no other chosen camera that holds the boat's bearing in its view has its axis
+    nearer to it. A boat in the overlap of two views (10 deg at each corner of Njord's
+    four) is then one footprint a frame, not two that disagree by metres."""
+    axis, rel = pose[0][:2, 2], np.asarray(centre_world_m)[:2] - pose[1][:2]
+    off = math.atan2(axis[0] * rel[1] - axis[1] * rel[0], float(axis @ rel))
+    own = cameras[name]
+    for other, p in cameras.items():
+        off_other = abs(math.remainder(off - math.radians(p.yaw_deg - own.yaw_deg), math.tau))
+        sees = off_other <= math.radians(p.hfov_deg) / 2
+        if other != name and sees and off_other < abs(off):
+            return False
+    return True
 
 
 def _stack(points: list[np.ndarray]) -> np.ndarray:
@@ -260,5 +280,9 @@ class CameraPerceptionNode(Node[_State]):
         )
         view.pipeline = out.state
         n, i = len(self.cameras), list(self.cameras).index(f.name)
-        obstacles = tuple(rectangle_of(e, e.track_id * n + i) for e in out.estimates)
+        obstacles = tuple(
+            rectangle_of(e, e.track_id * n + i)
+            for e in out.estimates
+            if nearest_camera(e.centre_world_m, f.pose, f.name, self.cameras)
+        )
         return _seen(f.image, detections, out, work), obstacles

@@ -22,7 +22,7 @@ __all__ = [
 #: the perception kinds (seahelm.graph.PERCEPTION builds each one's nodes)
 PerceptionKind = Literal["oracle", "camera"]
 #: the cameras a scenario sees with when it does not say (``perception.cameras``)
-DEFAULT_CAMERAS: tuple[CameraName, ...] = ("Front",)
+DEFAULT_CAMERAS: tuple[CameraName, ...] = CAMERA_NAMES
 #: the detectors by name (seahelm.perception.detector.DETECTORS); any other is an .onnx path
 DetectorName = Literal["model", "oracle-boxes"]
 

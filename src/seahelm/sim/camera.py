@@ -10,6 +10,7 @@ random draw is seeded.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,7 +22,7 @@ from numpy.typing import NDArray
 from seahelm.geometry import obstacle_corners
 from seahelm.messages import Obstacle
 from seahelm.perception.camera_model import CameraParams, PlanarPose, camera_pose, intrinsics
-from seahelm.sim.boat_model import BoatAppearance, boat_model
+from seahelm.sim.boat_model import BoatAppearance, BoatModel, boat_model
 from seahelm.sim.sky_and_sea import SceneParams, background, sky_and_sea
 
 __all__ = ["Frame", "render"]
@@ -103,6 +104,29 @@ def _draw_order(feet: list[FloatArray], dist: list[float], cam: FloatArray) -> l
     return order
 
 
+@functools.lru_cache(maxsize=512)
+def _sphere(m: BoatModel) -> tuple[float, float]:
+    """The height of the centre and the radius of a sphere about the boat's vertical axis that
+    holds every vertex of the boat (its own frame)."""
+    z = m.vertices[:, 2]
+    mid = 0.5 * (float(z.min()) + float(z.max()))
+    return mid, float(np.sqrt(((m.vertices - [0.0, 0.0, mid]) ** 2).sum(axis=1)).max())
+
+
+def _beside(
+    m: BoatModel, centre: FloatArray, r_wc: FloatArray, x_wc: FloatArray, k: FloatArray, w: int
+) -> bool:
+    """Whether the boat lies wholly outside the camera's horizontal field of view (behind it
+    included), so that it would draw no pixel: its bounding sphere beyond one of the two side
+    planes of the view, widened by 2 pixels for the anti-aliased edges. A camera looking
+    elsewhere (a side or back camera) skips the boats it cannot see."""
+    mid, radius = _sphere(m)
+    c = (centre + np.array([0.0, 0.0, mid]) - x_wc) @ r_wc  # the sphere centre, camera frame
+    half = math.atan((0.5 * w + 2.0) / float(k[0, 0]))
+    ca, sa = math.cos(half), math.sin(half)
+    return bool(c[0] * ca - c[2] * sa > radius or -c[0] * ca - c[2] * sa > radius)
+
+
 def _draw_boat(
     img: NDArray[np.uint8],
     ids: NDArray[np.uint8],
@@ -117,6 +141,8 @@ def _draw_boat(
     r_wc, x_wc, k = cam
     m = boat_model(ob.id, ob.length_m, ob.width_m, app)
     rz, centre = _rz(ob.yaw_rad), np.array([ob.x_world_m, ob.y_world_m, 0.0])
+    if _beside(m, centre, r_wc, x_wc, k, img.shape[1]):
+        return []
     pc = (m.vertices @ rz.T + (centre - x_wc)) @ r_wc
     if pc[:, 2].max() < _NEAR_M:
         return []
