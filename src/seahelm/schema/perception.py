@@ -22,7 +22,7 @@ __all__ = [
 #: the perception kinds (seahelm.graph.PERCEPTION builds each one's nodes)
 PerceptionKind = Literal["oracle", "camera"]
 #: the cameras a scenario sees with when it does not say (``perception.cameras``)
-DEFAULT_CAMERAS: tuple[CameraName, ...] = CAMERA_NAMES
+DEFAULT_CAMERAS: tuple[CameraName, ...] = ("Front",)
 #: the detectors by name (seahelm.perception.detector.DETECTORS); any other is an .onnx path
 DetectorName = Literal["model", "oracle-boxes"]
 
@@ -150,8 +150,9 @@ class DetectorFault(Window):
 
 class Perception(Section):
     """``cameras``: which of Njord's cameras the vessel sees with, rendered by the simulator and
-    read by the camera pipeline (all four by default; ``[Front]`` the front camera alone); the
-    oracle covers each chosen camera's sector (``fov_deg`` about its axis).
+    read by the camera pipeline (by default ``[Front]``, the front camera alone; Njord's vessel:
+    ``[Front, Starboard, Back, Port]``); the oracle covers each chosen camera's sector
+    (``fov_deg`` about its axis).
     ``camera`` (the default kind): the camera pipeline of report III on the simulated cameras,
     with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
     or a path (relative to the scenario file) to an .onnx file with the same outputs or an
