@@ -55,6 +55,10 @@ def test_a_family_campaign_runs_each_encounter_with_its_seed_and_aggregates_by_f
             ["--family", "all", "--seeds", "0-3"],
             "--seeds: each generated encounter runs with its own seed; use --seed",
         ),
+        (
+            ["--family", "all", "--cameras", "Front,Back,Front"],
+            "--cameras: expected each camera once, got Front,Back,Front",
+        ),
     ],
 )
 def test_a_family_campaign_refuses_mixed_arguments_in_one_line(

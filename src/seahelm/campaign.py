@@ -88,7 +88,7 @@ def _sigterm_interrupts() -> Iterator[list[int]]:
 
 
 def run_campaign(
-    scenario: str,
+    scenario: str | Scenario,
     seeds: list[int],
     jobs: int = 2,
     perception: str | None = None,
@@ -98,7 +98,8 @@ def run_campaign(
     `run_scenario`: None keeps the scenario's); with ``out``, each also written there as its
     run finishes (:func:`summary_path`). Raises :class:`CampaignInterrupted` on Ctrl-C or
     SIGTERM, after stopping the workers."""
-    load_scenario(scenario)  # fail fast, in this process, on a bad file
+    if isinstance(scenario, str):
+        load_scenario(scenario)  # fail fast, in this process, on a bad file
     return run_jobs([(scenario, seed, perception) for seed in seeds], jobs, out)
 
 

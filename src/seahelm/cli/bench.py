@@ -8,7 +8,8 @@ from typing import Annotated
 
 import typer
 
-from seahelm.scenario import Scenario, load_scenario
+from seahelm.cli.checks import CAMERAS_HELP, parse_cameras, with_cameras
+from seahelm.scenario import load_scenario
 
 __all__ = [
     "bench_faults",
@@ -19,30 +20,6 @@ __all__ = [
     "bench_signals",
     "bench_transport",
 ]
-
-
-CAMERAS_HELP = "the cameras, e.g. Front or Front,Starboard,Back,Port (default: the scenario's)"
-
-
-def _cameras(option: str) -> tuple[str, ...]:
-    """``--cameras``: Njord's camera names, comma-separated, each once."""
-    from seahelm.errors import SeahelmError, lookup
-    from seahelm.interface import CAMERA_NAMES
-
-    names = tuple(name.strip() for name in option.split(","))
-    for name in names:
-        lookup(dict.fromkeys(CAMERA_NAMES), name, "--cameras")
-    if len(set(names)) < len(names):
-        raise SeahelmError(f"--cameras: expected each camera once, got {option}")
-    return names
-
-
-def _with_cameras(sc: Scenario, cameras: str | None) -> Scenario:
-    """``sc`` with ``perception.cameras`` set from ``--cameras`` (None: as it is)."""
-    if cameras is None:
-        return sc
-    perception = sc.perception.model_copy(update={"cameras": _cameras(cameras)})
-    return sc.model_copy(update={"perception": perception})
 
 
 def bench_loop(
@@ -68,7 +45,7 @@ def bench_loop(
         from seahelm.bench.perception import one_core as pin
 
         pin()
-    sc = _with_cameras(load_scenario(scenario), cameras)
+    sc = with_cameras(load_scenario(scenario), cameras)
     cpu0 = time.process_time()
     with (
         tempfile.TemporaryDirectory() as tmp,
@@ -180,7 +157,7 @@ def bench_perception(
     from seahelm.bench.perception import one_core
     from seahelm.bench.perception import run as run_bench
 
-    chosen = _cameras(cameras)
+    chosen = parse_cameras(cameras)
     one_core()
     figures = run_bench(
         seed,

@@ -11,7 +11,14 @@ from typing import Annotated, Any
 
 import typer
 
-from seahelm.cli.checks import check_seed, output_folder, parse_seeds, worker_count
+from seahelm.cli.checks import (
+    CAMERAS_HELP,
+    check_seed,
+    output_folder,
+    parse_seeds,
+    with_cameras,
+    worker_count,
+)
 
 __all__ = ["campaign"]
 
@@ -40,6 +47,7 @@ def campaign(
         str, typer.Option(help="with --family: target ships per encounter: 2, or 1-3")
     ] = "1-3",
     seed: Annotated[int, typer.Option(help="with --family: the seed of the encounters")] = 0,
+    cameras: Annotated[str | None, typer.Option(help=CAMERAS_HELP)] = None,
 ) -> None:
     """Monte Carlo: run a scenario for many seeds, or generated encounters by family, and
     print one aggregate JSON object (with --family: by family too)."""
@@ -58,7 +66,10 @@ def campaign(
         raise SeahelmError("--seeds: each generated encounter runs with its own seed; use --seed")
     if out is not None:
         out = output_folder(out)
-    run, runs = _family(family, count, targets, seed) if family else _seeds(scenario, seeds)
+    if family:
+        run, runs = _family(family, count, targets, seed, cameras)
+    else:
+        run, runs = _seeds(scenario, seeds, cameras)
     summarise = aggregate_by_family if family else aggregate
     try:
         summaries = run(worker_count(jobs, runs), perception, out)
@@ -77,21 +88,28 @@ def campaign(
 Runs = Callable[[int, str | None, Path | None], list[dict[str, Any]]]
 
 
-def _seeds(scenario: str | None, seeds: str | None) -> tuple[Runs, int]:
+def _seeds(scenario: str | None, seeds: str | None, cameras: str | None) -> tuple[Runs, int]:
     """A scenario over seeds: how to run them, and how many."""
     from seahelm.campaign import run_campaign
+    from seahelm.scenario import load_scenario
 
     assert scenario is not None
     chosen = parse_seeds(seeds if seeds is not None else "0-9")
+    if cameras is not None:
+        return partial(run_campaign, with_cameras(load_scenario(scenario), cameras), chosen), len(
+            chosen
+        )
     return partial(run_campaign, scenario, chosen), len(chosen)
 
 
-def _family(family: str, count: int, targets: str, seed: int) -> tuple[Runs, int]:
+def _family(
+    family: str, count: int, targets: str, seed: int, cameras: str | None
+) -> tuple[Runs, int]:
     """Generated encounters: how to run them, and how many."""
     from seahelm.campaign import run_family
     from seahelm.encounters.families import MAX_TARGETS, generate, parse_range
 
     lo, hi = parse_range(targets, "--targets", 1, MAX_TARGETS, integers=True)
     found = generate(family, count, (int(lo), int(hi)), check_seed(seed))
-    encounters = [(str(e.family), e.scenario()) for e in found]
+    encounters = [(str(e.family), with_cameras(e.scenario(), cameras)) for e in found]
     return partial(run_family, encounters), len(encounters)

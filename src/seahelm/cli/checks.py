@@ -11,7 +11,17 @@ from seahelm.errors import SeahelmError, UnknownNameError
 if TYPE_CHECKING:
     from seahelm.scenario import Scenario
 
-__all__ = ["MAX_SEEDS", "RUN_FILES", "check_graph", "check_seed", "output_folder", "parse_seeds"]
+__all__ = [
+    "CAMERAS_HELP",
+    "MAX_SEEDS",
+    "RUN_FILES",
+    "check_graph",
+    "check_seed",
+    "output_folder",
+    "parse_cameras",
+    "parse_seeds",
+    "with_cameras",
+]
 
 
 #: the most runs one campaign takes
@@ -85,3 +95,27 @@ def worker_count(jobs: int, runs: int) -> int:
     if jobs < 1:
         raise SeahelmError(f"--jobs: expected at least 1, got {jobs}")
     return min(jobs, runs, os.cpu_count() or 1)
+
+
+CAMERAS_HELP = "the cameras, e.g. Front or Front,Starboard,Back,Port (default: the scenario's)"
+
+
+def parse_cameras(option: str) -> tuple[str, ...]:
+    """``--cameras``: Njord's camera names, comma-separated, each once."""
+    from seahelm.errors import SeahelmError, lookup
+    from seahelm.interface import CAMERA_NAMES
+
+    names = tuple(name.strip() for name in option.split(","))
+    for name in names:
+        lookup(dict.fromkeys(CAMERA_NAMES), name, "--cameras")
+    if len(set(names)) < len(names):
+        raise SeahelmError(f"--cameras: expected each camera once, got {option}")
+    return names
+
+
+def with_cameras(sc: Scenario, cameras: str | None) -> Scenario:
+    """``sc`` with ``perception.cameras`` set from ``--cameras`` (None: as it is)."""
+    if cameras is None:
+        return sc
+    perception = sc.perception.model_copy(update={"cameras": parse_cameras(cameras)})
+    return sc.model_copy(update={"perception": perception})
