@@ -20,7 +20,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("geometry", "interface"),
     ("runtime",),  # the framework: node contract, executor, check_node
     ("ros.convert",),  # ROS message formats, no middleware: the logs write them too
-    ("colreg", "estimation", "perception", "planning"),
+    ("colreg",),  # the rules of the road: the evaluator, and what the planner classifies by
+    ("estimation", "perception", "planning"),
     ("control", "sim"),
     ("schema",),  # the scenario's sections, one module per part
     ("scenario", "training"),

@@ -117,7 +117,7 @@ def build_graph(
         mission,
         follower,
         planner,
-        replanning_params(pl),
+        replanning_params(pl, scenario.colreg, v),
         arrival_params(pf),
         keep_out,
         pf.rate_hz,

@@ -27,6 +27,7 @@ from seahelm.nodes.simulator import SensorParams
 from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.obstacle_map import MapParams
 from seahelm.perception.oracle import OracleParams
+from seahelm.planning.colreg_manoeuvres import ColregPlanning
 from seahelm.planning.mission import ArrivalParams
 from seahelm.planning.replanning import ReplanningParams
 from seahelm.planning.spline_planner import PlannerParams
@@ -52,6 +53,7 @@ __all__ = [
     "berthing_params",
     "camera_params",
     "cameras_params",
+    "colreg_planning",
     "colreg_thresholds",
     "detector_misses",
     "environment_params",
@@ -279,8 +281,11 @@ def forced_failures(pl: Planner) -> tuple[tuple[float, float], ...]:
     return tuple((f.start_s, f.end_s) for f in pl.faults if f.kind == "fail")
 
 
-def replanning_params(pl: Planner) -> ReplanningParams:
-    """When and how to replan, from ``control.planner``."""
+def replanning_params(
+    pl: Planner, c: Colreg | None = None, v: Vessel | None = None
+) -> ReplanningParams:
+    """When and how to replan, from ``control.planner``; with the ``colreg`` section and the
+    vessel, by the rules of the road (:func:`colreg_planning`)."""
     return ReplanningParams(
         horizon_m=pl.horizon_m,
         safety_distance_m=pl.safety_distance_m,
@@ -292,6 +297,20 @@ def replanning_params(pl: Planner) -> ReplanningParams:
         start_margin_m=pl.start_margin_m,
         goal_clearance_m=pl.goal_clearance_m,
         shorter_fraction=pl.shorter_fraction,
+        colreg=None if c is None or v is None else colreg_planning(c, v),
+    )
+
+
+def colreg_planning(c: Colreg, v: Vessel) -> ColregPlanning:
+    """Planning by the rules (seahelm.planning.colreg_manoeuvres) from the ``colreg`` section."""
+    return ColregPlanning(
+        enabled=c.plan_by_rules,
+        thresholds=colreg_thresholds(c),
+        give_way_range_m=c.give_way_range_m,
+        alterations_rad=tuple(math.radians(a) for a in c.alterations_deg),
+        stand_on_speed_fractions=c.stand_on_speed_fractions,
+        bow_block_s=c.bow_block_s,
+        own_radius_m=0.5 * math.hypot(v.length_m, v.width_m),
     )
 
 

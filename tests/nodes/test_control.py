@@ -234,3 +234,17 @@ def test_inner_loop_integrates_over_its_own_period() -> None:
         growth[rate_hz] = second.x - first.x
     assert growth[20.0] > 0.0
     assert growth[10.0] == pytest.approx(2.0 * growth[20.0], rel=1e-9)
+
+
+@pytest.mark.parametrize("speed", [0.5, 1.0, 1.5])
+def test_inner_loop_taking_over_a_vessel_under_way_holds_its_speed(speed: float) -> None:
+    """The first command meets a vessel already at that speed (a generated encounter, or
+    seahelm started on a moving boat): the force balances the hull's drag (eq. 16 at rest:
+    u = k_v v) rather than braking towards a reference model started at rest."""
+    model = nominal_model(InnerLoop(), Vessel())
+    node, state = _inner("mrac")
+    for k in range(20):  # one second
+        t = k / 20.0
+        msg, state = _force(node, state, t, _cmd(t, speed), _own(t, speed))
+        surge_n, _, _ = body_force(msg, NJORD)
+        assert surge_n == pytest.approx(model.surge_drag_nspm * speed, rel=0.05), (t, surge_n)

@@ -102,8 +102,8 @@ class InnerLoopOutput(Generic[S]):
 class InnerLoopController(Protocol[S]):
     """What every inner-loop controller offers (state held by the caller)."""
 
-    def initial_state(self) -> S:
-        """State of a controller that has not run yet (vessel at rest)."""
+    def initial_state(self, surge_mps: float = 0.0, yaw_rate_rps: float = 0.0) -> S:
+        """State of a controller that has not run yet, the vessel at the given velocity."""
         ...
 
     def step(

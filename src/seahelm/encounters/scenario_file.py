@@ -20,6 +20,7 @@ from seahelm.colreg.encounter import EncounterType
 from seahelm.encounters.generator import Encounter, EncounterTarget
 from seahelm.geometry import heading_deg_from_yaw
 from seahelm.scenario import Scenario, parse_scenario
+from seahelm.schema.colreg import Colreg
 
 __all__ = ["EncounterScenario"]
 
@@ -116,6 +117,8 @@ class EncounterScenario:
                 "waypoints": [{"east_m": p["goal_east_m"], "north_m": p["goal_north_m"]}],
             },
             "obstacles": obstacles,
+            # the oracle sees as far as the rules look (AIS, radar): the whole encounter
+            "perception": {"range_m": Colreg().entry_range_m},
         }
 
     def yaml(self) -> str:

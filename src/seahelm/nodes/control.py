@@ -113,13 +113,15 @@ class InnerLoopNode(Node[Any]):
         self.controller = controller
 
     def initial_state(self, rng: np.random.Generator) -> Any:
-        return self.controller.initial_state()
+        return None  # the controller's, from the first estimate (the vessel may be under way)
 
     def step(self, t_s: float, state: Any, inputs: Inputs) -> Step[Any]:
         cmd: TwistStamped | None = inputs.last(CMD_SAFE)
         est: Odometry | None = inputs.last(STATE)
         if cmd is None or est is None:
             return Step(state, {FORCE: GeneralizedForce()})
+        if state is None:  # a reference model started at rest would brake a moving vessel
+            state = self.controller.initial_state(est.surge_mps, est.yaw_rate_rps)
         out = self.controller.step(
             state,
             cmd.twist.linear.x,

@@ -33,12 +33,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.messages import BSplinePath, Obstacle, PlannerStatus
+from seahelm.planning import colreg_manoeuvres as colreg
+from seahelm.planning.colreg_manoeuvres import ColregPlanning, ColregState
 from seahelm.planning.fallbacks import Fallback, Followed, with_fallbacks
 from seahelm.planning.forced_failure import forced_failure
 from seahelm.planning.keep_out import KeepOut, polygons_for
@@ -81,6 +83,7 @@ class ReplanningParams:
     start_margin_m: float
     goal_clearance_m: float
     shorter_fraction: float
+    colreg: ColregPlanning | None = None  # planning by the rules (None: every boat alike)
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,12 +102,14 @@ class Current:
 @dataclass(frozen=True, slots=True)
 class ReplanState:
     """``current`` None: no path to follow (none yet, or holding); ``path_id`` of the last
-    path published."""
+    path published; ``colreg``: the boats' roles and the manoeuvre held
+    (seahelm.planning.colreg_manoeuvres)."""
 
     current: Current | None = None
     holding: bool = False
     next_attempt_s: float = 0.0
     path_id: int = -1
+    colreg: ColregState = field(default_factory=ColregState)
 
 
 @dataclass(frozen=True, slots=True)
@@ -228,9 +233,13 @@ def attempt(
     near: tuple[Obstacle, ...],
     current: Current | None,
     forced: bool = False,
+    rules: ColregState | None = None,
 ) -> Attempt:
     """One planning attempt from the control point's position and velocity, with the fallbacks
-    of the module docstring; ``forced``: every solve fails (:func:`forced_failure`)."""
+    of the module docstring; ``forced``: every solve fails (:func:`forced_failure`);
+    ``rules``: the boats' roles, whose keep-out zones grow on the side the rules forbid, and
+    the manoeuvre whose course the horizon goal then lies on
+    (seahelm.planning.colreg_manoeuvres)."""
 
     def solve(problem: PlanningProblem, warm_from: PlanResult | None) -> PlanResult:
         if forced:
@@ -239,9 +248,14 @@ def attempt(
 
     x, v, mission = now.x_world_m, now.v_world_mps, now.mission
     clearance = params.safety_distance_m + params.start_margin_m
-    shrunk = (clear_of_start(q, x, clearance) for q in polygons_for(near, keep_out))
+    zones = polygons_for(near, keep_out)
+    if rules is not None and params.colreg is not None:
+        zones = colreg.grown(rules, x, near, zones, params.colreg)
+    shrunk = (clear_of_start(q, x, clearance) for q in zones)
     polygons = tuple(p for p in shrunk if p is not None)
-    leg = local_goal(
+    cruise = mission.speeds_mps[now.index]
+    manoeuvre = None if rules is None else colreg.manoeuvre_leg(rules, x, params.horizon_m, cruise)
+    leg = manoeuvre or local_goal(
         x,
         now.targets_world_m,
         now.index,
@@ -272,11 +286,29 @@ def plan_step(
     """One planning step: an attempt when one is due (``requested``: a waypoint was reached or
     a new mission came), and the state after it, with the path and status to publish;
     ``forced``: the attempt's solves fail (:func:`forced_failure`)."""
-    near = near_obstacles(now.obstacles, now.x_world_m, params)
+    seen, rules = tuple(now.obstacles), state.colreg
+    if params.colreg is not None:
+        rules = colreg.update(
+            rules, now.t_s, now.x_world_m, _mission_velocity(now), seen, params.colreg
+        )
+        seen = colreg.planner_view(rules, now.x_world_m, seen, params.colreg)
+        requested = requested or rules.manoeuvre != state.colreg.manoeuvre
+    state = replace(state, colreg=rules)
+    near = near_obstacles(seen, now.x_world_m, params)
     if not replan_due(state, near, now.t_s, now.gamma, params, requested):
         return state, None, None
-    outcome = attempt(planner, params, keep_out, now, near, state.current, forced)
-    return after(state, outcome, now.t_s, planner.params.degree, params)
+    outcome = attempt(planner, params, keep_out, now, near, state.current, forced, rules)
+    state, path, status = after(state, outcome, now.t_s, planner.params.degree, params)
+    return replace(state, colreg=rules), path, status
+
+
+def _mission_velocity(now: Situation) -> FloatArray:
+    """The mission's course and speed from where the vessel is: towards the next waypoint."""
+    to = np.asarray(now.targets_world_m[now.index], dtype=float) - now.x_world_m
+    distance = float(np.hypot(*to))
+    if distance < 1e-9:
+        return np.zeros(2)
+    return np.asarray(to / distance * now.mission.speeds_mps[now.index], dtype=float)
 
 
 def after(

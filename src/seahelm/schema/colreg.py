@@ -81,15 +81,40 @@ class Colreg(Section):
     crossing_deg: Angle = 5.0
     overtaking_deg: Angle = 67.5
     abaft_beam_deg: Annotated[float, Field(ge=0.0, lt=90.0)] = 22.5
+    # planning by the rules (seahelm.planning.colreg_manoeuvres, docs/colreg.md): with
+    # plan_by_rules false the planner treats every boat alike, as before it knew the rules.
+    # The give-way vessel alters course once a boat with a risk of collision is within
+    # give_way_range_m (1800 m: between stage 3 and entry), taking the first of
+    # alterations_deg that clears (the first readily apparent with 5 deg to spare); a boat it
+    # gives way to has its keep-out zone grown ahead of its bow by its speed times bow_block_s
+    # (head-on, as far to its starboard side too); the manoeuvre ends when every boat is past
+    # its closest approach
+    plan_by_rules: bool = True
+    give_way_range_m: Range = _scaled(1800.0)
+    alterations_deg: Annotated[tuple[Angle, ...], Field(min_length=1, max_length=12)] = (
+        35.0,
+        50.0,
+        65.0,
+        80.0,
+        95.0,
+    )
+    bow_block_s: Annotated[float, Field(ge=0.0, le=3600.0)] = 30.0
+    #: the stand-on vessel, acting for a boat crossing from port, first tries its course at
+    #: these fractions of its speed (the boat passes ahead), then the alterations to starboard
+    stand_on_speed_fractions: Annotated[
+        tuple[Annotated[float, Field(ge=0.0, lt=1.0)], ...], Field(max_length=12)
+    ] = (0.5, 0.25)
 
     @model_validator(mode="after")
     def _ordered(self) -> Colreg:
         ranges = (self.stage4_range_m, self.stage3_range_m, self.entry_range_m)
+        acting = (self.stage3_range_m, self.give_way_range_m, self.entry_range_m)
         passing = (self.collision_m, self.near_miss_m, self.min_passing_m, self.preferred_passing_m)
         course = (self.detectable_course_deg, self.manoeuvre_deg, self.apparent_course_deg)
         speed = (self.detectable_speed_change, self.apparent_speed_change)
         for name, values in (
             ("stage4_range_m < stage3_range_m < entry_range_m", ranges),
+            ("stage3_range_m <= give_way_range_m <= entry_range_m", acting),
             ("collision_m < near_miss_m < min_passing_m < preferred_passing_m", passing),
             ("detectable_course_deg <= manoeuvre_deg <= apparent_course_deg", course),
             ("detectable_speed_change < apparent_speed_change", speed),

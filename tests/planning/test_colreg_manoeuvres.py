@@ -1,0 +1,164 @@
+"""Planning by the rules of the road, without a node: the roles kept, the manoeuvre each role
+calls for, the keep-out zones grown on the side the rules forbid.
+
+Geometry is stated in the own vessel's terms (own at the origin heading east at 1 m/s, the
+mission 600 m ahead); the expected side and sign of each manoeuvre come from the rules'
+text (COLREG 14, 15, 17 c), not from the implementation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from seahelm.colreg.encounter import EncounterType, Role
+from seahelm.messages import Obstacle
+from seahelm.parameters import colreg_planning
+from seahelm.planning import colreg_manoeuvres as cm
+from seahelm.planning.keep_out import KeepOut, polygons_for
+from seahelm.planning.verification import MovingPolygon, point_polygon_distance
+from seahelm.schema.colreg import Colreg
+from seahelm.schema.world import Vessel
+
+P = colreg_planning(Colreg(), Vessel())
+TH = P.thresholds
+OWN = np.zeros(2)
+EAST = np.array([1.0, 0.0])  # the mission course and speed
+
+
+def _boat(i: int, range_m: float, bearing_deg: float, course_deg: float, speed: float) -> Obstacle:
+    """A 12 x 4 m boat at ``range_m`` on the relative bearing ``bearing_deg`` (clockwise from
+    the own bow, east), on ``course_deg`` (counter-clockwise from east)."""
+    b = -math.radians(bearing_deg)
+    c = math.radians(course_deg)
+    return Obstacle(
+        i,
+        range_m * math.cos(b),
+        range_m * math.sin(b),
+        c,
+        12.0,
+        4.0,
+        speed * math.cos(c),
+        speed * math.sin(c),
+    )
+
+
+def _collision_course(i: int, bearing_deg: float, speed: float, tcpa_s: float) -> Obstacle:
+    """A boat that reaches the own vessel's position in ``tcpa_s`` (the own vessel going east
+    at 1 m/s): it starts ``tcpa_s`` of its own track away from the meeting point."""
+    meet = EAST * tcpa_s
+    b = -math.radians(bearing_deg)
+    # on the bearing from the own vessel, at the range where the boat's track meets the point
+    for r in np.linspace(1.0, 2000.0, 200_000):
+        p = r * np.array([math.cos(b), math.sin(b)])
+        if abs(float(np.hypot(*(meet - p))) - speed * tcpa_s) < 0.02:
+            v = (meet - p) / tcpa_s
+            return Obstacle(i, float(p[0]), float(p[1]), math.atan2(v[1], v[0]), 12.0, 4.0, *v)
+    raise AssertionError("no collision course from that bearing")
+
+
+def _course_change_deg(m: cm.Manoeuvre) -> float:
+    """Positive to starboard."""
+    return -math.degrees(m.course_rad)
+
+
+def test_a_head_on_boat_within_the_give_way_range_brings_a_readily_apparent_starboard_turn():
+    boat = _boat(0, 0.9 * P.give_way_range_m, 0.0, 180.0, 1.0)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
+    assert state.engaged[0].kind is EncounterType.HEAD_ON
+    assert state.manoeuvre is not None
+    assert _course_change_deg(state.manoeuvre) >= math.degrees(TH.apparent_course_rad)
+
+
+def test_a_head_on_boat_farther_than_the_give_way_range_is_engaged_without_a_manoeuvre_yet():
+    boat = _boat(0, 0.5 * (P.give_way_range_m + TH.entry_range_m), 0.0, 180.0, 1.0)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
+    assert state.engaged[0].role is Role.BOTH
+    assert state.manoeuvre is None
+
+
+def test_a_boat_crossing_from_starboard_is_given_way_to_by_a_turn_to_starboard():
+    boat = _collision_course(0, 60.0, 1.0, 150.0)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
+    assert state.engaged[0].kind is EncounterType.CROSSING_GIVE_WAY
+    assert state.manoeuvre is not None
+    assert _course_change_deg(state.manoeuvre) >= math.degrees(TH.apparent_course_rad)
+
+
+@pytest.mark.parametrize("tcpa_s", [100.0, 200.0])
+def test_a_boat_crossing_from_port_is_stood_on_for_beyond_stage_3_and_never_turned_to_port_for(
+    tcpa_s: float,
+):
+    boat = _collision_course(0, -60.0, 1.0, tcpa_s)
+    rng = math.hypot(boat.x_world_m, boat.y_world_m)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
+    assert state.engaged[0].kind is EncounterType.CROSSING_STAND_ON
+    seen = cm.planner_view(state, OWN, [boat], P)
+    if rng > TH.stage3_range_m:  # keep course and speed: the planner does not avoid it yet
+        assert state.manoeuvre is None and seen == ()
+    else:  # act, by slowing or to starboard, never to port
+        assert seen == (boat,)
+        assert state.manoeuvre is not None
+        assert _course_change_deg(state.manoeuvre) >= 0.0
+        changed = _course_change_deg(state.manoeuvre) > 0.0 or state.manoeuvre.speed_mps < 1.0
+        assert changed
+
+
+def test_a_role_is_kept_while_the_bearings_change_and_let_go_once_the_boat_has_passed():
+    boat = _boat(0, 0.9 * P.give_way_range_m, 0.0, 180.0, 1.0)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
+    # later, turned away: the boat now lies 40 deg on the port bow, which alone is no head-on
+    x = np.array([60.0, -40.0])
+    later = Obstacle(0, 120.0, 0.0, math.pi, 12.0, 4.0, -1.0, 0.0)
+    state = cm.update(state, 30.0, x, EAST, [later], P)
+    assert state.engaged[0].kind is EncounterType.HEAD_ON
+    assert state.manoeuvre is not None
+    # past it: the boat astern and opening, the manoeuvre over, the role let go
+    passed = Obstacle(0, -20.0, 0.0, math.pi, 12.0, 4.0, -1.0, 0.0)
+    state = cm.update(state, 90.0, np.array([100.0, -40.0]), EAST, [passed], P)
+    assert state.manoeuvre is None
+    assert 0 not in state.engaged
+
+
+def test_without_the_rules_the_planner_sees_every_boat_and_nothing_is_engaged():
+    off = colreg_planning(Colreg(plan_by_rules=False), Vessel())
+    boat = _collision_course(0, -60.0, 1.0, 200.0)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], off)
+    assert state == cm.ColregState()
+    assert cm.planner_view(state, OWN, [boat], off) == (boat,)
+
+
+def _inside(point: np.ndarray, polygon: MovingPolygon) -> bool:
+    return float(point_polygon_distance(point.reshape(1, 2), polygon.vertices_world_m)[0]) <= 1e-9
+
+
+def test_a_give_way_region_holds_the_zone_and_its_bow_and_starboard_translates():
+    boat = Obstacle(0, 50.0, 20.0, 0.3, 12.0, 4.0, math.cos(0.3), math.sin(0.3))
+    (zone,) = polygons_for([boat], KeepOut(0.6, 3.0))
+    grown = cm.give_way_region(zone, 0.3, 30.0, 20.0)
+    assert grown.vertices_world_m.shape == zone.vertices_world_m.shape  # one NLP shape
+    np.testing.assert_array_equal(grown.velocity_world_mps, zone.velocity_world_mps)
+    ahead = 30.0 * np.array([math.cos(0.3), math.sin(0.3)])
+    right = 20.0 * np.array([math.sin(0.3), -math.cos(0.3)])
+    for shift in (np.zeros(2), ahead, right, ahead + right):
+        for v in zone.vertices_world_m + shift:
+            assert _inside(v, grown)
+    edges = np.roll(grown.vertices_world_m, -1, axis=0) - grown.vertices_world_m
+    after = np.roll(edges, -1, axis=0)
+    assert np.all(edges[:, 0] * after[:, 1] - edges[:, 1] * after[:, 0] >= -1e-9)  # convex, ccw
+    port = np.array([50.0, 20.0]) - 15.0 * np.array([math.sin(0.3), -math.cos(0.3)])
+    assert not _inside(port, grown)  # nothing grows to its port side
+
+
+def test_a_head_on_boats_zone_grows_to_its_starboard_side_and_a_stand_on_boats_not_at_all():
+    head_on = _boat(0, 100.0, 0.0, 180.0, 1.0)  # heading west: its starboard side is north
+    crossing = _collision_course(1, -60.0, 1.0, 100.0)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [head_on, crossing], P)
+    zones = polygons_for([head_on, crossing], KeepOut(0.6, 3.0))
+    grown = cm.grown(state, OWN, [head_on, crossing], zones, P)
+    north = np.array([100.0, 0.0]) + np.array([0.0, 25.0])
+    south = np.array([100.0, 0.0]) - np.array([0.0, 25.0])
+    assert _inside(north, grown[0]) and not _inside(south, grown[0])
+    assert grown[1] is zones[1]
