@@ -310,6 +310,7 @@ def colreg_planning(c: Colreg, v: Vessel) -> ColregPlanning:
         alterations_rad=tuple(math.radians(a) for a in c.alterations_deg),
         stand_on_speed_fractions=c.stand_on_speed_fractions,
         bow_block_s=c.bow_block_s,
+        engage_tcpa_s=c.engage_tcpa_s,
         own_radius_m=0.5 * math.hypot(v.length_m, v.width_m),
     )
 

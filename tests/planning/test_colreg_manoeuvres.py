@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from seahelm.colreg.encounter import EncounterType, Role
 from seahelm.messages import Obstacle
@@ -87,23 +86,42 @@ def test_a_boat_crossing_from_starboard_is_given_way_to_by_a_turn_to_starboard()
     assert _course_change_deg(state.manoeuvre) >= math.degrees(TH.apparent_course_rad)
 
 
-@pytest.mark.parametrize("tcpa_s", [100.0, 200.0])
-def test_a_boat_crossing_from_port_is_stood_on_for_beyond_stage_3_and_never_turned_to_port_for(
-    tcpa_s: float,
-):
-    boat = _collision_course(0, -60.0, 1.0, tcpa_s)
-    rng = math.hypot(boat.x_world_m, boat.y_world_m)
+def _moved(o: Obstacle, dt_s: float) -> Obstacle:
+    return Obstacle(
+        o.id,
+        o.x_world_m + o.vx_world_mps * dt_s,
+        o.y_world_m + o.vy_world_mps * dt_s,
+        o.yaw_rad,
+        o.length_m,
+        o.width_m,
+        o.vx_world_mps,
+        o.vy_world_mps,
+    )
+
+
+def test_a_boat_crossing_from_port_is_stood_on_beyond_stage_3_and_never_turned_to_port_for():
+    boat = _collision_course(0, -60.0, 1.0, 200.0)
+    assert math.hypot(boat.x_world_m, boat.y_world_m) > TH.stage3_range_m
     state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
     assert state.engaged[0].kind is EncounterType.CROSSING_STAND_ON
-    seen = cm.planner_view(state, OWN, [boat], P)
-    if rng > TH.stage3_range_m:  # keep course and speed: the planner does not avoid it yet
-        assert state.manoeuvre is None and seen == ()
-    else:  # act, by slowing or to starboard, never to port
-        assert seen == (boat,)
-        assert state.manoeuvre is not None
-        assert _course_change_deg(state.manoeuvre) >= 0.0
-        changed = _course_change_deg(state.manoeuvre) > 0.0 or state.manoeuvre.speed_mps < 1.0
-        assert changed
+    # keep course and speed: the planner does not avoid it yet
+    assert state.manoeuvre is None and cm.planner_view(state, OWN, [boat], P) == ()
+    # 110 s on, both on their courses: inside stage 3, act by slowing or to starboard
+    x, near = EAST * 110.0, _moved(boat, 110.0)
+    assert math.hypot(near.x_world_m - x[0], near.y_world_m - x[1]) < TH.stage3_range_m
+    state = cm.update(state, 110.0, x, EAST, [near], P)
+    assert cm.planner_view(state, x, [near], P) == (near,)
+    assert state.manoeuvre is not None
+    assert _course_change_deg(state.manoeuvre) >= 0.0  # never to port
+    assert _course_change_deg(state.manoeuvre) > 0.0 or state.manoeuvre.speed_mps < 1.0
+
+
+def test_a_boat_first_seen_inside_stage_3_is_left_to_the_planners_ordinary_avoidance():
+    boat = _collision_course(0, 60.0, 1.0, 60.0)  # crossing from starboard, 60 s off
+    assert math.hypot(boat.x_world_m, boat.y_world_m) < TH.stage3_range_m
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
+    assert state == cm.ColregState()
+    assert cm.planner_view(state, OWN, [boat], P) == (boat,)
 
 
 def test_a_role_is_kept_while_the_bearings_change_and_let_go_once_the_boat_has_passed():
@@ -154,8 +172,10 @@ def test_a_give_way_region_holds_the_zone_and_its_bow_and_starboard_translates()
 
 def test_a_head_on_boats_zone_grows_to_its_starboard_side_and_a_stand_on_boats_not_at_all():
     head_on = _boat(0, 100.0, 0.0, 180.0, 1.0)  # heading west: its starboard side is north
-    crossing = _collision_course(1, -60.0, 1.0, 100.0)
-    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [head_on, crossing], P)
+    crossing = _collision_course(1, -60.0, 1.0, 200.0)
+    seen = [_moved(head_on, -60.0), _moved(crossing, -60.0)]  # both engaged from afar
+    state = cm.update(cm.ColregState(), -60.0, -60.0 * EAST, EAST, seen, P)
+    assert set(state.engaged) == {0, 1}
     zones = polygons_for([head_on, crossing], KeepOut(0.6, 3.0))
     grown = cm.grown(state, OWN, [head_on, crossing], zones, P)
     north = np.array([100.0, 0.0]) + np.array([0.0, 25.0])

@@ -3,12 +3,15 @@ of it (COLREG rules 8 and 13-17; docs/colreg.md, "Planning by the rules").
 
 Every planning step, :func:`update` looks at each boat on the map with a risk of collision: its
 straight-line closest approach, own vessel on its mission course, less than
-``preferred_passing_m`` between the hulls within ``horizon_s``. The first time it has one the
-boat's encounter is classified (seahelm.colreg.encounter, the evaluator's own criteria) and the
-role is kept until the boat has passed (closest approach behind, the hulls at least
+``preferred_passing_m`` between the hulls within ``horizon_s``. The first time it has one, seen
+early enough to act by the rules (at least ``stage3_range_m`` off, or its closest approach at
+least ``engage_tcpa_s`` away; a boat first seen closer, as the cameras see them, with a
+velocity estimated from a few frames, is left to the planner's ordinary avoidance), the boat's
+encounter is classified (seahelm.colreg.encounter, the evaluator's own criteria) and the role
+is kept until the boat has passed (closest approach behind, the hulls at least
 ``preferred_passing_m`` apart), is lost from the map or is farther than :data:`LOST_FACTOR`
-entry ranges: the rules fix a role once the situation exists
-(rule 13 d), so it does not flicker as bearings change during the manoeuvre.
+entry ranges: the rules fix a role once the situation exists (rule 13 d), so it does not
+flicker as bearings change during the manoeuvre.
 
 What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
 
@@ -84,6 +87,7 @@ class ColregPlanning:
     alterations_rad: tuple[float, ...]
     stand_on_speed_fractions: tuple[float, ...]
     bow_block_s: float
+    engage_tcpa_s: float
     own_radius_m: float
 
 
@@ -140,6 +144,15 @@ def _at_risk(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bo
     return 0.0 < tcpa <= th.horizon_s and dcpa < th.preferred_passing_m
 
 
+def _in_time(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bool:
+    """Seen early enough to act by the rules: beyond stage 3, or its closest approach at least
+    ``engage_tcpa_s`` away."""
+    return (
+        _range(x, o) >= p.thresholds.stage3_range_m
+        or closest_approach(x, v, o)[0] >= p.engage_tcpa_s
+    )
+
+
 def _range(x: FloatArray, o: Obstacle) -> float:
     return math.hypot(o.x_world_m - x[0], o.y_world_m - x[1])
 
@@ -185,7 +198,7 @@ def update(
             passed = tcpa <= 0.0 and dcpa >= p.thresholds.preferred_passing_m
             if not passed and _range(x, o) <= LOST_FACTOR * p.thresholds.entry_range_m:
                 engaged[o.id] = kept
-        elif _moving(o, p) and _at_risk(x, v, o, p):
+        elif _moving(o, p) and _at_risk(x, v, o, p) and _in_time(x, v, o, p):
             target_course = math.atan2(o.vy_world_mps, o.vx_world_mps)
             kind = classify(
                 (float(x[0]), float(x[1])),
@@ -204,7 +217,9 @@ def update(
         if all(_resolved(engaged[o.id], x, held, v, o, p) for o in acting):
             manoeuvre = None  # resume the mission
         elif any(_gap(x, held, o, p) < p.thresholds.min_passing_m for o in acting):
-            manoeuvre = _choose(x, course, speed, acting, engaged, p, t_s)  # a boat changed
+            again = _choose(x, course, speed, acting, engaged, p, t_s)  # a boat changed
+            if (again.course_rad, again.speed_mps) != (manoeuvre.course_rad, manoeuvre.speed_mps):
+                manoeuvre = again
     elif any(_at_risk(x, v, o, p) for o in acting):
         manoeuvre = _choose(x, course, speed, acting, engaged, p, t_s)
     return ColregState(engaged, manoeuvre)

@@ -99,6 +99,10 @@ class Colreg(Section):
         95.0,
     )
     bow_block_s: Annotated[float, Field(ge=0.0, le=3600.0)] = 30.0
+    #: a boat is planned for by the rules when its risk of collision is first seen beyond
+    #: stage 3 or at least this long before the closest approach [s]; one seen later (a camera
+    #: sees about 150 m, its velocity from a few frames) is avoided as any obstacle
+    engage_tcpa_s: Annotated[float, Field(ge=0.0, le=1e5)] = 120.0
     #: the stand-on vessel, acting for a boat crossing from port, first tries its course at
     #: these fractions of its speed (the boat passes ahead), then the alterations to starboard
     stand_on_speed_fractions: Annotated[
