@@ -24,13 +24,16 @@ mission:
 SEEDS = range(40)  # far more than can finish between the first summary and the signal
 
 
+@pytest.mark.parametrize("jobs", [1, 2])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_an_interrupted_campaign_keeps_the_finished_runs(tmp_path: Path, signum: int) -> None:
+def test_an_interrupted_campaign_keeps_the_finished_runs(
+    tmp_path: Path, signum: int, jobs: int
+) -> None:
     scenario = tmp_path / "tiny.yaml"
     scenario.write_text(TINY)
     out = tmp_path / "campaign"
     argv = [sys.executable, "-m", "seahelm", "campaign", str(scenario), "--perception", "oracle"]
-    argv += ["--seeds", f"{SEEDS[0]}-{SEEDS[-1]}", "--jobs", "2", "--out", str(out)]
+    argv += ["--seeds", f"{SEEDS[0]}-{SEEDS[-1]}", "--jobs", str(jobs), "--out", str(out)]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 180.0

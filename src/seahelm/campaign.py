@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from seahelm import interrupt
 from seahelm.colreg.section import aggregate_colreg
 from seahelm.runner import run_scenario
 from seahelm.scenario import Scenario, load_scenario
@@ -141,16 +142,22 @@ def run_jobs(
     numbered = list(enumerate(work))
     with _sigterm_interrupts() as received:
         try:
-            if jobs <= 1:
-                for job in numbered:
-                    keep(*_one(job))
+            if jobs <= 1:  # a signal stops the run at its tick (a solve at its iteration)
+                with interrupt.signals_stop_runs():
+                    for job in numbered:
+                        i, summary = _one(job)
+                        if interrupt.requested() is not None:
+                            raise KeyboardInterrupt  # the run cut short is not kept
+                        keep(i, summary)
             else:  # leaving the block terminates the workers, whatever happened
                 with multiprocessing.Pool(jobs, initializer=_worker_init) as pool:
                     for i, summary in pool.imap_unordered(_one, numbered):
                         keep(i, summary)
         except KeyboardInterrupt:
             finished = [done[i] for i in range(len(work)) if i in done]
-            raise CampaignInterrupted(finished, (received or [signal.SIGINT])[0]) from None
+            stopped = interrupt.requested()
+            signum = received[0] if received else signal.Signals[stopped or "SIGINT"]
+            raise CampaignInterrupted(finished, signum) from None
     return [done[i] for i in range(len(work))]
 
 
