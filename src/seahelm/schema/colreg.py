@@ -107,7 +107,7 @@ class Colreg(Section):
     #: these fractions of its speed (the boat passes ahead), then the alterations to starboard
     stand_on_speed_fractions: Annotated[
         tuple[Annotated[float, Field(ge=0.0, lt=1.0)], ...], Field(max_length=12)
-    ] = (0.5, 0.25)
+    ] = (0.5,)
 
     @model_validator(mode="after")
     def _ordered(self) -> Colreg:
