@@ -22,7 +22,9 @@ What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
   or the one that comes closest to it, and holds it (the planner's horizon goal lies on that
   course) until every engaged boat is past its closest approach on that course and on the
   mission course (turning back earlier would be a turn to port), or, for a boat it overtakes,
-  until the mission course clears it (the slow boat would take long to pass); a course
+  until the mission course clears it, on a course parallel to the mission's from when the
+  offset clears the boat (a slow boat takes long to pass; holding the alteration ran the vessel
+  hundreds of metres off its track); a course
   alteration of 30 deg or more is what rule 8 calls readily apparent. The boat's keep-out zone
   grows ahead of its bow by its speed times ``bow_block_s`` (rules 15 and 13: do not cross
   ahead of it) and, head-on, as far again to its starboard side (rule 14: pass port to port),
@@ -45,7 +47,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,11 +105,13 @@ class Engagement:
 
 @dataclass(frozen=True, slots=True)
 class Manoeuvre:
-    """The course held [rad] (ccw from east) at ``speed_mps``, from ``since_s``."""
+    """The course held [rad] (ccw from east) at ``speed_mps``, from ``since_s``; ``from_rad``:
+    the mission course it altered (overtaking, the own vessel comes back parallel to it)."""
 
     course_rad: float
     speed_mps: float
     since_s: float
+    from_rad: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -214,8 +218,15 @@ def update(
     manoeuvre, speed = state.manoeuvre, float(np.hypot(*v))
     if manoeuvre is not None:
         held = _velocity(manoeuvre.course_rad, manoeuvre.speed_mps)
+        parallel = _velocity(manoeuvre.from_rad, manoeuvre.speed_mps)
         if all(_resolved(engaged[o.id], x, held, v, o, p) for o in acting):
             manoeuvre = None  # resume the mission
+        elif (
+            manoeuvre.course_rad != manoeuvre.from_rad
+            and all(engaged[o.id].kind is EncounterType.OVERTAKING_GIVE_WAY for o in acting)
+            and all(_gap(x, parallel, o, p) >= p.thresholds.preferred_passing_m for o in acting)
+        ):  # far enough to the side: pass the slow boat on a parallel course
+            manoeuvre = replace(manoeuvre, course_rad=manoeuvre.from_rad)
         elif any(_gap(x, held, o, p) < p.thresholds.min_passing_m for o in acting):
             again = _choose(x, course, speed, acting, engaged, p, t_s)  # a boat changed
             if (again.course_rad, again.speed_mps) != (manoeuvre.course_rad, manoeuvre.speed_mps):
@@ -252,10 +263,10 @@ def _choose(
         v = _velocity(course, speed)
         gap = min(_gap(x, v, o, p) for o in acting)
         if gap >= p.thresholds.preferred_passing_m:
-            return Manoeuvre(course, speed, t_s)
+            return Manoeuvre(course, speed, t_s, course_rad)
         if gap > best_gap:
             best, best_gap = (course, speed), gap
-    return Manoeuvre(*best, t_s)
+    return Manoeuvre(*best, t_s, course_rad)
 
 
 def _resolved(
