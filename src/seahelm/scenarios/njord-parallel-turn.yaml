@@ -4,7 +4,8 @@
 # 53.14 deg, so that its velocity relative to the vessel points straight at it (0.77 m/s
 # across, 32 s to meet), whatever the time of the turn. It starts 20 m astern of abeam: the
 # vessel starts from rest and runs about 20 m behind a steady 2 kn (open water, seeds 0-1).
-# The Otter stays abeam, outside a camera that sees the 100 deg ahead.
+# The Otter stays abeam, outside the front camera's 100 deg: the vessel sees with Njord's four
+# cameras (with the front one alone, oracle perception, 9 of seeds 0-9 collide; with four, none).
 name: njord-parallel-turn
 description: "Njord task 3.2: the Otter runs parallel 25 m to starboard, then turns onto a collision course at a random time"
 seed: 0
@@ -16,6 +17,8 @@ mission:
   goal_radius_m: 5.0
   waypoints:
     - {east_m: 350.0, north_m: 0.0}
+perception:
+  cameras: [Front, Starboard, Back, Port]
 obstacles:
   - {east_m: -20.0, north_m: -25.0, heading_deg: 90.0, length_m: 2.0, width_m: 1.08,
      velocity: {east_mps: 1.029, north_mps: 0.0},
