@@ -19,6 +19,7 @@ import yaml
 from seahelm.colreg.encounter import EncounterType
 from seahelm.encounters.generator import Encounter, EncounterTarget
 from seahelm.geometry import heading_deg_from_yaw
+from seahelm.interface import CAMERA_NAMES
 from seahelm.scenario import Scenario, parse_scenario
 from seahelm.schema.colreg import Colreg
 
@@ -117,8 +118,9 @@ class EncounterScenario:
                 "waypoints": [{"east_m": p["goal_east_m"], "north_m": p["goal_north_m"]}],
             },
             "obstacles": obstacles,
-            # the oracle sees as far as the rules look (AIS, radar): the whole encounter
-            "perception": {"range_m": Colreg().entry_range_m},
+            # Njord's four cameras (a boat overtaking from astern is outside the front one's
+            # view); the oracle sees as far as the rules look (AIS, radar): the whole encounter
+            "perception": {"cameras": list(CAMERA_NAMES), "range_m": Colreg().entry_range_m},
         }
 
     def yaml(self) -> str:
