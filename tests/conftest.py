@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -10,6 +11,14 @@ import pytest
 
 from seahelm.nodes.fusion import FusionNode
 from seahelm.runtime.node import Inputs, Step
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Ctrl-C as Python's default in the test processes and the processes they start: a shell
+    starts a background job (``make test &``, a CI step's ``cmd &``) with SIGINT ignored, which
+    its children inherit, and the tests of what SIGINT does would then see nothing happen."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
