@@ -285,7 +285,8 @@ def replanning_params(
     pl: Planner, c: Colreg | None = None, v: Vessel | None = None
 ) -> ReplanningParams:
     """When and how to replan, from ``control.planner``; with the ``colreg`` section and the
-    vessel, by the rules of the road (:func:`colreg_planning`)."""
+    vessel, by the rules of the road (:func:`colreg_planning`) unless ``plan_by_rules`` is
+    false."""
     return ReplanningParams(
         horizon_m=pl.horizon_m,
         safety_distance_m=pl.safety_distance_m,
@@ -297,14 +298,15 @@ def replanning_params(
         start_margin_m=pl.start_margin_m,
         goal_clearance_m=pl.goal_clearance_m,
         shorter_fraction=pl.shorter_fraction,
-        colreg=None if c is None or v is None else colreg_planning(c, v),
+        colreg=colreg_planning(c, v)
+        if c is not None and v is not None and c.plan_by_rules
+        else None,
     )
 
 
 def colreg_planning(c: Colreg, v: Vessel) -> ColregPlanning:
     """Planning by the rules (seahelm.planning.colreg_manoeuvres) from the ``colreg`` section."""
     return ColregPlanning(
-        enabled=c.plan_by_rules,
         thresholds=colreg_thresholds(c),
         give_way_range_m=c.give_way_range_m,
         alterations_rad=tuple(math.radians(a) for a in c.alterations_deg),

@@ -14,10 +14,14 @@ import numpy as np
 
 from seahelm.colreg.encounter import EncounterType, Role
 from seahelm.messages import Obstacle
-from seahelm.parameters import colreg_planning
+from seahelm.parameters import colreg_planning, planner_params, replanning_params
 from seahelm.planning import colreg_manoeuvres as cm
 from seahelm.planning.keep_out import KeepOut, polygons_for
+from seahelm.planning.mission import MissionPlan
+from seahelm.planning.replanning import ReplanState, Situation, plan_step
+from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance
+from seahelm.scenario import Planner
 from seahelm.schema.colreg import Colreg
 from seahelm.schema.world import Vessel
 
@@ -141,11 +145,22 @@ def test_a_role_is_kept_while_the_bearings_change_and_let_go_once_the_boat_has_p
 
 
 def test_without_the_rules_the_planner_sees_every_boat_and_nothing_is_engaged():
-    off = colreg_planning(Colreg(plan_by_rules=False), Vessel())
-    boat = _collision_course(0, -60.0, 1.0, 200.0)
-    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], off)
-    assert state == cm.ColregState()
-    assert cm.planner_view(state, OWN, [boat], off) == (boat,)
+    """The same stand-on boat beyond stage 3, with the rules (left out of the path's obstacles)
+    and with ``plan_by_rules: false`` (planned around, no role kept)."""
+    boat = _collision_course(0, -60.0, 1.0, 160.0)
+    assert TH.stage3_range_m < math.hypot(boat.x_world_m, boat.y_world_m) < 180.0  # in reach
+    mission = MissionPlan(((600.0, 0.0),), (True,), (1.0,), (2.0,))
+    now = Situation(0.0, OWN, EAST, mission, list(mission.waypoints_world_m), 0, (boat,), 0.0)
+    planner = SplinePlanner(planner_params(Planner()))
+    seen = {}
+    for rules in (True, False):
+        params = replanning_params(Planner(), Colreg(plan_by_rules=rules), Vessel())
+        assert (params.colreg is None) is not rules
+        state, path, _ = plan_step(planner, params, KeepOut(0.6, 3.6), ReplanState(), now, True)
+        assert path is not None and state.current is not None
+        seen[rules] = (set(state.current.obstacles), set(state.colreg.engaged))
+    assert seen[True] == (set(), {0})
+    assert seen[False] == ({0}, set())
 
 
 def _inside(point: np.ndarray, polygon: MovingPolygon) -> bool:

@@ -95,11 +95,10 @@ def _seeds(scenario: str | None, seeds: str | None, cameras: str | None) -> tupl
 
     assert scenario is not None
     chosen = parse_seeds(seeds if seeds is not None else "0-9")
-    if cameras is not None:
-        return partial(run_campaign, with_cameras(load_scenario(scenario), cameras), chosen), len(
-            chosen
-        )
-    return partial(run_campaign, scenario, chosen), len(chosen)
+    chosen_scenario = (
+        scenario if cameras is None else with_cameras(load_scenario(scenario), cameras)
+    )
+    return partial(run_campaign, chosen_scenario, chosen), len(chosen)
 
 
 def _family(

@@ -32,6 +32,7 @@ __all__ = [
     "EntryCriteria",
     "Role",
     "classify",
+    "closest_approach",
     "relative_bearings",
     "role_of",
 ]
@@ -82,6 +83,19 @@ class EntryCriteria:
     head_on_rad: float = math.radians(5.0)
     crossing_rad: float = math.radians(5.0)
     aft_sector_rad: tuple[float, float] = (math.radians(112.5), math.radians(247.5))
+
+
+def closest_approach(
+    p_rel_m: tuple[float, float], v_rel_mps: tuple[float, float]
+) -> tuple[float, float]:
+    """``(tcpa_s, dcpa_m)`` of a target at ``p_rel_m`` from the own vessel moving at ``v_rel_mps``
+    relative to it, both on straight lines (no relative motion: the distance now, at time 0)."""
+    (px, py), (wx, wy) = p_rel_m, v_rel_mps
+    w2 = wx * wx + wy * wy
+    if w2 == 0.0:
+        return 0.0, math.hypot(px, py)
+    t = -(px * wx + py * wy) / w2
+    return t, math.hypot(px + wx * t, py + wy * t)
 
 
 def relative_bearings(

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from seahelm.colreg.encounter import closest_approach
 from seahelm.geometry import FloatArray
 
 __all__ = ["Placement", "closest_approach", "place_target"]
@@ -34,19 +35,6 @@ GRID_POINTS = 400
 
 #: what fixes w(m) besides m: the bearing's direction, the side, dcpa and tcpa
 _Shape = tuple[FloatArray, FloatArray, float, float]
-
-
-def closest_approach(
-    p_rel_m: tuple[float, float], v_rel_mps: tuple[float, float]
-) -> tuple[float, float]:
-    """``(tcpa_s, dcpa_m)`` of a relative position and velocity (no relative motion: the
-    distance now, at time 0)."""
-    (px, py), (wx, wy) = p_rel_m, v_rel_mps
-    w2 = wx * wx + wy * wy
-    if w2 == 0.0:
-        return 0.0, math.hypot(px, py)
-    t = -(px * wx + py * wy) / w2
-    return t, math.hypot(px + wx * t, py + wy * t)
 
 
 @dataclass(frozen=True, slots=True)

@@ -52,7 +52,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.colreg.encounter import EncounterType, Role, classify, role_of
+from seahelm.colreg.encounter import EncounterType, Role, classify, closest_approach, role_of
 from seahelm.colreg.thresholds import ColregThresholds
 from seahelm.messages import Obstacle
 from seahelm.planning.local_goal import Leg
@@ -63,7 +63,6 @@ __all__ = [
     "ColregState",
     "Engagement",
     "Manoeuvre",
-    "closest_approach",
     "give_way_region",
     "grown",
     "manoeuvre_leg",
@@ -83,7 +82,6 @@ class ColregPlanning:
     section), ``own_radius_m`` and each boat's half-diagonal turn centre distances into the
     distances between hulls."""
 
-    enabled: bool
     thresholds: ColregThresholds
     give_way_range_m: float
     alterations_rad: tuple[float, ...]
@@ -120,16 +118,10 @@ class ColregState:
     manoeuvre: Manoeuvre | None = None
 
 
-def closest_approach(
-    x_world_m: FloatArray, v_world_mps: FloatArray, o: Obstacle
-) -> tuple[float, float]:
-    """``(tcpa [s], dcpa [m])`` between the centres on straight tracks (tcpa 0 when the
-    relative velocity is nil)."""
-    dx = np.array([o.x_world_m - x_world_m[0], o.y_world_m - x_world_m[1]])
-    dv = np.array([o.vx_world_mps - v_world_mps[0], o.vy_world_mps - v_world_mps[1]])
-    speed2 = float(dv @ dv)
-    tcpa = -float(dx @ dv) / speed2 if speed2 > 1e-12 else 0.0
-    return tcpa, float(np.hypot(*(dx + dv * max(tcpa, 0.0))))
+def _cpa(x: FloatArray, v: FloatArray, o: Obstacle) -> tuple[float, float]:
+    """``(tcpa, dcpa)`` between the centres, the own vessel at ``x`` moving at ``v``."""
+    p_rel = (o.x_world_m - float(x[0]), o.y_world_m - float(x[1]))
+    return closest_approach(p_rel, (o.vx_world_mps - float(v[0]), o.vy_world_mps - float(v[1])))
 
 
 def _radius(o: Obstacle) -> float:
@@ -138,7 +130,7 @@ def _radius(o: Obstacle) -> float:
 
 def _hull_cpa(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> tuple[float, float]:
     """``(tcpa, dcpa)`` with dcpa between the hulls (circles about them)."""
-    tcpa, dcpa = closest_approach(x, v, o)
+    tcpa, dcpa = _cpa(x, v, o)
     return tcpa, dcpa - _radius(o) - p.own_radius_m
 
 
@@ -151,10 +143,7 @@ def _at_risk(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bo
 def _in_time(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bool:
     """Seen early enough to act by the rules: beyond stage 3, or its closest approach at least
     ``engage_tcpa_s`` away."""
-    return (
-        _range(x, o) >= p.thresholds.stage3_range_m
-        or closest_approach(x, v, o)[0] >= p.engage_tcpa_s
-    )
+    return _range(x, o) >= p.thresholds.stage3_range_m or _cpa(x, v, o)[0] >= p.engage_tcpa_s
 
 
 def _range(x: FloatArray, o: Obstacle) -> float:
@@ -190,16 +179,14 @@ def update(
 ) -> ColregState:
     """The roles and the manoeuvre after a look at ``obstacles`` from ``x_world_m``, the own
     vessel on its way at ``mission_velocity_world_mps`` (the mission course and speed)."""
-    if not p.enabled:
-        return state
     x, v = x_world_m, mission_velocity_world_mps
     course = _course(v)
     engaged: dict[int, Engagement] = {}
     for o in obstacles:
         kept = state.engaged.get(o.id)
         if kept is not None:
-            tcpa, dcpa = _hull_cpa(x, v, o, p)
-            passed = tcpa <= 0.0 and dcpa >= p.thresholds.preferred_passing_m
+            apart = _range(x, o) - _radius(o) - p.own_radius_m  # between the hulls, now
+            passed = _passed(x, v, o) and apart >= p.thresholds.preferred_passing_m
             if not passed and _range(x, o) <= LOST_FACTOR * p.thresholds.entry_range_m:
                 engaged[o.id] = kept
         elif _moving(o, p) and _at_risk(x, v, o, p) and _in_time(x, v, o, p):
@@ -282,7 +269,7 @@ def _resolved(
 
 def _passed(x: FloatArray, v: FloatArray, o: Obstacle) -> bool:
     """The boat is at or past its closest approach to the own vessel at velocity ``v``."""
-    return closest_approach(x, v, o)[0] <= 0.0
+    return _cpa(x, v, o)[0] <= 0.0
 
 
 def _gap(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> float:
@@ -320,8 +307,6 @@ def planner_view(
     p: ColregPlanning,
 ) -> tuple[Obstacle, ...]:
     """The obstacles the planner considers: all but a stand-on boat beyond stage 3."""
-    if not p.enabled:
-        return tuple(obstacles)
 
     def left_out(o: Obstacle) -> bool:
         e = state.engaged.get(o.id)

@@ -298,8 +298,7 @@ def plan_step(
     if not replan_due(state, near, now.t_s, now.gamma, params, requested):
         return state, None, None
     outcome = attempt(planner, params, keep_out, now, near, state.current, forced, rules)
-    state, path, status = after(state, outcome, now.t_s, planner.params.degree, params)
-    return replace(state, colreg=rules), path, status
+    return after(state, outcome, now.t_s, planner.params.degree, params)
 
 
 def _mission_velocity(now: Situation) -> FloatArray:
@@ -325,13 +324,12 @@ def after(
         leg = outcome.leg if outcome.fallback == "none" else replace(outcome.leg, final=False)
         moving = outcome.fallback != "static"
         assumed = {o.id: (o.x_world_m, o.y_world_m, moving) for o in outcome.near}
-        state = ReplanState(
-            Current(result, outcome.problem, leg, t_s, assumed), False, t_s, path_id
-        )
+        current = Current(result, outcome.problem, leg, t_s, assumed)
+        state = ReplanState(current, False, t_s, path_id, state.colreg)
     elif outcome.fallback == "kept":
         state = replace(state, next_attempt_s=t_s + params.retry_s)
     else:
-        state = ReplanState(None, True, t_s + params.retry_s, state.path_id)
+        state = ReplanState(None, True, t_s + params.retry_s, state.path_id, state.colreg)
     status = PlannerStatus(
         t_s,
         state.path_id,
