@@ -28,14 +28,15 @@ def _cases(cases: list[tuple[str, int]]) -> list[tuple[str, int]]:
 @cache
 def _run(name: str, seed: int) -> dict[str, Any]:
     data = yaml.safe_load(bundled_scenarios()["paper-single-obstacle"].read_text())
-    if name == "head-on":  # the bundled scenario from 150 m on: the boat met 350 m ahead
+    if name == "head-on":  # the bundled scenario from 200 m on: the boat met 300 m ahead
         data = yaml.safe_load(bundled_scenarios()["head-on"].read_text())
-        data["vessel"]["start"] = {"east_m": 150.0, "north_m": 0.0, "heading_deg": 90.0}
-        data["mission"]["waypoints"] = [{"east_m": 450.0, "north_m": 0.0}]
+        data["vessel"]["start"] = {"east_m": 200.0, "north_m": 0.0, "heading_deg": 90.0}
+        data["mission"]["waypoints"] = [{"east_m": 420.0, "north_m": 0.0}]
     elif name == "ahead":  # the report's scenario 1 from 180 m before its boat
         data["vessel"]["start"] = {"east_m": 370.0, "north_m": 0.0, "heading_deg": 90.0}
         data["mission"]["waypoints"] = [{"east_m": 700.0, "north_m": 0.0}]
-    else:  # two boats of scenario 2, the second behind the first
+    else:  # two boats of scenario 2, the second behind the first, from 150 m before the first
+        data["vessel"]["start"] = {"east_m": 60.0, "north_m": 25.0, "heading_deg": 67.4}
         data["mission"]["waypoints"] = [{"east_m": 360.0, "north_m": 150.0}]
         boat = {"length_m": 12.0, "width_m": 4.0}
         data["obstacles"] = [

@@ -22,7 +22,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("ros.convert",),  # ROS message formats, no middleware: the logs write them too
     ("colreg",),  # the rules of the road: the evaluator, and what the planner classifies by
     ("estimation", "perception", "planning"),
-    ("control", "sim"),
+    ("control", "sim", "avoidability"),  # avoidability: scoring by the escapes (colreg, planning)
     ("schema",),  # the scenario's sections, one module per part
     ("scenario", "training"),
     ("nodes", "encounters"),  # encounters: generated scenario files (scenario, colreg)

@@ -117,7 +117,7 @@ def build_graph(
         mission,
         follower,
         planner,
-        replanning_params(pl, scenario.colreg, v),
+        replanning_params(pl, sf, v, scenario.colreg),
         arrival_params(pf),
         keep_out,
         pf.rate_hz,

@@ -277,7 +277,9 @@ class PlannerStatus:
     goal clear of the boats' predicted motion: the path ends at rest short of it,
     `seahelm.planning.soft_goal`), "static" (no path clears the
     moving boats' predicted motion, nor does holding: the path was planned around where they
-    are now, the safety filter guarding it) or "hold" (no safe path: zero command).
+    are now, the safety filter guarding it), "emergency" (the same, and a course and speed held
+    passes them further off: the path is that escape, `seahelm.planning.escape`; not usable,
+    but published) or "hold" (no path, and holding clears the boats: zero command).
     ``solver_status``: IPOPT's return status, or :data:`FORCED_FAILURE` for an attempt whose
     solves were failed on purpose (fault injection: the scenario's ``control.planner.faults``).
     """

@@ -28,10 +28,11 @@ from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.obstacle_map import MapParams
 from seahelm.perception.oracle import OracleParams
 from seahelm.planning.colreg_manoeuvres import ColregPlanning
+from seahelm.planning.escape import EscapeLimits, EscapeSearch
 from seahelm.planning.mission import ArrivalParams
 from seahelm.planning.replanning import ReplanningParams
 from seahelm.planning.spline_planner import PlannerParams
-from seahelm.scenario import PathFollowing, Planner
+from seahelm.scenario import PathFollowing
 from seahelm.schema.colreg import Colreg
 from seahelm.schema.control import InnerLoop, Safety
 from seahelm.schema.fusion import (
@@ -42,6 +43,7 @@ from seahelm.schema.fusion import (
     Fusion,
 )
 from seahelm.schema.perception import Camera, ObstacleMapTuning, Perception
+from seahelm.schema.planning import Planner
 from seahelm.schema.sensors import Sensors
 from seahelm.schema.world import Environment, ObstacleSpec, Origin, Vessel
 from seahelm.sim.environment import EnvironmentParams
@@ -282,10 +284,11 @@ def forced_failures(pl: Planner) -> tuple[tuple[float, float], ...]:
 
 
 def replanning_params(
-    pl: Planner, c: Colreg | None = None, v: Vessel | None = None
+    pl: Planner, sf: Safety, v: Vessel, c: Colreg | None = None
 ) -> ReplanningParams:
-    """When and how to replan, from ``control.planner``; with the ``colreg`` section and the
-    vessel, by the rules of the road (:func:`colreg_planning`) unless ``plan_by_rules`` is
+    """When and how to replan, from ``control.planner``, the safety filter's bounds and the
+    vessel (the emergency manoeuvre's limits: :func:`escape_search`); with the ``colreg``
+    section, by the rules of the road (:func:`colreg_planning`) unless ``plan_by_rules`` is
     false."""
     return ReplanningParams(
         horizon_m=pl.horizon_m,
@@ -298,10 +301,23 @@ def replanning_params(
         start_margin_m=pl.start_margin_m,
         goal_clearance_m=pl.goal_clearance_m,
         shorter_fraction=pl.shorter_fraction,
-        colreg=colreg_planning(c, v)
-        if c is not None and v is not None and c.plan_by_rules
-        else None,
+        escape=escape_search(pl, sf, v),
+        colreg=colreg_planning(c, v) if c is not None and c.plan_by_rules else None,
     )
+
+
+def escape_limits(pl: Planner, sf: Safety, v: Vessel) -> EscapeLimits:
+    """What the vessel can do: its top speed (the safety filter's surge bound, or the speed at
+    which the hull's drag takes the whole thrust if lower), the planner's acceleration and the
+    safety filter's yaw rate bound."""
+    top = min(sf.surge_max_mps, v.force_limit / v.surge_drag_nspm)
+    return EscapeLimits(top, pl.max_accel_mps2, sf.yaw_rate_max_rps)
+
+
+def escape_search(pl: Planner, sf: Safety, v: Vessel) -> EscapeSearch:
+    """The emergency manoeuvre's candidates from ``control.planner.emergency``."""
+    e = pl.emergency
+    return EscapeSearch(escape_limits(pl, sf, v), e.courses, e.speed_fractions, e.horizon_s)
 
 
 def colreg_planning(c: Colreg, v: Vessel) -> ColregPlanning:

@@ -129,7 +129,7 @@ def planner_figures(statuses: Sequence[PlannerStatus]) -> dict[str, Any]:
         "planner_failures_forced": sum(forced),
         "planner_fallbacks": {
             kind: sum(s.fallback == kind for s in statuses)
-            for kind in ("shorter", "kept", "soft", "static", "hold")
+            for kind in ("shorter", "kept", "soft", "static", "emergency", "hold")
         },
     }
 

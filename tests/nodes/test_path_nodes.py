@@ -31,7 +31,10 @@ from seahelm.planning.keep_out import KeepOut
 from seahelm.planning.mission import MissionPlan
 from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.runtime.node import Inputs
-from seahelm.scenario import PathFollowing, Planner
+from seahelm.scenario import PathFollowing
+from seahelm.schema.control import Safety
+from seahelm.schema.planning import Planner
+from seahelm.schema.world import Vessel
 
 PF = PathFollowing()
 
@@ -51,7 +54,7 @@ class _Loop:
             mission,
             follower,
             planner,
-            replanning_params(Planner()),
+            replanning_params(Planner(), Safety(), Vessel()),
             arrival_params(PF),
             KeepOut(0.6, 3.6),
             10.0,

@@ -21,8 +21,9 @@ from seahelm.planning.mission import MissionPlan
 from seahelm.planning.replanning import ReplanState, Situation, plan_step
 from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance
-from seahelm.scenario import Planner
 from seahelm.schema.colreg import Colreg
+from seahelm.schema.control import Safety
+from seahelm.schema.planning import Planner
 from seahelm.schema.world import Vessel
 
 P = colreg_planning(Colreg(), Vessel())
@@ -154,7 +155,7 @@ def test_without_the_rules_the_planner_sees_every_boat_and_nothing_is_engaged():
     planner = SplinePlanner(planner_params(Planner()))
     seen = {}
     for rules in (True, False):
-        params = replanning_params(Planner(), Colreg(plan_by_rules=rules), Vessel())
+        params = replanning_params(Planner(), Safety(), Vessel(), Colreg(plan_by_rules=rules))
         assert (params.colreg is None) is not rules
         state, path, _ = plan_step(planner, params, KeepOut(0.6, 3.6), ReplanState(), now, True)
         assert path is not None and state.current is not None

@@ -13,15 +13,25 @@ import pytest
 from seahelm.messages import Obstacle
 from seahelm.parameters import planner_params, replanning_params
 from seahelm.planning.fallbacks import shorter_problem, static_problem
+from seahelm.planning.forced_failure import forced_failure
 from seahelm.planning.keep_out import KeepOut
+from seahelm.planning.local_goal import Leg
 from seahelm.planning.mission import MissionPlan
 from seahelm.planning.problem import PlanningProblem
-from seahelm.planning.replanning import ReplanState, Situation, plan_step
+from seahelm.planning.replanning import (
+    Current,
+    ReplanState,
+    Situation,
+    obstacles_changed,
+    plan_step,
+)
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
-from seahelm.scenario import Planner
+from seahelm.schema.control import Safety
+from seahelm.schema.planning import Planner
+from seahelm.schema.world import Vessel
 
-PARAMS = replanning_params(Planner())  # the scenario schema's defaults
+PARAMS = replanning_params(Planner(), Safety(), Vessel())  # the scenario schema's defaults
 KEEP_OUT = KeepOut(0.6, 3.6)
 
 
@@ -141,47 +151,67 @@ def test_the_static_problem_stops_every_obstacle_and_keeps_the_rest() -> None:
     assert replace(still, obstacles=problem.obstacles) == problem
 
 
-def test_a_boat_coming_too_close_to_plan_around_its_motion_is_passed_where_it_is() -> None:
+def test_a_boat_coming_too_close_to_plan_around_its_motion_is_escaped() -> None:
     """No path clears the predicted motion of a boat coming at the vessel (at rest, the boat
-    14 m ahead and 6.5 m to port, at 1 m/s): it plans around where the boat is now, which the
-    safety filter guards, instead of holding in its way (a soft goal does not help: no path
-    clears that boat at all). A boat 10 m ahead going away at 0.9 m/s leaves no path to the
-    goal either, but one that follows it and stops short of the goal clears it: "soft"."""
+    14 m ahead and 6.5 m to port, at 1 m/s; a soft goal does not help: no path clears that
+    boat at all), nor would holding in its way: the emergency manoeuvre is published, a
+    straight path away from the boat's track to starboard whose points, each at its time, keep
+    the safety distance from the boat's hull moving on. The same boat at anchor is planned
+    around ("none"). A boat 10 m ahead going away at 0.9 m/s leaves no path to the goal
+    either, but one that follows it and stops short of the goal clears it: "soft"."""
+    coming = Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0)
     cases = (
-        (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0), (1.0, -1.0), "static"),
-        (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, 0.0, 0.0), (1.0, -1.0), "none"),
+        (coming, (1.0, -1.0), "emergency"),
+        (replace(coming, vx_world_mps=0.0), (1.0, -1.0), "none"),
         (Obstacle(3, 10.0, 0.0, 0.0, 4.0, 4.0, 0.9, 0.0), (1.0, 0.0), "soft"),
     )
     for boat, x, fallback in cases:
         now = _now(x, (120.0, 0.0), obstacles=(boat,))
         state, path, status = _step(ReplanState(), now, requested=True)
         assert status.fallback == fallback
-        assert status.usable == (path is not None) == (fallback != "hold")
-        assert (state.current is None) == state.holding == (fallback == "hold")
+        assert path is not None and state.current is not None
+        assert state.holding == (fallback == "emergency")  # the escape holds until a retry
+        assert status.usable == (fallback != "emergency")
+    points = np.array(path_of(coming).control_points_world_m)
+    heading = points[-1] - points[0]
+    assert heading[1] < 0.0  # away from the boat's track, to starboard
+    times = np.linspace(0.0, 60.0, 601)
+    line = points[0] + np.outer(times / 60.0, heading)  # constant speed: Greville control points
+    hull = coming.x_world_m - times * 1.0, coming.y_world_m
+    gap_x = np.maximum(np.abs(line[:, 0] - hull[0]) - coming.length_m / 2, 0.0)
+    gap_y = np.maximum(np.abs(line[:, 1] - hull[1]) - coming.width_m / 2, 0.0)
+    assert np.hypot(gap_x, gap_y).min() >= PARAMS.safety_distance_m
+
+
+def path_of(boat: Obstacle) -> Any:
+    _, path, _ = _step(ReplanState(), _now((1.0, -1.0), (120.0, 0.0), obstacles=(boat,)), True)
+    return path
 
 
 def test_a_static_path_is_replanned_once_the_boat_has_moved_from_where_it_assumed() -> None:
     """A "static" path assumed the boat stays put: the boat moving on as predicted is more than
-    ``moved_m`` from that within a second or two, and a new plan is due."""
+    ``moved_m`` from that within a second or two, and a new plan is due; a path that assumed
+    its motion sees no change."""
     boat = Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0)
-    now = _now((1.0, -1.0), (120.0, 0.0), obstacles=(boat,))
-    state, _, status = _step(ReplanState(), now, requested=True)
-    assert status.fallback == "static"
-    attempts = []
-    for k in range(1, 16):
-        t = k / 10
-        moved = (replace(boat, x_world_m=14.0 - t),)
-        state, _, status = _step(state, _now((1.0, -1.0), (120.0, 0.0), t, moved, gamma=t))
-        attempts += [t] if status is not None else []
-    assert attempts and attempts[0] <= 1.2  # moved_m 1 m at 1 m/s
+    zero = np.zeros(2)
+    problem = PlanningProblem(zero, zero, zero, zero, (), 2.0, 9.0)
+    plan, leg = forced_failure(_planner(), problem), Leg(zero, zero, True, 1.0)
+    for moving, first in ((False, 1.1), (True, None)):
+        current = Current(plan, problem, leg, 0.0, {3: (14.0, 5.5, moving)})
+        changed = [
+            k / 10
+            for k in range(1, 31)
+            if obstacles_changed(current, (replace(boat, x_world_m=14.0 - k / 10),), k / 10, 1.0)
+        ]
+        assert (changed[0] if changed else None) == first  # moved_m 1 m at 1 m/s
 
 
 def test_a_holding_vessel_does_not_keep_the_path_it_dropped(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """While the vessel holds, the path it dropped is no "kept" path (nothing follows it): with
-    a boat coming at it and no path clearing the boat's motion, it plans around where the boat
-    is now."""
+    a boat coming at it and no path clearing the boat's motion, it takes the emergency
+    manoeuvre, a new path."""
     state, _, _ = _step(ReplanState(), _now((1.0, -30.0), (0.0, -150.0)), requested=True)
     held = replace(state, current=None, holding=True, next_attempt_s=0.0)  # it held since
     _fail_when(
@@ -190,9 +220,8 @@ def test_a_holding_vessel_does_not_keep_the_path_it_dropped(
     )
     boat = (Obstacle(3, 14.0, 5.5, 0.3, 6.0, 5.5, -1.0, 0.0),)
     state, path, status = _step(held, _now((1.0, -1.0), (0.0, -150.0), 1.0, boat))
-    assert status.fallback == "static" and path is not None
-    assert state.path_id == 1 and not state.holding
-
+    assert status.fallback == "emergency" and path is not None
+    assert state.path_id == 1 and state.current is not None
 
 def test_a_path_to_a_halfway_goal_is_renewed_though_its_leg_is_the_last(
     monkeypatch: pytest.MonkeyPatch,

@@ -9,7 +9,7 @@ from functools import cache
 import numpy as np
 
 from seahelm.bench.planner import random_problem
-from seahelm.parameters import planner_params
+from seahelm.parameters import escape_search, planner_params
 from seahelm.planning import bspline
 from seahelm.planning.fallbacks import Followed, Solve, with_fallbacks
 from seahelm.planning.forced_failure import forced_failure
@@ -17,7 +17,11 @@ from seahelm.planning.problem import PlanningProblem
 from seahelm.planning.soft_goal import SOFT_GOAL_SMOOTHING, soft_goal_problem
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon, Verification
-from seahelm.scenario import Planner
+from seahelm.schema.control import Safety
+from seahelm.schema.planning import Planner
+from seahelm.schema.world import Vessel
+
+SEARCH = escape_search(Planner(), Safety(), Vessel())
 
 
 @cache
@@ -100,6 +104,6 @@ def test_the_soft_goal_is_tried_after_the_hard_goal_fails_and_no_safe_path_is_fo
     for usable, previous, fallback, order in cases:
         tried: list[str] = []
         outcome = with_fallbacks(
-            planner, problem, 1.0, 0.5, previous, _scripted(planner, usable, tried)
+            planner, problem, 1.0, 0.5, previous, _scripted(planner, usable, tried), SEARCH
         )
         assert (outcome.fallback, tried) == (fallback, order)

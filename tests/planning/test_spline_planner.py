@@ -15,7 +15,7 @@ from seahelm.parameters import planner_params
 from seahelm.planning import bspline
 from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance
-from seahelm.scenario import Planner
+from seahelm.schema.planning import Planner
 
 PARAMS = planner_params(Planner())  # the scenario schema's defaults
 

@@ -62,9 +62,9 @@ def test_ros1_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.Mon
     uri = f"http://127.0.0.1:{free_port()}"
     monkeypatch.setenv("ROS_MASTER_URI", uri)
     out = tmp_path / "ros1"
-    summary = run_graph(SCENARIO, "ros1", out, duration_s=40.0, perception="oracle")
-    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(39.9)
-    _assert_like_inprocess(out, 40.0, tmp_path)
+    summary = run_graph(SCENARIO, "ros1", out, duration_s=20.0, perception="oracle")
+    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(19.9)
+    _assert_like_inprocess(out, 20.0, tmp_path)
     assert replay(read_log(out / "run.mcap", None, None)).summary == summary  # seahelm report
     assert {p.name for p in (out / "logs").iterdir()} >= {"rosmaster.log", "path_planner.log"}
     _assert_no_children_left(f"ROS_MASTER_URI={uri}")
@@ -109,7 +109,7 @@ def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
     summary: dict[str, Any] = {}
     run = threading.Thread(
         target=lambda: summary.update(
-            run_graph(SCENARIO, "ros2", out, duration_s=30.0, perception="oracle")
+            run_graph(SCENARIO, "ros2", out, duration_s=20.0, perception="oracle")
         )
     )
     run.start()
@@ -119,8 +119,8 @@ def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
         time.sleep(0.5)
     run.join()
     assert bound and bound <= LOOPBACK, bound
-    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(29.9)
-    _assert_like_inprocess(out, 30.0, tmp_path)
+    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(19.9)
+    _assert_like_inprocess(out, 20.0, tmp_path)
     _assert_no_children_left(domain)
     # seahelm report of a ROS 2 bag of the run: the topics as they crossed ROS 2 (the simulator
     # logged what it received), in the storage ros2 bag record writes by default

@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.planning import bspline
+from seahelm.planning.escape import EscapeLimits, EscapeSearch
 from seahelm.planning.fallbacks import Fallback, Followed, Outcome, with_fallbacks
 from seahelm.planning.forced_failure import forced_failure
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
@@ -52,6 +53,7 @@ __all__ = [
     "CRUISE_MPS",
     "GOAL",
     "ROOM_HALF_M",
+    "SEARCH",
     "START",
     "TIME_SCALES",
     "UPDATE_S",
@@ -79,6 +81,8 @@ VEHICLE_RADIUS_M = 0.1
 CLEARANCE_M = VEHICLE_RADIUS_M + 0.1  # the vehicle's radius + the README's safety distance
 CRUISE_MPS = 0.4
 UPDATE_S = 0.1
+#: the emergency manoeuvre of the vehicle's limits (holonomic: it turns at once), over 10 s
+SEARCH = EscapeSearch(EscapeLimits(0.5, 1.0, 100.0), horizon_s=10.0, step_s=0.1)
 CASCADES = ("hard", "hard-goal fallbacks", "soft goal", "time scaling")
 """The planning of each update: the hard-goal NLP alone (warm, then cold); the fallbacks of
 `seahelm.planning.fallbacks` without their soft-goal step (the cascade before it); all of it;
@@ -183,7 +187,7 @@ def update(
         return result
 
     if cascade in ("hard-goal fallbacks", "soft goal"):
-        outcome = with_fallbacks(planner, problem, CRUISE_MPS, 0.5, followed, solve)
+        outcome = with_fallbacks(planner, problem, CRUISE_MPS, 0.5, followed, solve, SEARCH)
         return outcome, outcome.fallback, spent[0]
     result = solve(problem, followed.plan if followed is not None else None)
     if not result.usable and result.warm:

@@ -33,7 +33,7 @@ from seahelm.planning import bspline
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
-from seahelm.scenario import Planner
+from seahelm.schema.planning import Planner
 
 __all__ = ["random_problem", "run", "run_scene_bench"]
 

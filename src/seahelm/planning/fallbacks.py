@@ -15,12 +15,21 @@ T) and tries, each step only when the ones before gave no usable (converged and 
    clears the obstacles' predicted motion and ends at rest as near the goal as it can. With the
    goal and T fixed, a boat predicted to block the way (crossing the only gap, say) leaves no
    path for any T; this one exists wherever the vessel can keep clear of the boats at all;
-5. "static": when holding where it is would not clear the boats' predicted motion either, the
-   shorter problem with the boats where they are now (:func:`static_problem`): a boat coming
-   at the vessel can leave no path that clears its motion, and holding still in its way is the
-   worst answer, while the safety filter, which knows its velocity, guards the path that
-   passes it;
-6. "hold": no path (a zero velocity command, and a new attempt later).
+5. when holding where it is would not clear the boats' predicted motion either, the
+   emergency manoeuvre: a boat coming at the vessel can leave no path that clears its motion,
+   and holding still in its way is the worst answer. Of
+
+   * "static": the shorter problem's path with the boats where they are now
+     (:func:`static_problem`), which the safety filter, knowing their velocity, guards, and
+   * "emergency": the best escape (`seahelm.planning.escape`): one course and speed held,
+     chosen among courses around the compass and speeds up to the top one for the geometry
+     (a crash stop for a boat ahead, a turn away at full speed from one coming from astern
+     or abeam), published as a straight path,
+
+   the one that passes the boats' predicted motion further off (the escape when the static
+   solve fails, or when both clear it by the safety distance and the static path does not);
+6. "hold": no path (a zero velocity command, and a new attempt later), where holding clears
+   the boats' predicted motion.
 
 Where step 1 or 2 gives a path, steps 3-6 are not reached, so the soft goal changes nothing
 where the hard-goal problem is feasible.
@@ -28,16 +37,18 @@ where the hard-goal problem is feasible.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
 
+from seahelm.planning.escape import Escape, EscapeSearch, best_escape, greville_line
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
 from seahelm.planning.soft_goal import soft_goal_problem
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
-from seahelm.planning.verification import MovingPolygon
+from seahelm.planning.verification import MovingPolygon, Verification
 from seahelm.planning.visibility import points_at_arc_length
 
 __all__ = [
@@ -45,12 +56,13 @@ __all__ = [
     "Followed",
     "Outcome",
     "Solve",
+    "escape_plan",
     "shorter_problem",
     "static_problem",
     "with_fallbacks",
 ]
 
-Fallback = Literal["none", "shorter", "kept", "soft", "static", "hold"]
+Fallback = Literal["none", "shorter", "kept", "soft", "static", "emergency", "hold"]
 Solve = Callable[[PlanningProblem, PlanResult | None], PlanResult]
 """A solve of one problem, warm-started from a previous solve (None: cold)."""
 
@@ -143,6 +155,44 @@ def _still_safe(
     )
 
 
+def escape_plan(planner: SplinePlanner, problem: PlanningProblem, escape: Escape) -> PlanResult:
+    """The escape as a path: a straight line from the start along its course at its speed for
+    ``problem``'s duration (standing at the start for a crash stop), checked against
+    ``problem``; its status names the escape. Not converged (no solver found it), and never a
+    warm start (a shape no NLP has)."""
+    points = greville_line(
+        problem.start_world_m,
+        escape.course_rad,
+        escape.speed_mps,
+        planner.params.degree,
+        planner.params.intervals,
+        problem.duration_s,
+    )
+    check = planner.verify(points, problem)
+    status = (
+        f"escape course {math.degrees(escape.course_rad):.0f} deg at {escape.speed_mps:.2f} m/s,"
+        f" predicted miss {escape.miss_m:.2f} m"
+    )
+    verification = Verification(
+        False, check.min_clearance_m, check.max_speed_mps, check.max_accel_mps2, status
+    )
+    empty = np.zeros(0)
+    return PlanResult(
+        points,
+        problem.duration_s,
+        status,
+        False,
+        verification,
+        0.0,
+        0,
+        False,
+        empty,
+        empty,
+        empty,
+        shape=(-1, -1, -1, -1),
+    )
+
+
 def with_fallbacks(
     planner: SplinePlanner,
     problem: PlanningProblem,
@@ -150,9 +200,11 @@ def with_fallbacks(
     shorter_fraction: float,
     followed: Followed | None,
     solve: Solve,
+    search: EscapeSearch,
 ) -> Outcome:
     """The first usable path of the steps of the module docstring (``speed_mps``: the cruise
-    speed along the route, for the shorter problem's goal)."""
+    speed along the route, for the shorter problem's goal and the escape's preferred speed;
+    ``search``: the emergency manoeuvre's candidates)."""
     result = solve(problem, followed.plan if followed is not None else None)
     if not result.usable and result.warm:
         result = solve(problem, None)  # a cold start from the visibility guess
@@ -169,12 +221,24 @@ def with_fallbacks(
     if soft_result.usable:
         return Outcome(soft_result, soft, "soft")
     standing = np.tile(problem.start_world_m, (planner.control_point_count, 1))
-    if not planner.verify(standing, problem).ok:
-        # no path clears the boats' predicted motion, nor would holding: a path around where
-        # they are now, guarded by the safety filter (it knows their velocity)
-        problem = static_problem(problem)
-        result = solve(problem, None)
-        if result.usable:
-            return Outcome(result, problem, "static")
-        return Outcome(result, problem, "hold")
-    return Outcome(soft_result, soft, "hold")
+    if planner.verify(standing, problem).ok:
+        return Outcome(soft_result, soft, "hold")
+    # no path clears the boats' predicted motion, nor would holding: the emergency manoeuvre
+    clear = problem.safety_distance_m
+    escape = best_escape(
+        problem.start_world_m,
+        problem.start_velocity_world_mps,
+        problem.goal_world_m,
+        problem.obstacles,
+        speed_mps,
+        clear,
+        search,
+    )
+    still = static_problem(problem)
+    result = solve(still, None)
+    if result.usable:
+        miss = planner.verify(result.control_points_world_m, problem).min_clearance_m
+        if miss >= min(escape.miss_m, clear):
+            return Outcome(result, still, "static")
+    flight = replace(problem, duration_s=search.horizon_s)
+    return Outcome(escape_plan(planner, flight, escape), flight, "emergency")

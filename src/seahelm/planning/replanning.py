@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from seahelm.messages import BSplinePath, Obstacle, PlannerStatus
 from seahelm.planning import colreg_manoeuvres as colreg
 from seahelm.planning.colreg_manoeuvres import ColregPlanning, ColregState
+from seahelm.planning.escape import EscapeSearch
 from seahelm.planning.fallbacks import Fallback, Followed, with_fallbacks
 from seahelm.planning.forced_failure import forced_failure
 from seahelm.planning.keep_out import KeepOut, polygons_for
@@ -83,6 +84,7 @@ class ReplanningParams:
     start_margin_m: float
     goal_clearance_m: float
     shorter_fraction: float
+    escape: EscapeSearch  # the emergency manoeuvre's candidates (seahelm.planning.escape)
     colreg: ColregPlanning | None = None  # planning by the rules (None: every boat alike)
 
 
@@ -269,7 +271,7 @@ def attempt(
     problem = _horizon_problem(x, v, leg, polygons, planner, params)
     followed = None if current is None else Followed(current.plan, current.problem, now.gamma)
     outcome = with_fallbacks(
-        planner, problem, leg.speed_mps, params.shorter_fraction, followed, solve
+        planner, problem, leg.speed_mps, params.shorter_fraction, followed, solve, params.escape
     )
     return Attempt(outcome.result, outcome.problem, leg, outcome.fallback, near)
 
@@ -318,7 +320,15 @@ def after(
     may come at once."""
     result = outcome.result
     path: BSplinePath | None = None
-    if result.usable:
+    if outcome.fallback == "emergency":
+        # the escape is followed until the next attempt, retry_s later
+        path_id = state.path_id + 1
+        path = result.to_message(path_id, t_s, degree)
+        leg = replace(outcome.leg, final=False)
+        assumed = {o.id: (o.x_world_m, o.y_world_m, True) for o in outcome.near}
+        current = Current(result, outcome.problem, leg, t_s, assumed)
+        state = ReplanState(current, True, t_s + params.retry_s, path_id, state.colreg)
+    elif result.usable:
         path_id = state.path_id + 1
         path = result.to_message(path_id, t_s, degree)
         leg = outcome.leg if outcome.fallback == "none" else replace(outcome.leg, final=False)
