@@ -192,6 +192,13 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         "seeds": [s["seed"] for s in summaries],
         "all_goals_reached_rate": float(np.mean([s["all_goals_reached"] for s in summaries])),
         "collisions": int(sum(s["collision"] for s in summaries)),
+        # a collision with boats each of which no escape cleared (seahelm.avoidability)
+        "collisions_unavoidable": int(sum(bool(s.get("collision_unavoidable")) for s in summaries)),
+        "unavoidable_encounters": [
+            {"scenario": s["scenario"], "seed": s["seed"], **u}
+            for s in summaries
+            for u in s.get("unavoidable", ())
+        ],
         "faults": int(sum(s["fault"] is not None for s in summaries)),
         "min_clearance_m_min": float(clearance.min()) if clearance.size else None,
         "min_clearance_m_median": float(np.median(clearance)) if clearance.size else None,
@@ -199,6 +206,12 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         "path_error_rms_m_median": float(np.median(values("path_error_rms_m"))),
         "fusion_position_rms_m_median": float(np.median(values("fusion_position_rms_m"))),
         "planner_failures_total": int(values("planner_failures").sum()),
+        "emergency_manoeuvres_total": int(
+            sum(s.get("planner_fallbacks", {}).get("emergency", 0) for s in summaries)
+        ),
+        "runs_with_emergency": int(
+            sum(s.get("planner_fallbacks", {}).get("emergency", 0) > 0 for s in summaries)
+        ),
         "fusion_rejected_total": int(values("fusion_rejected").sum()),
         "fusion_resets_total": int(values("fusion_resets").sum()),
         "sim_time_s_median": float(np.median(values("sim_time_s"))),

@@ -12,6 +12,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from seahelm.avoidability import Avoidability
 from seahelm.colreg.encounter import EntryCriteria
 from seahelm.colreg.thresholds import ColregThresholds
 from seahelm.control.berthing import BerthingParams
@@ -52,6 +53,7 @@ from seahelm.sim.vessel import VesselParams
 
 __all__ = [
     "arrival_params",
+    "avoidability",
     "berthing_params",
     "camera_params",
     "cameras_params",
@@ -312,6 +314,17 @@ def escape_limits(pl: Planner, sf: Safety, v: Vessel) -> EscapeLimits:
     safety filter's yaw rate bound."""
     top = min(sf.surge_max_mps, v.force_limit / v.surge_drag_nspm)
     return EscapeLimits(top, pl.max_accel_mps2, sf.yaw_rate_max_rps)
+
+
+def avoidability(pl: Planner, sf: Safety, v: Vessel, p: Perception) -> Avoidability:
+    """The scoring of unavoidable encounters: the escapes' top speed and yaw rate, the whole
+    thrust's acceleration of the hull at rest (optimistic: no added mass, no drag), the
+    perception range."""
+    limits = escape_limits(pl, sf, v)
+    return Avoidability(
+        EscapeLimits(limits.top_speed_mps, v.force_limit / v.mass_kg, limits.yaw_rate_rps),
+        p.range_m,
+    )
 
 
 def escape_search(pl: Planner, sf: Safety, v: Vessel) -> EscapeSearch:

@@ -16,16 +16,18 @@ from typing import Any
 
 import numpy as np
 
+from seahelm.avoidability import touched, unavoidable_encounters
 from seahelm.colreg.evaluator import Track, evaluate
 from seahelm.colreg.section import colreg_section
 from seahelm.geometry import wrap_angle
 from seahelm.messages import FORCED_FAILURE, Obstacle, PlannerStatus
-from seahelm.parameters import colreg_thresholds
+from seahelm.parameters import avoidability, colreg_thresholds
 from seahelm.planning.mission import MissionPlan
 from seahelm.scenario import Scenario
 
 __all__ = [
     "COLUMNS",
+    "avoidance_figures",
     "berth_errors",
     "colreg_figures",
     "finite_figures",
@@ -112,6 +114,7 @@ def summarize(
         "paths_planned": paths,
         "control_steps": len(table),
         "colreg": colreg_figures(scenario, table, traffic),
+        **avoidance_figures(scenario, table, traffic),
     }
 
 
@@ -182,11 +185,10 @@ def target_tracks(traffic: list[tuple[float, tuple[Obstacle, ...]]]) -> dict[int
     return {i: np.array(r, dtype=float) for i, r in rows.items()}
 
 
-def colreg_figures(
+def tracks_of(
     scenario: Scenario, table: np.ndarray, traffic: list[tuple[float, tuple[Obstacle, ...]]]
-) -> dict[str, Any]:
-    """The ``colreg`` section (seahelm.colreg.section) of the run whose table and boats'
-    samples these are: empty without boats."""
+) -> tuple[Track, dict[int, Track]]:
+    """The own vessel's true track from the table and every boat's from its samples."""
     col = {name: table[:, i] for i, name in enumerate(COLUMNS)}
     yaw, surge, sway = col["yaw_true_rad"], col["surge_true_mps"], col["sway_true_mps"]
     v = scenario.vessel
@@ -205,5 +207,43 @@ def colreg_figures(
     for i, track in target_tracks(traffic).items():
         t, x, y, target_yaw, vx, vy = (track[:, c] for c in range(6))
         targets[i] = Track(t, x, y, target_yaw, vx, vy, *hulls[i])
+    return own, targets
+
+
+def colreg_figures(
+    scenario: Scenario, table: np.ndarray, traffic: list[tuple[float, tuple[Obstacle, ...]]]
+) -> dict[str, Any]:
+    """The ``colreg`` section (seahelm.colreg.section) of the run whose table and boats'
+    samples these are: empty without boats."""
+    own, targets = tracks_of(scenario, table, traffic)
     th = colreg_thresholds(scenario.colreg)
     return colreg_section(evaluate(own, targets, th, scenario.mission.cruise_speed_mps))
+
+
+def avoidance_figures(
+    scenario: Scenario, table: np.ndarray, traffic: list[tuple[float, tuple[Obstacle, ...]]]
+) -> dict[str, Any]:
+    """``unavoidable``: the encounters no escape clears (seahelm.avoidability), with why;
+    ``collision_boats``: the obstacles (boats, moored or under way) the hull touched;
+    ``collision_unavoidable``: it touched some, each of them unavoidable."""
+    if len(table) < 2:
+        return {"unavoidable": [], "collision_boats": [], "collision_unavoidable": False}
+    own, targets = tracks_of(scenario, table, traffic)
+    c = scenario.control
+    scoring = avoidability(c.planner, c.safety, scenario.vessel, scenario.perception)
+    found = unavoidable_encounters(own, targets, scoring)
+    hit = touched(own, targets)
+    unavoidable = {u.target for u in found}
+    return {
+        "unavoidable": [
+            {
+                "target": u.target,
+                "threat_s": round(u.threat_s, 3),
+                "best_miss_m": round(u.best_miss_m, 3),
+                "reason": u.reason,
+            }
+            for u in found
+        ],
+        "collision_boats": hit,
+        "collision_unavoidable": bool(hit) and set(hit) <= unavoidable,
+    }

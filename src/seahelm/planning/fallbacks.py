@@ -145,14 +145,25 @@ def static_problem(problem: PlanningProblem) -> PlanningProblem:
 def _still_safe(
     planner: SplinePlanner, followed: Followed | None, problem: PlanningProblem
 ) -> bool:
-    """The followed path, from where the vessel is on it, clears ``problem``'s obstacles."""
-    return followed is not None and bool(
-        planner.verify(
-            followed.plan.control_points_world_m,
-            replace(followed.problem, obstacles=problem.obstacles),
-            time_offset_s=followed.gamma,
-        ).ok
+    """The followed path, from where the vessel is on it, clears ``problem``'s obstacles, and
+    so does standing at its end (where the vessel stops if no new path comes) for the rest of
+    ``problem``'s duration: a path about to end is no refuge from a boat that arrives after."""
+    if followed is None:
+        return False
+    path = replace(followed.problem, obstacles=problem.obstacles)
+    points = followed.plan.control_points_world_m
+    if not planner.verify(points, path, time_offset_s=followed.gamma).ok:
+        return False
+    left_s = path.duration_s - followed.gamma
+    if left_s >= problem.duration_s:
+        return True
+    later = tuple(
+        MovingPolygon(p.vertices_world_m + p.velocity_world_mps * left_s, p.velocity_world_mps)
+        for p in problem.obstacles
     )
+    end = np.tile(points[-1], (planner.control_point_count, 1))
+    after = replace(problem, obstacles=later, duration_s=problem.duration_s - left_s)
+    return bool(planner.verify(end, after).ok)
 
 
 def escape_plan(planner: SplinePlanner, problem: PlanningProblem, escape: Escape) -> PlanResult:
