@@ -223,6 +223,29 @@ def test_a_holding_vessel_does_not_keep_the_path_it_dropped(
     assert status.fallback == "emergency" and path is not None
     assert state.path_id == 1 and state.current is not None
 
+def test_a_path_about_to_end_is_not_kept_against_a_boat_that_arrives_after(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Every solve fails 10 s before the path's end, a boat 60 m astern on the track: its
+    remainder clears the boat (3 m/s closes 30 m in 10 s), but the vessel, stopped at the end,
+    would be run down about 20 s later, so the path is not kept; the same boat going away
+    leaves the path kept."""
+    state, _, _ = _step(ReplanState(), _now((1.0, 0.0)), requested=True)
+    assert state.current is not None
+    plan, planner = state.current.plan, _planner()
+    gamma = plan.duration_s - 10.0
+    along = planner.B0 @ plan.control_points_world_m
+    k = int(np.argmin(np.abs(planner.sample_s * plan.duration_s - gamma)))
+    x = (float(along[k, 0]), float(along[k, 1]))
+    _fail_when(monkeypatch, lambda problem: True)
+    for speed, kept in ((3.0, False), (-3.0, True)):
+        boat = (Obstacle(4, x[0] - 60.0, 0.0, 0.0, 12.0, 4.0, speed, 0.0),)
+        later = replace(state, next_attempt_s=0.0)
+        now = _now(x, t=gamma, obstacles=boat, gamma=gamma, v=(0.5, 0.0))
+        _, _, status = _step(later, now, requested=True)
+        assert (status.fallback == "kept") == kept, status
+
+
 def test_a_path_to_a_halfway_goal_is_renewed_though_its_leg_is_the_last(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:

@@ -225,14 +225,17 @@ def with_fallbacks(
     result = solve(problem, None)
     if result.usable:
         return Outcome(result, problem, "shorter")
-    if _still_safe(planner, followed, problem):
+    # what holding still must clear: the problem's duration, at least the escapes' horizon
+    # (near the goal the problem is a few seconds long, a boat coming at the vessel is not)
+    waiting = replace(problem, duration_s=max(problem.duration_s, search.horizon_s))
+    if _still_safe(planner, followed, waiting):
         return Outcome(result, problem, "kept")
     soft = soft_goal_problem(problem)
     soft_result = solve(soft, None)
     if soft_result.usable:
         return Outcome(soft_result, soft, "soft")
     standing = np.tile(problem.start_world_m, (planner.control_point_count, 1))
-    if planner.verify(standing, problem).ok:
+    if planner.verify(standing, waiting).ok:
         return Outcome(soft_result, soft, "hold")
     # no path clears the boats' predicted motion, nor would holding: the emergency manoeuvre
     clear = problem.safety_distance_m
