@@ -17,15 +17,15 @@ TOP_SPEED_MPS = 2.0  # the default vessel's: 100 N of thrust against 50 N s/m of
 
 
 def astern(name: str, heading_deg: float, speed: float, offset: float, dist: float) -> Scenario:
-    """The vessel at 1 m/s to a goal 250 m ahead; a 12 x 4 m boat ``dist`` astern,
+    """The vessel at 1 m/s to a goal 150 m ahead; a 12 x 4 m boat ``dist`` astern,
     ``offset`` to starboard of its track, overtaking at ``speed`` on the same course."""
     c = math.radians(90.0 - heading_deg)
     fx, fy = math.cos(c), math.sin(c)
     doc: dict[str, Any] = {
         "name": name,
-        "duration_s": 300,
+        "duration_s": 240,
         "vessel": {"start": {"heading_deg": heading_deg, "surge_mps": 1.0}},
-        "mission": {"waypoints": [{"east_m": 250.0 * fx, "north_m": 250.0 * fy}]},
+        "mission": {"waypoints": [{"east_m": 150.0 * fx, "north_m": 150.0 * fy}]},
         "perception": {"kind": "oracle", "cameras": FOUR},
         "obstacles": [
             {

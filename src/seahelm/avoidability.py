@@ -1,7 +1,8 @@
 """Unavoidable encounters: the boats no course and speed within the vessel's limits escapes.
 
-A run scores its collisions against what the vessel could have done. For each boat, from its
-true track and the own vessel's:
+A run scores its collisions against what the vessel could have done. For each boat the hull
+touched (:func:`touched`; a boat the vessel got clear of was avoidable), from its true track
+and the own vessel's:
 
 * the *threat time* ``t0``: the latest of the first time the boat came within perception range
   (nothing could react before it was seen) and the boat's last change of course or speed

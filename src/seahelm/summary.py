@@ -223,17 +223,17 @@ def colreg_figures(
 def avoidance_figures(
     scenario: Scenario, table: np.ndarray, traffic: list[tuple[float, tuple[Obstacle, ...]]]
 ) -> dict[str, Any]:
-    """``unavoidable``: the encounters no escape clears (seahelm.avoidability), with why;
-    ``collision_boats``: the obstacles (boats, moored or under way) the hull touched;
-    ``collision_unavoidable``: it touched some, each of them unavoidable."""
+    """``collision_boats``: the obstacles (boats, moored or under way) the hull touched;
+    ``unavoidable``: those of them no escape cleared (seahelm.avoidability), with why (a boat
+    the vessel got clear of was avoidable, whatever the escapes say);
+    ``collision_unavoidable``: the hull touched some, each of them unavoidable."""
     if len(table) < 2:
         return {"unavoidable": [], "collision_boats": [], "collision_unavoidable": False}
     own, targets = tracks_of(scenario, table, traffic)
+    hit = touched(own, targets)
     c = scenario.control
     scoring = avoidability(c.planner, c.safety, scenario.vessel, scenario.perception)
-    found = unavoidable_encounters(own, targets, scoring)
-    hit = touched(own, targets)
-    unavoidable = {u.target for u in found}
+    found = unavoidable_encounters(own, {i: targets[i] for i in hit}, scoring)
     return {
         "unavoidable": [
             {
@@ -245,5 +245,5 @@ def avoidance_figures(
             for u in found
         ],
         "collision_boats": hit,
-        "collision_unavoidable": bool(hit) and set(hit) <= unavoidable,
+        "collision_unavoidable": bool(hit) and len(found) == len(hit),
     }
