@@ -304,7 +304,7 @@ def replanning_params(
         goal_clearance_m=pl.goal_clearance_m,
         shorter_fraction=pl.shorter_fraction,
         escape=escape_search(pl, sf, v),
-        colreg=colreg_planning(c, v) if c is not None and c.plan_by_rules else None,
+        colreg=colreg_planning(c, v, pl) if c is not None and c.plan_by_rules else None,
     )
 
 
@@ -333,8 +333,9 @@ def escape_search(pl: Planner, sf: Safety, v: Vessel) -> EscapeSearch:
     return EscapeSearch(escape_limits(pl, sf, v), e.courses, e.speed_fractions, e.horizon_s)
 
 
-def colreg_planning(c: Colreg, v: Vessel) -> ColregPlanning:
-    """Planning by the rules (seahelm.planning.colreg_manoeuvres) from the ``colreg`` section."""
+def colreg_planning(c: Colreg, v: Vessel, pl: Planner) -> ColregPlanning:
+    """Planning by the rules (seahelm.planning.colreg_manoeuvres) from the ``colreg`` section
+    (the overtaking speed capped below the planner's top speed, ``max_speed_mps``)."""
     return ColregPlanning(
         thresholds=colreg_thresholds(c),
         give_way_range_m=c.give_way_range_m,
@@ -343,6 +344,8 @@ def colreg_planning(c: Colreg, v: Vessel) -> ColregPlanning:
         bow_block_s=c.bow_block_s,
         engage_tcpa_s=c.engage_tcpa_s,
         own_radius_m=0.5 * math.hypot(v.length_m, v.width_m),
+        overtaking_speed_factor=c.overtaking_speed_factor,
+        top_speed_mps=0.95 * pl.max_speed_mps,
     )
 
 

@@ -9,8 +9,10 @@ text (COLREG 14, 15, 17 c), not from the implementation.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from seahelm.colreg.encounter import EncounterType, Role
 from seahelm.messages import Obstacle
@@ -26,7 +28,7 @@ from seahelm.schema.control import Safety
 from seahelm.schema.planning import Planner
 from seahelm.schema.world import Vessel
 
-P = colreg_planning(Colreg(), Vessel())
+P = colreg_planning(Colreg(), Vessel(), Planner())
 TH = P.thresholds
 OWN = np.zeros(2)
 EAST = np.array([1.0, 0.0])  # the mission course and speed
@@ -89,6 +91,32 @@ def test_a_boat_crossing_from_starboard_is_given_way_to_by_a_turn_to_starboard()
     assert state.engaged[0].kind is EncounterType.CROSSING_GIVE_WAY
     assert state.manoeuvre is not None
     assert _course_change_deg(state.manoeuvre) >= math.degrees(TH.apparent_course_rad)
+
+
+def test_a_slow_boat_is_overtaken_faster_and_not_turned_back_to_ahead_of_its_bow() -> None:
+    # a boat 150 m dead ahead on the own course at 0.75 m/s: overtaken at the overtaking
+    # speed (1.5 times the mission's 1 m/s, below the planner's 1.6 m/s top), not the
+    # mission's; the manoeuvre ends only when the closest approach on the mission course is
+    # not ahead of the boat's bow (rule 13)
+    boat = _boat(0, 150.0, 0.0, 0.0, 0.75)
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
+    assert state.engaged[0].kind is EncounterType.OVERTAKING_GIVE_WAY
+    assert state.manoeuvre is not None
+    assert state.manoeuvre.speed_mps == pytest.approx(
+        min(Colreg().overtaking_speed_factor, 0.95 * Planner().max_speed_mps)
+    )
+    head_on = cm.update(cm.ColregState(), 0.0, OWN, EAST, [_boat(0, 200.0, 0.0, 180.0, 1.0)], P)
+    assert head_on.manoeuvre is not None and head_on.manoeuvre.speed_mps == 1.0
+    # 40 m to port of the boat, 30 m ahead of its beam, the mission course back to the boat's
+    # track 60 m ahead of the vessel clears it (27 m between the hulls) but passes 8 deg off
+    # its bow: the manoeuvre holds; 100 m ahead, the course back to the track 200 m on opens
+    # the range at once, and the manoeuvre ends
+    m = state.manoeuvre
+    for ahead_m, back_m, ends in ((30.0, 60.0, False), (100.0, 200.0, True)):
+        x = np.array([boat.x_world_m + ahead_m, boat.y_world_m + 40.0])
+        v = np.array([back_m, -40.0]) / math.hypot(back_m, 40.0)  # at the mission's 1 m/s
+        after = cm.update(replace(state, manoeuvre=m), 100.0, x, v, [boat], P)
+        assert (after.manoeuvre is None) == ends, ahead_m
 
 
 def _moved(o: Obstacle, dt_s: float) -> Obstacle:

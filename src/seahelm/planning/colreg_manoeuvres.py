@@ -24,7 +24,9 @@ What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
   mission course (turning back earlier would be a turn to port), or, for a boat it overtakes,
   until the mission course clears it, on a course parallel to the mission's from when the
   offset clears the boat (a slow boat takes long to pass; holding the alteration ran the vessel
-  hundreds of metres off its track); a course
+  hundreds of metres off its track), and at ``overtaking_speed_factor`` times the mission
+  speed (up to ``top_speed_mps``: at the mission speed a boat at 0.75 of it took longer to
+  pass than the run lasted); a course
   alteration of 30 deg or more is what rule 8 calls readily apparent. The boat's keep-out zone
   grows ahead of its bow by its speed times ``bow_block_s`` (rules 15 and 13: do not cross
   ahead of it) and, head-on, as far again to its starboard side (rule 14: pass port to port),
@@ -54,6 +56,7 @@ from numpy.typing import NDArray
 
 from seahelm.colreg.encounter import EncounterType, Role, classify, closest_approach, role_of
 from seahelm.colreg.thresholds import ColregThresholds
+from seahelm.geometry import wrap_angle
 from seahelm.messages import Obstacle
 from seahelm.planning.local_goal import Leg
 from seahelm.planning.verification import MovingPolygon
@@ -89,6 +92,8 @@ class ColregPlanning:
     bow_block_s: float
     engage_tcpa_s: float
     own_radius_m: float
+    overtaking_speed_factor: float
+    top_speed_mps: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -236,11 +241,14 @@ def _choose(
     one that comes nearest to it. Tried in this order: standing on for a boat crossing from
     port, the mission course at each of ``stand_on_speed_fractions`` (it passes ahead); then
     the course alterations to starboard; then, when every acting boat is one overtaking or
-    overtaken, to port."""
+    overtaken, to port. Overtaking only, the alterations are at ``overtaking_speed_factor``
+    times the mission speed, up to ``top_speed_mps``."""
     kinds = {engaged[o.id].kind for o in acting}
     tries: list[tuple[float, float]] = []
     if EncounterType.CROSSING_STAND_ON in kinds:
         tries += [(course_rad, f * speed_mps) for f in p.stand_on_speed_fractions]
+    if kinds == {EncounterType.OVERTAKING_GIVE_WAY}:  # overtaking: pass at a higher speed
+        speed_mps = min(p.overtaking_speed_factor * speed_mps, max(p.top_speed_mps, speed_mps))
     tries += [(course_rad - a, speed_mps) for a in p.alterations_rad]
     overtaking = {EncounterType.OVERTAKING_GIVE_WAY, EncounterType.OVERTAKING_STAND_ON}
     if kinds <= overtaking:
@@ -261,10 +269,24 @@ def _resolved(
 ) -> bool:
     """Whether the manoeuvre for this boat may end (own vessel at ``held``, mission velocity
     ``v``): the boat past its closest approach on both courses, or, overtaking it, the mission
-    course clear of it (the zone ahead of its bow keeps the own vessel from cutting in)."""
+    course clear of it and its closest approach on that course not ahead of the boat's bow
+    (the zone ahead of its bow keeps the own vessel from cutting in close; turning back too
+    early brings the closest approach ahead of its bow, which rule 13 forbids)."""
     if e.kind is EncounterType.OVERTAKING_GIVE_WAY:
-        return not _at_risk(x, v, o, p)
+        return not _at_risk(x, v, o, p) and not _ahead_at_cpa(x, v, o, p)
     return _passed(x, held, o) and _passed(x, v, o)
+
+
+def _ahead_at_cpa(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bool:
+    """At the closest approach still ahead, the own vessel at ``v`` is within the evaluator's
+    ``ahead_rad`` of the boat's bow."""
+    tcpa, _ = _cpa(x, v, o)
+    if tcpa <= 0.0:
+        return False
+    dx = float(x[0]) + float(v[0]) * tcpa - (o.x_world_m + o.vx_world_mps * tcpa)
+    dy = float(x[1]) + float(v[1]) * tcpa - (o.y_world_m + o.vy_world_mps * tcpa)
+    off_bow = abs(wrap_angle(math.atan2(dy, dx) - math.atan2(o.vy_world_mps, o.vx_world_mps)))
+    return off_bow < p.thresholds.ahead_rad
 
 
 def _passed(x: FloatArray, v: FloatArray, o: Obstacle) -> bool:

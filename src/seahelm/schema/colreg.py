@@ -108,6 +108,10 @@ class Colreg(Section):
     stand_on_speed_fractions: Annotated[
         tuple[Annotated[float, Field(ge=0.0, lt=1.0)], ...], Field(max_length=12)
     ] = (0.5,)
+    #: the own vessel overtaking (give-way) alters course at this many times its mission
+    #: speed, up to the planner's top speed: at the mission speed, a 35 deg alteration gains
+    #: 0.07 m/s on a boat at 0.75 m/s, and the passing outlasts the run
+    overtaking_speed_factor: Annotated[float, Field(ge=1.0, le=3.0)] = 1.5
 
     @model_validator(mode="after")
     def _ordered(self) -> Colreg:
