@@ -222,7 +222,7 @@ class _Loader(yaml.SafeLoader):
     def _event(self) -> yaml.Event:
         return self.peek_event()  # type: ignore[no-untyped-call,no-any-return]
 
-    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+    def compose_node(self, parent: yaml.Node | None, index: yaml.Node | int | None) -> yaml.Node:
         if self.check_event(yaml.AliasEvent):
             self.aliases += 1
             if self.aliases > MAX_ALIASES:
