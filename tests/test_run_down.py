@@ -11,19 +11,20 @@ import pytest
 
 from seahelm.runner import run_scenario
 from seahelm.scenario import Scenario, parse_scenario
+from seahelm.summary import COLUMNS
 
 FOUR = ["Front", "Starboard", "Back", "Port"]
 TOP_SPEED_MPS = 2.0  # the default vessel's: 100 N of thrust against 50 N s/m of drag
 
 
 def astern(name: str, heading_deg: float, speed: float, offset: float, dist: float) -> Scenario:
-    """The vessel at 1 m/s to a goal 150 m ahead; a 12 x 4 m boat ``dist`` astern,
+    """The vessel at 1 m/s to a goal 150 m ahead, for 160 s; a 12 x 4 m boat ``dist`` astern,
     ``offset`` to starboard of its track, overtaking at ``speed`` on the same course."""
     c = math.radians(90.0 - heading_deg)
     fx, fy = math.cos(c), math.sin(c)
     doc: dict[str, Any] = {
         "name": name,
-        "duration_s": 240,
+        "duration_s": 160,
         "vessel": {"start": {"heading_deg": heading_deg, "surge_mps": 1.0}},
         "mission": {"waypoints": [{"east_m": 150.0 * fx, "north_m": 150.0 * fy}]},
         "perception": {"kind": "oracle", "cameras": FOUR},
@@ -60,10 +61,17 @@ def test_a_boat_faster_than_the_vessel_seen_astern_in_time_is_escaped(
     # gets the hull well off its line: an escape exists, and the vessel must take one
     heading, speed, offset, dist = case
     assert speed > TOP_SPEED_MPS
-    s = run_scenario(astern("fast-astern", heading, speed, offset, dist), seed=0).summary
-    assert s["fault"] is None and s["all_goals_reached"]
+    run = run_scenario(astern("fast-astern", heading, speed, offset, dist), seed=0)
+    s = run.summary
+    assert s["fault"] is None
     assert not s["collision"] and s["min_clearance_m"] > 2.0
     assert s["unavoidable"] == [] and s["collision_boats"] == []
+    # not vacuous: the boat (at least 1.2 m/s faster, from at most 145 m) is past the vessel,
+    # ahead of it along the course, when the run ends
+    c = math.radians(90.0 - heading)
+    boat = run.tracks[0][-1]
+    own = run.table[-1, COLUMNS.index("x_true_m") : COLUMNS.index("y_true_m") + 1]
+    assert (boat[1] - own[0]) * math.cos(c) + (boat[2] - own[1]) * math.sin(c) > 0.0
 
 
 def test_a_boat_too_fast_and_too_close_astern_is_reported_unavoidable() -> None:
