@@ -186,6 +186,7 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         return np.array([s[key] for s in summaries if s.get(key) is not None], dtype=float)
 
     clearance = values("min_clearance_m")
+    emergencies = [s.get("planner_fallbacks", {}).get("emergency", 0) for s in summaries]
     out: dict[str, Any] = {
         "scenario": summaries[0]["scenario"],
         "runs": len(summaries),
@@ -206,12 +207,8 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         "path_error_rms_m_median": float(np.median(values("path_error_rms_m"))),
         "fusion_position_rms_m_median": float(np.median(values("fusion_position_rms_m"))),
         "planner_failures_total": int(values("planner_failures").sum()),
-        "emergency_manoeuvres_total": int(
-            sum(s.get("planner_fallbacks", {}).get("emergency", 0) for s in summaries)
-        ),
-        "runs_with_emergency": int(
-            sum(s.get("planner_fallbacks", {}).get("emergency", 0) > 0 for s in summaries)
-        ),
+        "emergency_manoeuvres_total": int(sum(emergencies)),
+        "runs_with_emergency": sum(n > 0 for n in emergencies),
         "fusion_rejected_total": int(values("fusion_rejected").sum()),
         "fusion_resets_total": int(values("fusion_resets").sum()),
         "sim_time_s_median": float(np.median(values("sim_time_s"))),

@@ -7,6 +7,7 @@ is where scenario units become internal ones: headings and angles in degrees bec
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -320,9 +321,8 @@ def avoidability(pl: Planner, sf: Safety, v: Vessel, p: Perception) -> Avoidabil
     """The scoring of unavoidable encounters: the escapes' top speed and yaw rate, the whole
     thrust's acceleration of the hull at rest (optimistic: no added mass, no drag), the
     perception range."""
-    limits = escape_limits(pl, sf, v)
     return Avoidability(
-        EscapeLimits(limits.top_speed_mps, v.force_limit / v.mass_kg, limits.yaw_rate_rps),
+        dataclasses.replace(escape_limits(pl, sf, v), accel_mps2=v.force_limit / v.mass_kg),
         p.range_m,
     )
 

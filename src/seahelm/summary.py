@@ -34,6 +34,7 @@ __all__ = [
     "planner_figures",
     "summarize",
     "target_tracks",
+    "tracks_of",
 ]
 
 COLUMNS = (
@@ -92,6 +93,7 @@ def summarize(
     min_clearance = float(col["clearance_m"].min()) if len(table) else math.inf
     dx = col["x_est_m"] - col["x_true_m"]
     dy = col["y_est_m"] - col["y_true_m"]
+    own, targets = tracks_of(scenario, table, traffic)
     return {
         "scenario": scenario.name,
         "seed": seed,
@@ -113,8 +115,8 @@ def summarize(
         "fusion_position_rms_m": _rms(np.hypot(dx, dy)),
         "paths_planned": paths,
         "control_steps": len(table),
-        "colreg": colreg_figures(scenario, table, traffic),
-        **avoidance_figures(scenario, table, traffic),
+        "colreg": colreg_figures(scenario, own, targets),
+        **avoidance_figures(scenario, own, targets),
     }
 
 
@@ -210,26 +212,22 @@ def tracks_of(
     return own, targets
 
 
-def colreg_figures(
-    scenario: Scenario, table: np.ndarray, traffic: list[tuple[float, tuple[Obstacle, ...]]]
-) -> dict[str, Any]:
-    """The ``colreg`` section (seahelm.colreg.section) of the run whose table and boats'
-    samples these are: empty without boats."""
-    own, targets = tracks_of(scenario, table, traffic)
+def colreg_figures(scenario: Scenario, own: Track, targets: dict[int, Track]) -> dict[str, Any]:
+    """The ``colreg`` section (seahelm.colreg.section) of a run from its tracks
+    (:func:`tracks_of`): empty without boats."""
     th = colreg_thresholds(scenario.colreg)
     return colreg_section(evaluate(own, targets, th, scenario.mission.cruise_speed_mps))
 
 
 def avoidance_figures(
-    scenario: Scenario, table: np.ndarray, traffic: list[tuple[float, tuple[Obstacle, ...]]]
+    scenario: Scenario, own: Track, targets: dict[int, Track]
 ) -> dict[str, Any]:
     """``collision_boats``: the obstacles (boats, moored or under way) the hull touched;
     ``unavoidable``: those of them no escape cleared (seahelm.avoidability), with why (a boat
     the vessel got clear of was avoidable, whatever the escapes say);
     ``collision_unavoidable``: the hull touched some, each of them unavoidable."""
-    if len(table) < 2:
+    if len(own.t_s) < 2:
         return {"unavoidable": [], "collision_boats": [], "collision_unavoidable": False}
-    own, targets = tracks_of(scenario, table, traffic)
     hit = touched(own, targets)
     c = scenario.control
     scoring = avoidability(c.planner, c.safety, scenario.vessel, scenario.perception)

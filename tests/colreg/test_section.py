@@ -10,7 +10,7 @@ import numpy as np
 from seahelm.colreg.section import aggregate_colreg
 from seahelm.runner import run_scenario
 from seahelm.scenario import load_scenario, parse_scenario
-from seahelm.summary import COLUMNS, colreg_figures
+from seahelm.summary import COLUMNS, colreg_figures, tracks_of
 
 ENCOUNTER_KEYS = {
     "target",
@@ -71,7 +71,8 @@ def test_a_short_head_on_run_finds_its_encounter_in_a_json_valid_section() -> No
 
 def test_a_run_without_boats_has_an_empty_section() -> None:
     table = np.zeros((0, len(COLUMNS)))
-    assert colreg_figures(load_scenario("open-water"), table, []) == {
+    scenario = load_scenario("open-water")
+    assert colreg_figures(scenario, *tracks_of(scenario, table, [])) == {
         "encounters": [],
         "rules": {},
         "types": {},

@@ -157,10 +157,7 @@ def _still_safe(
     left_s = path.duration_s - followed.gamma
     if left_s >= problem.duration_s:
         return True
-    later = tuple(
-        MovingPolygon(p.vertices_world_m + p.velocity_world_mps * left_s, p.velocity_world_mps)
-        for p in problem.obstacles
-    )
+    later = tuple(MovingPolygon(p.at(left_s), p.velocity_world_mps) for p in problem.obstacles)
     end = np.tile(points[-1], (planner.control_point_count, 1))
     after = replace(problem, obstacles=later, duration_s=problem.duration_s - left_s)
     return bool(planner.verify(end, after).ok)

@@ -320,22 +320,16 @@ def after(
     may come at once."""
     result = outcome.result
     path: BSplinePath | None = None
-    if outcome.fallback == "emergency":
-        # the escape is followed until the next attempt, retry_s later
-        path_id = state.path_id + 1
-        path = result.to_message(path_id, t_s, degree)
-        leg = replace(outcome.leg, final=False)
-        assumed = {o.id: (o.x_world_m, o.y_world_m, True) for o in outcome.near}
-        current = Current(result, outcome.problem, leg, t_s, assumed)
-        state = ReplanState(current, True, t_s + params.retry_s, path_id, state.colreg)
-    elif result.usable:
+    escaping = outcome.fallback == "emergency"  # the escape is followed until the next attempt
+    if result.usable or escaping:
         path_id = state.path_id + 1
         path = result.to_message(path_id, t_s, degree)
         leg = outcome.leg if outcome.fallback == "none" else replace(outcome.leg, final=False)
         moving = outcome.fallback != "static"
         assumed = {o.id: (o.x_world_m, o.y_world_m, moving) for o in outcome.near}
         current = Current(result, outcome.problem, leg, t_s, assumed)
-        state = ReplanState(current, False, t_s, path_id, state.colreg)
+        next_s = t_s + params.retry_s if escaping else t_s
+        state = ReplanState(current, escaping, next_s, path_id, state.colreg)
     elif outcome.fallback == "kept":
         state = replace(state, next_attempt_s=t_s + params.retry_s)
     else:
