@@ -28,16 +28,16 @@ def _cases(cases: list[tuple[str, int]]) -> list[tuple[str, int]]:
 @cache
 def _run(name: str, seed: int) -> dict[str, Any]:
     data = yaml.safe_load(bundled_scenarios()["paper-single-obstacle"].read_text())
-    if name == "head-on":  # the bundled scenario from 200 m on: the boat met 300 m ahead
+    if name == "head-on":  # the bundled scenario from 260 m on: the boat 240 m ahead
         data = yaml.safe_load(bundled_scenarios()["head-on"].read_text())
-        data["vessel"]["start"] = {"east_m": 200.0, "north_m": 0.0, "heading_deg": 90.0}
-        data["mission"]["waypoints"] = [{"east_m": 420.0, "north_m": 0.0}]
-    elif name == "ahead":  # the report's scenario 1 from 180 m before its boat
+        data["vessel"]["start"] = {"east_m": 260.0, "north_m": 0.0, "heading_deg": 90.0}
+        data["mission"]["waypoints"] = [{"east_m": 400.0, "north_m": 0.0}]
+    elif name == "ahead":  # the report's scenario 1 from 180 m before its boat to 100 m past
         data["vessel"]["start"] = {"east_m": 370.0, "north_m": 0.0, "heading_deg": 90.0}
-        data["mission"]["waypoints"] = [{"east_m": 700.0, "north_m": 0.0}]
+        data["mission"]["waypoints"] = [{"east_m": 650.0, "north_m": 0.0}]
     else:  # two boats of scenario 2, the second behind the first, from 150 m before the first
         data["vessel"]["start"] = {"east_m": 60.0, "north_m": 25.0, "heading_deg": 67.4}
-        data["mission"]["waypoints"] = [{"east_m": 360.0, "north_m": 150.0}]
+        data["mission"]["waypoints"] = [{"east_m": 330.0, "north_m": 137.5}]
         boat = {"length_m": 12.0, "width_m": 4.0}
         data["obstacles"] = [
             {"east_m": 200.0, "north_m": 60.0, "heading_deg": 20.0, **boat},
@@ -75,7 +75,7 @@ def test_the_map_holds_the_boat_while_the_camera_is_silent(frozen: bool) -> None
     window = (130.0, 170.0)  # mapped from 112 s on; in the window 66 to 28 m ahead
     data = yaml.safe_load(bundled_scenarios()["paper-single-obstacle"].read_text())
     data["vessel"]["start"] = {"east_m": 370.0, "north_m": 0.0, "heading_deg": 90.0}
-    data["mission"]["waypoints"] = [{"east_m": 700.0, "north_m": 0.0}]
+    data["mission"]["waypoints"] = [{"east_m": 650.0, "north_m": 0.0}]
     data["duration_s"] = 600.0
     data["perception"] = {"kind": "camera", "cameras": ["Front"]}
     data["sensors"] = {
@@ -105,3 +105,23 @@ def test_the_map_holds_the_boat_while_the_camera_is_silent(frozen: bool) -> None
     assert len(inside(OBSTACLES)) > 100 and min(inside(OBSTACLES)) >= 1
     assert s["fault"] is None and s["all_goals_reached"] and not s["collision"], s
     assert s["min_clearance_m"] > 2.0
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize("seed", range(10) if FULL else [0])
+def test_a_head_on_boat_met_with_the_camera_silent_is_passed_clear(seed: int) -> None:
+    """The bundled head-on scenario with the front camera silent for the minute before the
+    boat arrives (190-250 s; the two meet at about 250 s): the safe-speed rule slows the
+    vessel while it is blind, and the head-on turn to starboard (COLREG rule 14) made before
+    the silence keeps it off the boat's track. Before either it passed at 0.35 m (seed 0).
+    The run ends once the boat is well past (330 s), not at the goal."""
+    data = yaml.safe_load(bundled_scenarios()["head-on"].read_text())
+    data["duration_s"] = 330.0
+    data["perception"] = {"kind": "camera"}
+    data["sensors"] = {
+        "dropouts": [{"topic": "/optical/Front/image_raw", "start_s": 190.0, "end_s": 250.0}]
+    }
+    s = run_scenario(parse_scenario(data, "blind-head-on"), seed).summary
+    assert s["fault"] is None and not s["collision"], s
+    assert s["safe_speed_steps"] > 0  # it was blind, and slowed
+    assert s["min_clearance_m"] >= 5.0

@@ -196,8 +196,8 @@ def test_goal_reached_means_stop() -> None:
 def test_cli_run_writes_results(tmp_path: Path) -> None:
     scenario = tmp_path / "short.yaml"
     scenario.write_text(
-        "name: short\nduration_s: 60\nmission:\n  waypoints:\n    - {east_m: 0, north_m: 40}\n"
-        "obstacles:\n  - {east_m: 5, north_m: 30, length_m: 6, width_m: 2}\n"
+        "name: short\nduration_s: 30\nmission:\n  waypoints:\n    - {east_m: 0, north_m: 40}\n"
+        "obstacles:\n  - {east_m: 5, north_m: 15, length_m: 6, width_m: 2}\n"
     )
     out = tmp_path / "out"
     proc = subprocess.run(

@@ -25,7 +25,7 @@ from seahelm.ros.launch import loopback_env, run_graph
 from seahelm.runtime.node import Inputs, Node, Step
 
 from .conftest import free_port
-from .test_graph import SCENARIO, _assert_like_inprocess, _assert_no_children_left
+from .test_graph import RUN_S, SCENARIO, _assert_like_inprocess, _assert_no_children_left
 
 BAD_GOALS = (
     "{not json",
@@ -168,7 +168,7 @@ rospy.signal_shutdown("done")
 
 
 def _run_with_bad_goals(runtime: str, sender: str, tmp_path: Path) -> dict[str, int]:
-    """A 20 s run of the graph while a process sends ``BAD_GOALS``; what it saw counted."""
+    """A run of the graph while a process sends ``BAD_GOALS``; what it saw counted."""
     proc = subprocess.Popen(
         [sys.executable, "-c", sender, *BAD_GOALS],
         env=loopback_env(runtime), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -180,7 +180,7 @@ def _run_with_bad_goals(runtime: str, sender: str, tmp_path: Path) -> dict[str, 
         out = tmp_path / runtime
         run = threading.Thread(
             target=lambda: summary.update(
-                run_graph(SCENARIO, runtime, out, duration_s=20.0, perception="oracle")
+                run_graph(SCENARIO, runtime, out, duration_s=RUN_S, perception="oracle")
             )
         )
         run.start()
@@ -191,8 +191,8 @@ def _run_with_bad_goals(runtime: str, sender: str, tmp_path: Path) -> dict[str, 
             proc.kill()
             proc.wait()
     assert proc.returncode == 0, errors[-2000:]
-    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(19.9)
-    _assert_like_inprocess(out, 20.0, tmp_path)  # the dropped goals changed nothing
+    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(RUN_S - 0.1)
+    _assert_like_inprocess(out, RUN_S, tmp_path)  # the dropped goals changed nothing
     log = (out / "logs" / "path_planner.log").read_text()
     assert f"path_planner: dropped a message on {GOAL}" in log
     counts: dict[str, int] = json.loads(printed.strip().splitlines()[-1])

@@ -33,6 +33,7 @@ from .test_convert import NJORD_FORCE_MD5, NJORD_FORCE_MSG
 
 SCENARIO = "paper-single-obstacle"
 TRACK_M, COMMAND, FORCE_N = 0.01, 1e-4, 1e-2
+RUN_S = 10.0  # simulated seconds of a lock-step run over ROS: about 10 s to start, 0.5 s each
 
 
 def _table(out: Path) -> np.ndarray:
@@ -54,7 +55,8 @@ def _assert_like_inprocess(ros: Path, duration_s: float, tmp_path: Path) -> None
         assert np.abs(a[column] - b[column]).max() < COMMAND, column
     for column in ("surge_force_n", "yaw_moment_nm"):
         assert np.abs(a[column] - b[column]).max() < FORCE_N, column
-    assert a["x_true_m"][-1] > 0.2 * duration_s  # it went east, towards waypoint 1
+    # it got under way east, towards waypoint 1 (from rest, speeding up gently: not vacuous)
+    assert a["x_true_m"][-1] > 1.0 and a["surge_true_mps"][-1] > 0.1
 
 
 @pytest.mark.usefixtures("ros1")
@@ -62,9 +64,9 @@ def test_ros1_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.Mon
     uri = f"http://127.0.0.1:{free_port()}"
     monkeypatch.setenv("ROS_MASTER_URI", uri)
     out = tmp_path / "ros1"
-    summary = run_graph(SCENARIO, "ros1", out, duration_s=20.0, perception="oracle")
-    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(19.9)
-    _assert_like_inprocess(out, 20.0, tmp_path)
+    summary = run_graph(SCENARIO, "ros1", out, duration_s=RUN_S, perception="oracle")
+    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(RUN_S - 0.1)
+    _assert_like_inprocess(out, RUN_S, tmp_path)
     assert replay(read_log(out / "run.mcap", None, None)).summary == summary  # seahelm report
     assert {p.name for p in (out / "logs").iterdir()} >= {"rosmaster.log", "path_planner.log"}
     _assert_no_children_left(f"ROS_MASTER_URI={uri}")
@@ -109,7 +111,7 @@ def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
     summary: dict[str, Any] = {}
     run = threading.Thread(
         target=lambda: summary.update(
-            run_graph(SCENARIO, "ros2", out, duration_s=20.0, perception="oracle")
+            run_graph(SCENARIO, "ros2", out, duration_s=RUN_S, perception="oracle")
         )
     )
     run.start()
@@ -119,8 +121,8 @@ def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
         time.sleep(0.5)
     run.join()
     assert bound and bound <= LOOPBACK, bound
-    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(19.9)
-    _assert_like_inprocess(out, 20.0, tmp_path)
+    assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(RUN_S - 0.1)
+    _assert_like_inprocess(out, RUN_S, tmp_path)
     _assert_no_children_left(domain)
     # seahelm report of a ROS 2 bag of the run: the topics as they crossed ROS 2 (the simulator
     # logged what it received), in the storage ros2 bag record writes by default
