@@ -59,6 +59,14 @@ def test_a_family_campaign_runs_each_encounter_with_its_seed_and_aggregates_by_f
             ["--family", "all", "--cameras", "Front,Back,Front"],
             "--cameras: expected each camera once, got Front,Back,Front",
         ),
+        (
+            ["head-on", "--manoeuvring", "0.5"],
+            "--manoeuvring: expected with --family (a scenario's boats are its own)",
+        ),
+        (
+            ["--family", "all", "--manoeuvring", "1.5"],
+            "--manoeuvring: expected a share within 0-1, got 1.5",
+        ),
     ],
 )
 def test_a_family_campaign_refuses_mixed_arguments_in_one_line(

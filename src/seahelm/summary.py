@@ -219,9 +219,7 @@ def colreg_figures(scenario: Scenario, own: Track, targets: dict[int, Track]) ->
     return colreg_section(evaluate(own, targets, th, scenario.mission.cruise_speed_mps))
 
 
-def avoidance_figures(
-    scenario: Scenario, own: Track, targets: dict[int, Track]
-) -> dict[str, Any]:
+def avoidance_figures(scenario: Scenario, own: Track, targets: dict[int, Track]) -> dict[str, Any]:
     """``collision_boats``: the obstacles (boats, moored or under way) the hull touched;
     ``unavoidable``: those of them no escape cleared (seahelm.avoidability), with why (a boat
     the vessel got clear of was avoidable, whatever the escapes say);

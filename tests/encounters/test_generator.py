@@ -253,3 +253,63 @@ def test_a_generated_vessel_starts_under_way_at_its_cruise_speed() -> None:
         assert sc.vessel.start.surge_mps == cruise
         surge = res.table[:, 4]  # the truth's surge, every control step
         assert abs(surge[0] - cruise) < 0.05 * cruise
+
+
+@pytest.fixture(scope="module")
+def turning() -> Generated:
+    """Every family with half the targets manoeuvring, 1-3 targets, seeds 0-2."""
+    settings = EncounterSettings(manoeuvring=0.5)
+    return [
+        (e.parameters(), _from_file(e.yaml()))
+        for seed in SEEDS
+        for e in generate("all", 6, (1, 3), seed, settings)
+    ]
+
+
+def _legs(sc: Scenario, i: int) -> tuple[float, tuple[float, float], tuple[float, float], float]:
+    """A turning target as its file says: when it turns, where it is then, its velocity after
+    (heading clockwise from north and speed, as the scenario's manoeuvre), its course before."""
+    o = sc.obstacles[i]
+    (m,) = o.manoeuvres
+    at = m.window_s[0]
+    here = (o.east_m + o.velocity.east_mps * at, o.north_m + o.velocity.north_mps * at)
+    after = math.radians(90.0 - m.heading_deg)
+    before = math.atan2(o.velocity.north_mps, o.velocity.east_mps)
+    return at, here, (m.speed_mps * math.cos(after), m.speed_mps * math.sin(after)), before
+
+
+def test_a_share_of_targets_turns_onto_its_collision_course(turning: Generated) -> None:
+    turns = [
+        bool(sc.obstacles[i].manoeuvres) for _, sc in turning for i in range(len(sc.obstacles))
+    ]
+    # half of them, as asked: a binomial share within 4 standard deviations
+    n = len(turns)
+    assert abs(sum(turns) - n / 2) < 4 * math.sqrt(n / 4), (sum(turns), n)
+    criteria = colreg_thresholds(Colreg()).criteria
+    own_r = 0.5 * math.hypot(3.0, 1.5)  # the default vessel, 3 x 1.5 m
+    for p, sc in turning:
+        own_course, (ux, uy) = _own(sc)
+        for i, asked in enumerate(p["targets"]):
+            if not sc.obstacles[i].manoeuvres:
+                continue
+            at, (x, y), (vx, vy), before = _legs(sc, i)
+            assert 0.3 * asked["tcpa_s"] <= at <= 0.7 * asked["tcpa_s"]
+            change = abs(math.remainder(math.atan2(vy, vx) - before, 2 * math.pi))
+            assert math.radians(30.0) - 1e-6 <= change <= math.radians(90.0) + 1e-6
+            # from the turn on: the closest approach asked, on a 0.01 s grid
+            ts = np.linspace(0.0, sc.duration_s, int(sc.duration_s * 100) + 1)
+            d = np.hypot(x + vx * ts - ux * (at + ts), y + vy * ts - uy * (at + ts))
+            k = int(np.argmin(d))
+            assert at + ts[k] == pytest.approx(asked["tcpa_s"], abs=TOLERANCE_S), sc.name
+            assert d[k] == pytest.approx(asked["dcpa_m"], abs=TOLERANCE_M), sc.name
+            # its type where it turns, by the evaluator's criteria
+            kind = classify((ux * at, uy * at), own_course, (x, y), math.atan2(vy, vx), criteria)
+            assert kind == asked["type"] == p["family"], sc.name
+            # before the turn, no risk of collision: its straight-line closest approach, the
+            # first leg kept, outside the rules' horizon or farther than their passing distance
+            o = sc.obstacles[i]
+            wx, wy = o.velocity.east_mps - ux, o.velocity.north_mps - uy
+            t = max(0.0, -(o.east_m * wx + o.north_m * wy) / (wx * wx + wy * wy))
+            gap = math.hypot(o.east_m + wx * t, o.north_m + wy * t)
+            gap -= 0.5 * math.hypot(o.length_m, o.width_m) + own_r
+            assert t > Colreg().horizon_s or gap >= Colreg().preferred_passing_m, sc.name

@@ -48,6 +48,10 @@ def campaign(
     ] = "1-3",
     seed: Annotated[int, typer.Option(help="with --family: the seed of the encounters")] = 0,
     cameras: Annotated[str | None, typer.Option(help=CAMERAS_HELP)] = None,
+    manoeuvring: Annotated[
+        float,
+        typer.Option(help="with --family: share of targets that turn onto their collision course"),
+    ] = 0.0,
 ) -> None:
     """Monte Carlo: run a scenario for many seeds, or generated encounters by family, and
     print one aggregate JSON object (with --family: by family too)."""
@@ -64,10 +68,12 @@ def campaign(
         )
     if family is not None and seeds is not None:
         raise SeahelmError("--seeds: each generated encounter runs with its own seed; use --seed")
+    if family is None and manoeuvring != 0.0:
+        raise SeahelmError("--manoeuvring: expected with --family (a scenario's boats are its own)")
     if out is not None:
         out = output_folder(out)
     if family:
-        run, runs = _family(family, count, targets, seed, cameras)
+        run, runs = _family(family, count, targets, seed, cameras, manoeuvring)
     else:
         run, runs = _seeds(scenario, seeds, cameras)
     summarise = aggregate_by_family if family else aggregate
@@ -102,13 +108,15 @@ def _seeds(scenario: str | None, seeds: str | None, cameras: str | None) -> tupl
 
 
 def _family(
-    family: str, count: int, targets: str, seed: int, cameras: str | None
+    family: str, count: int, targets: str, seed: int, cameras: str | None, manoeuvring: float
 ) -> tuple[Runs, int]:
     """Generated encounters: how to run them, and how many."""
     from seahelm.campaign import run_family
     from seahelm.encounters.families import MAX_TARGETS, generate, parse_range
+    from seahelm.encounters.settings import encounter_settings
 
     lo, hi = parse_range(targets, "--targets", 1, MAX_TARGETS, integers=True)
-    found = generate(family, count, (int(lo), int(hi)), check_seed(seed))
+    settings = encounter_settings(manoeuvring=manoeuvring)
+    found = generate(family, count, (int(lo), int(hi)), check_seed(seed), settings)
     encounters = [(str(e.family), with_cameras(e.scenario(), cameras)) for e in found]
     return partial(run_family, encounters), len(encounters)

@@ -31,6 +31,10 @@ def encounters(
         str,
         typer.Option(help="closest-approach distance in metres: 0 (a collision course), or 0-20"),
     ] = "0",
+    manoeuvring: Annotated[
+        float,
+        typer.Option(help="share of targets that turn onto their collision course (0-1)"),
+    ] = 0.0,
 ) -> None:
     """Write COUNT encounter scenarios per family and index.json (each file's parameters)."""
     from seahelm.encounters.families import (
@@ -40,20 +44,19 @@ def encounters(
         parse_range,
         write_family,
     )
-    from seahelm.encounters.settings import EncounterSettings
+    from seahelm.encounters.settings import encounter_settings
 
     family_types(family)  # an unknown name fails first
     lo, hi = parse_range(targets, "--targets", 1, MAX_TARGETS, integers=True)
     tcpa_s = parse_range(tcpa, "--tcpa", 1.0, 1e5)
     dcpa_m = parse_range(dcpa, "--dcpa", 0.0, 1e4)
     check_seed(seed)
+    settings = encounter_settings(tcpa_s, dcpa_m, manoeuvring)
     if out is None:
         raise SeahelmError("--out: expected a folder for the scenario files, got none")
     if out.exists() and not out.is_dir():
         raise SeahelmError(f"--out: expected a folder, got the file {out}")
-    found = generate(
-        family, count, (int(lo), int(hi)), seed, EncounterSettings(tcpa_s=tcpa_s, dcpa_m=dcpa_m)
-    )
+    found = generate(family, count, (int(lo), int(hi)), seed, settings)
     call = {
         "family": family,
         "count": count,
@@ -61,6 +64,7 @@ def encounters(
         "seed": seed,
         "tcpa_s": list(tcpa_s),
         "dcpa_m": list(dcpa_m),
+        "manoeuvring": manoeuvring,
     }
     try:
         index = write_family(found, out, call)

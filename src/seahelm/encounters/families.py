@@ -5,7 +5,9 @@ Encounter ``i`` of family ``f`` is drawn from ``numpy.random.default_rng([seed, 
 the family's place in :data:`~seahelm.encounters.settings.FAMILIES`): the same encounter
 whatever ``count`` and whether the family is generated alone or with ``all`` (the first 10 of
 100 are the 10). Its number of targets is drawn uniformly in ``targets``; its scenario is named
-``<family>-<i:03d>`` and runs with seed ``i``.
+``<family>-<i:03d>`` and runs with seed ``i``. Which of its targets manoeuvre, and how, is drawn
+from ``default_rng([seed, k, i, 1])``: with no share of manoeuvring targets (the default) the
+encounters are those of trafficgen's straight families, the same as before manoeuvres existed.
 
 The campaign calls :func:`generate` (or :func:`scenarios`) to have a family in memory;
 ``seahelm encounters`` calls :func:`write_family` to have it on disk with an index.
@@ -105,7 +107,8 @@ def generate(
         for i in range(count):
             rng = np.random.default_rng([seed, k, i])
             n = int(rng.integers(targets[0], targets[1] + 1))
-            encounter = draw_encounter([kind] * n, rng, chosen)
+            turning = np.random.default_rng([seed, k, i, 1])  # the manoeuvres' own stream
+            encounter = draw_encounter([kind] * n, rng, chosen, turning)
             out.append(EncounterScenario(f"{kind}-{i:03d}", kind, i, encounter))
     return out
 

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from itertools import pairwise
 
 import numpy as np
 
@@ -20,7 +21,14 @@ from seahelm.encounters.settings import EncounterSettings, bearing_sector
 from seahelm.errors import SeahelmError
 from seahelm.geometry import wrap_angle, yaw_from_heading_deg
 
-__all__ = ["Encounter", "EncounterTarget", "GenerationError", "draw_encounter", "draw_target"]
+__all__ = [
+    "Encounter",
+    "EncounterTarget",
+    "GenerationError",
+    "Turn",
+    "draw_encounter",
+    "draw_target",
+]
 
 
 #: how many times a set of targets is drawn again when a later one finds no room
@@ -48,12 +56,48 @@ class EncounterTarget:
     speed_mps: float
     length_m: float
     width_m: float
+    turn: Turn | None = None
 
     @property
     def velocity_mps(self) -> tuple[float, float]:
-        """World frame, along the course."""
-        c, s = math.cos(self.course_rad), math.sin(self.course_rad)
-        return self.speed_mps * c, self.speed_mps * s
+        """World frame, along the course (after the turn, for a target that turns)."""
+        return _velocity(self.course_rad, self.speed_mps)
+
+    def legs(self) -> tuple[tuple[float, tuple[float, float], tuple[float, float]], ...]:
+        """``(from_s, position there, velocity)`` of each straight leg, in time order: one for
+        a target on a straight course; for one that turns, its first leg from the start, then
+        the drawn track from the turn on. ``x_world_m``, ``y_world_m`` are where the drawn track
+        is at t = 0, so a target that turns starts elsewhere."""
+        track = (0.0, (self.x_world_m, self.y_world_m), self.velocity_mps)
+        if self.turn is None:
+            return (track,)
+        at = self.turn.at_s
+        vx, vy = self.velocity_mps
+        here = (self.x_world_m + vx * at, self.y_world_m + vy * at)
+        fx, fy = _velocity(self.turn.first_course_rad, self.speed_mps)
+        return (0.0, (here[0] - fx * at, here[1] - fy * at), (fx, fy)), (at, here, (vx, vy))
+
+    @property
+    def start_m(self) -> tuple[float, float]:
+        """Where it is at t = 0."""
+        return self.legs()[0][1]
+
+    @property
+    def start_course_rad(self) -> float:
+        return self.course_rad if self.turn is None else self.turn.first_course_rad
+
+
+@dataclass(frozen=True, slots=True)
+class Turn:
+    """A target's turn onto its collision course at ``at_s``, at the same speed, from
+    ``first_course_rad``, the course it sailed before (no risk to the own vessel there)."""
+
+    at_s: float
+    first_course_rad: float
+
+
+def _velocity(course_rad: float, speed_mps: float) -> tuple[float, float]:
+    return speed_mps * math.cos(course_rad), speed_mps * math.sin(course_rad)
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,14 +118,45 @@ def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
 
 
 def _separated(a: EncounterTarget, b: EncounterTarget, horizon_s: float, min_m: float) -> bool:
-    """Whether targets ``a`` and ``b`` keep ``min_m`` apart on straight tracks over
-    ``[0, horizon_s]``."""
-    (avx, avy), (bvx, bvy) = a.velocity_mps, b.velocity_mps
-    p = (b.x_world_m - a.x_world_m, b.y_world_m - a.y_world_m)
-    w = (bvx - avx, bvy - avy)
-    t, _ = closest_approach(p, w)
-    t = min(max(t, 0.0), horizon_s)
-    return math.hypot(p[0] + w[0] * t, p[1] + w[1] * t) >= min_m
+    """Whether targets ``a`` and ``b`` keep ``min_m`` apart over ``[0, horizon_s]``, each on its
+    legs (the closest approach of each stretch on which both hold their course)."""
+    times = sorted({0.0, horizon_s, *(t for t, _, _ in a.legs() + b.legs() if t < horizon_s)})
+    for start, end in pairwise(times):
+        (pa, va), (pb, vb) = _state(a, start), _state(b, start)
+        p = (pb[0] - pa[0], pb[1] - pa[1])
+        w = (vb[0] - va[0], vb[1] - va[1])
+        t, _ = closest_approach(p, w)
+        t = min(max(t, 0.0), end - start)
+        if math.hypot(p[0] + w[0] * t, p[1] + w[1] * t) < min_m:
+            return False
+    return True
+
+
+def _state(target: EncounterTarget, t_s: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Position and velocity at ``t_s``, on the leg sailed then."""
+    since, (x, y), (vx, vy) = [leg for leg in target.legs() if leg[0] <= t_s][-1]
+    return (x + vx * (t_s - since), y + vy * (t_s - since)), (vx, vy)
+
+
+def _turned(
+    target: EncounterTarget,
+    own_velocity_mps: tuple[float, float],
+    rng: np.random.Generator,
+    settings: EncounterSettings,
+) -> EncounterTarget | None:
+    """``target`` made to turn onto its track (the turn drawn from ``rng``), or None when its
+    first leg would be a risk of collision already (straight-line closest approach within
+    ``risk_horizon_s`` and nearer than ``first_leg_clear_m``)."""
+    at_s = _uniform(rng, settings.turn_fraction) * target.tcpa_s
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    first = wrap_angle(target.course_rad + side * _uniform(rng, settings.turn_offset_rad))
+    turning = replace(target, turn=Turn(at_s, first))
+    (x, y), (vx, vy) = _state(turning, 0.0)
+    w = (vx - own_velocity_mps[0], vy - own_velocity_mps[1])
+    t, d = closest_approach((x, y), w)
+    if 0.0 <= t <= settings.risk_horizon_s and d < settings.first_leg_clear_m:
+        return None
+    return turning
 
 
 def draw_target(
@@ -91,10 +166,13 @@ def draw_target(
     settings: EncounterSettings,
     others: Sequence[EncounterTarget] = (),
     horizon_s: float = math.inf,
+    turning: np.random.Generator | None = None,
 ) -> EncounterTarget:
     """A target of type ``kind`` for an own vessel leaving the origin on ``own_course_rad``,
     kept ``settings.min_separation_m`` from ``others`` until ``horizon_s``; drawn again until
-    one fits, at most ``settings.max_draws`` times (else :class:`GenerationError`)."""
+    one fits, at most ``settings.max_draws`` times (else :class:`GenerationError`).
+    ``turning``: the target turns onto its track, its turn drawn from this generator (and
+    its type is that where it turns); None: it sails its track from the start."""
     u = settings.own_speed_mps
     v_own = (u * math.cos(own_course_rad), u * math.sin(own_course_rad))
     sector = bearing_sector(kind, settings.criteria)
@@ -110,8 +188,17 @@ def draw_target(
                 kind, beta, ratio, tcpa, dcpa, p.x_m, p.y_m, course, ratio * u,
                 settings.target_length_m, settings.target_width_m,
             )  # fmt: skip
-            typed = classify((0.0, 0.0), own_course_rad, (p.x_m, p.y_m), course, settings.criteria)
-            clear = math.hypot(p.x_m, p.y_m) >= settings.min_separation_m and all(
+            if turning is not None:
+                turned = _turned(target, v_own, turning, settings)
+                if turned is None:
+                    continue
+                target = turned
+            at_s = target.turn.at_s if target.turn is not None else 0.0
+            # its type where it is on its track: at the start, or at the turn onto it
+            own = (v_own[0] * at_s, v_own[1] * at_s)
+            here = _state(target, at_s)[0]
+            typed = classify(own, own_course_rad, here, course, settings.criteria)
+            clear = math.hypot(*target.start_m) >= settings.min_separation_m and all(
                 _separated(target, o, horizon_s, settings.min_separation_m) for o in others
             )
             if typed == kind and clear:
@@ -130,14 +217,17 @@ def _draw_targets(
     rng: np.random.Generator,
     settings: EncounterSettings,
     horizon_s: float,
+    turning: Sequence[np.random.Generator | None],
 ) -> list[EncounterTarget]:
     """One target per kind, each clear of those before it; the whole set drawn again (at most
     ``RESTARTS`` times) when a later target finds no room beside the earlier ones."""
     for attempt in range(RESTARTS + 1):
         targets: list[EncounterTarget] = []
         try:
-            for kind in kinds:
-                targets.append(draw_target(kind, own_course_rad, rng, settings, targets, horizon_s))
+            for kind, turns in zip(kinds, turning, strict=True):
+                targets.append(
+                    draw_target(kind, own_course_rad, rng, settings, targets, horizon_s, turns)
+                )
         except GenerationError:
             if not targets or attempt == RESTARTS:  # the first alone fails: no room to make
                 raise
@@ -147,17 +237,27 @@ def _draw_targets(
 
 
 def draw_encounter(
-    kinds: Sequence[EncounterType], rng: np.random.Generator, settings: EncounterSettings
+    kinds: Sequence[EncounterType],
+    rng: np.random.Generator,
+    settings: EncounterSettings,
+    turning: np.random.Generator | None = None,
 ) -> Encounter:
     """An encounter with one target per entry of ``kinds`` (drawn in that order, each kept
-    clear of those before it until the own vessel is due at its goal)."""
+    clear of those before it until the own vessel is due at its goal). ``turning``: the
+    generator of the manoeuvres, which target turns (each with ``settings.manoeuvring``'s
+    chance) and how; apart from ``rng``, so that with no share the encounters of a seed are
+    those drawn without manoeuvres."""
     if settings.own_heading_deg is None:
         own_course = wrap_angle(float(rng.uniform(0.0, 2.0 * math.pi)))
     else:
         own_course = yaw_from_heading_deg(settings.own_heading_deg)
     u = settings.own_speed_mps
     due_s = settings.tcpa_s[1] + settings.goal_after_cpa_s  # the goal, for the latest tcpa
-    targets = _draw_targets(kinds, own_course, rng, settings, due_s)
+    turns = [
+        turning if turning is not None and turning.random() < settings.manoeuvring else None
+        for _ in kinds
+    ]
+    targets = _draw_targets(kinds, own_course, rng, settings, due_s, turns)
     reach_m = u * (max(t.tcpa_s for t in targets) + settings.goal_after_cpa_s)
     goal = (reach_m * math.cos(own_course), reach_m * math.sin(own_course))
     # time to spare for going round the targets; a run ends 10 s after its goal anyway

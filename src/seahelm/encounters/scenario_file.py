@@ -33,17 +33,24 @@ def _r(value: float) -> float:
 
 
 def _target_parameters(t: EncounterTarget) -> dict[str, Any]:
-    return {
+    """What was drawn, and where the target starts; for one that turns, also when it turns
+    and its heading before (``heading_deg`` is its course on the drawn track, from the turn)."""
+    east, north = t.start_m
+    out = {
         "type": str(t.kind),
         "bearing_deg": _r(math.degrees(t.bearing_rad)),
         "speed_ratio": _r(t.speed_ratio),
         "speed_mps": _r(t.speed_mps),
         "tcpa_s": _r(t.tcpa_s),
         "dcpa_m": _r(t.dcpa_m),
-        "east_m": _r(t.x_world_m),
-        "north_m": _r(t.y_world_m),
+        "east_m": _r(east),
+        "north_m": _r(north),
         "heading_deg": _r(heading_deg_from_yaw(t.course_rad)),
     }
+    if t.turn is not None:
+        out["turn_s"] = _r(t.turn.at_s)
+        out["first_heading_deg"] = _r(heading_deg_from_yaw(t.turn.first_course_rad))
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,6 +70,12 @@ class EncounterScenario:
             f"target {i}: {p['type']}, bearing {p['bearing_deg']:.1f} deg, speed ratio "
             f"{p['speed_ratio']:.2f} ({p['speed_mps']:.2f} m/s), tcpa {p['tcpa_s']:.1f} s, "
             f"dcpa {p['dcpa_m']:.1f} m"
+            + (
+                f", turning onto it at {p['turn_s']:.1f} s from heading "
+                f"{p['first_heading_deg']:.1f} deg"
+                if "turn_s" in p
+                else ""
+            )
             for i, p in enumerate(self.parameters()["targets"])
         ]
         n = len(parts)
@@ -85,21 +98,29 @@ class EncounterScenario:
 
     def data(self) -> dict[str, Any]:
         """The scenario file's mapping: the own vessel at the origin at its cruise speed, one
-        waypoint, the targets on straight courses (rectangles along them)."""
+        waypoint, the targets on straight courses (rectangles along them), a target that turns
+        with its turn as a manoeuvre."""
         e, p = self.encounter, self.parameters()
         obstacles = []
         for t, tp in zip(e.targets, p["targets"], strict=True):
-            vx, vy = t.velocity_mps
-            obstacles.append(
-                {
-                    "east_m": tp["east_m"],
-                    "north_m": tp["north_m"],
-                    "heading_deg": tp["heading_deg"],
-                    "length_m": _r(t.length_m),
-                    "width_m": _r(t.width_m),
-                    "velocity": {"east_mps": _r(vx), "north_mps": _r(vy)},
-                }
-            )
+            vx, vy = t.legs()[0][2]
+            obstacle: dict[str, Any] = {
+                "east_m": tp["east_m"],
+                "north_m": tp["north_m"],
+                "heading_deg": tp.get("first_heading_deg", tp["heading_deg"]),
+                "length_m": _r(t.length_m),
+                "width_m": _r(t.width_m),
+                "velocity": {"east_mps": _r(vx), "north_mps": _r(vy)},
+            }
+            if t.turn is not None:
+                obstacle["manoeuvres"] = [
+                    {
+                        "at_s": tp["turn_s"],
+                        "heading_deg": tp["heading_deg"],
+                        "speed_mps": tp["speed_mps"],
+                    }
+                ]
+            obstacles.append(obstacle)
         return {
             "name": self.name,
             "description": self.description(),

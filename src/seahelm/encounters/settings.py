@@ -29,8 +29,17 @@ import math
 from dataclasses import dataclass, field
 
 from seahelm.colreg.encounter import EncounterType, EntryCriteria
+from seahelm.errors import SeahelmError
+from seahelm.schema.colreg import Colreg
+from seahelm.schema.world import Vessel
 
-__all__ = ["FAMILIES", "SPEED_RATIO", "EncounterSettings", "bearing_sector"]
+__all__ = [
+    "FAMILIES",
+    "SPEED_RATIO",
+    "EncounterSettings",
+    "bearing_sector",
+    "encounter_settings",
+]
 
 #: the five types the generator draws (every EncounterType but no-risk), in trafficgen's order
 FAMILIES: tuple[EncounterType, ...] = (
@@ -74,6 +83,20 @@ class EncounterSettings:
     min_separation_m: float = 15.0
     #: draws of one target before the generator gives up
     max_draws: int = 1000
+    #: the share of targets that manoeuvre (drawn per target): such a target first sails a
+    #: course ``turn_offset_rad`` to either side of its collision course, on which it is no risk
+    #: to the own vessel, and turns onto the collision course at ``turn_fraction`` of its tcpa
+    manoeuvring: float = 0.0
+    turn_fraction: tuple[float, float] = (0.3, 0.7)
+    turn_offset_rad: tuple[float, float] = (math.radians(30.0), math.radians(90.0))
+    #: no risk on the first leg: its straight-line closest approach to the own vessel (of
+    #: ``own_size_m``), between the hulls' circles, at least ``risk_passing_m`` or outside
+    #: ``risk_horizon_s`` (the rules' risk of collision: the ``colreg`` section's defaults)
+    risk_passing_m: float = field(default_factory=lambda: Colreg().preferred_passing_m)
+    risk_horizon_s: float = field(default_factory=lambda: Colreg().horizon_s)
+    own_size_m: tuple[float, float] = field(
+        default_factory=lambda: (Vessel().length_m, Vessel().width_m)
+    )
 
     def __post_init__(self) -> None:
         for name in ("tcpa_s", "dcpa_m"):
@@ -84,6 +107,16 @@ class EncounterSettings:
             raise ValueError(f"tcpa_s: expected a time after the start, got {self.tcpa_s}")
         if not self.own_speed_mps > 0.0:
             raise ValueError(f"own_speed_mps: expected > 0, got {self.own_speed_mps}")
+        if not 0.0 <= self.manoeuvring <= 1.0:
+            raise ValueError(f"manoeuvring: expected a share within 0-1, got {self.manoeuvring}")
+
+    @property
+    def first_leg_clear_m(self) -> float:
+        """The least closest approach between the centres on a manoeuvring target's first leg."""
+        own = 0.5 * math.hypot(*self.own_size_m)
+        return (
+            self.risk_passing_m + own + 0.5 * math.hypot(self.target_length_m, self.target_width_m)
+        )
 
 
 def bearing_sector(kind: EncounterType, criteria: EntryCriteria) -> tuple[float, float]:
@@ -100,3 +133,16 @@ def bearing_sector(kind: EncounterType, criteria: EntryCriteria) -> tuple[float,
     if kind not in sectors:
         raise ValueError(f"expected one of {', '.join(FAMILIES)}, got {kind}")
     return sectors[kind]
+
+
+def encounter_settings(
+    tcpa_s: tuple[float, float] = (200.0, 300.0),
+    dcpa_m: tuple[float, float] = (0.0, 0.0),
+    manoeuvring: float = 0.0,
+) -> EncounterSettings:
+    """The settings of the command line's options (the rest: the defaults); a share of
+    manoeuvring targets outside 0-1 is a :class:`~seahelm.errors.SeahelmError` naming
+    ``--manoeuvring``."""
+    if not (math.isfinite(manoeuvring) and 0.0 <= manoeuvring <= 1.0):
+        raise SeahelmError(f"--manoeuvring: expected a share within 0-1, got {manoeuvring}")
+    return EncounterSettings(tcpa_s=tcpa_s, dcpa_m=dcpa_m, manoeuvring=manoeuvring)
