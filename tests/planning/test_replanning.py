@@ -24,6 +24,7 @@ from seahelm.planning.replanning import (
     Situation,
     obstacles_changed,
     plan_step,
+    start_velocity,
 )
 from seahelm.planning.spline_planner import PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
@@ -258,3 +259,30 @@ def test_a_path_to_a_halfway_goal_is_renewed_though_its_leg_is_the_last(
     used = 0.6 * state.current.problem.duration_s  # more than renew_fraction of it
     _, _, status = _step(state, _now((21.0, 0.0), (60.0, 0.0), 1.0, gamma=used))
     assert status is not None
+
+
+def test_a_new_path_starts_along_the_followed_one_at_the_estimated_speed() -> None:
+    """The start velocity of the next path: the followed path's direction where the follower
+    is, at the estimated speed; the estimate itself when it points well away (off the path)."""
+    planner = _planner()
+    moored = (Obstacle(9, 30.0, 1.0, 0.3, 10.0, 4.0),)  # on the way: the path bends round it
+    first = _now((0.0, 0.0), v=(1.0, 0.0), obstacles=moored)
+    state, _, _ = _step(ReplanState(), first, requested=True)
+    assert state.current is not None
+    plan = state.current.plan
+    gamma = 0.4 * plan.duration_s
+    # the path's direction there, by finite differences of its points (not the planner's basis)
+    t = planner.sample_s * plan.duration_s
+    points = planner.B0 @ plan.control_points_world_m
+    k = int(np.searchsorted(t, gamma))
+    heading = np.arctan2(*(points[k + 1] - points[k - 1])[::-1])
+    assert abs(heading) > np.radians(3.0)  # not the straight line's: the bend is measured
+    for off_deg, followed in ((10.0, True), (-15.0, True), (35.0, False)):
+        a = heading + np.radians(off_deg)
+        v = 0.35 * np.array([np.cos(a), np.sin(a)])
+        now = _now((0.0, 0.0), v=(v[0], v[1]), obstacles=moored, gamma=gamma)
+        got = start_velocity(planner, state.current, now)
+        assert np.hypot(*got) == pytest.approx(0.35)
+        want = heading if followed else a
+        assert abs(np.angle(np.exp(1j * (np.arctan2(got[1], got[0]) - want)))) < np.radians(1.0)
+    assert np.array_equal(start_velocity(planner, None, now), now.v_world_mps)

@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.messages import BSplinePath, Obstacle, PlannerStatus
+from seahelm.planning import bspline
 from seahelm.planning import colreg_manoeuvres as colreg
 from seahelm.planning.colreg_manoeuvres import ColregPlanning, ColregState
 from seahelm.planning.escape import EscapeSearch
@@ -227,6 +228,38 @@ def _horizon_problem(
     )
 
 
+#: the most the estimated velocity may point away from the followed path's for the path's
+#: direction to be taken (beyond, the vessel is off its path: the estimate's direction is)
+FOLLOWED_DIRECTION_RAD = math.radians(20.0)
+
+
+def start_velocity(planner: SplinePlanner, current: Current | None, now: Situation) -> FloatArray:
+    """The new path's start velocity: the estimated speed in the direction of the path being
+    followed where the follower is on it, or the estimated velocity (no path, or one the
+    vessel's motion points more than :data:`FOLLOWED_DIRECTION_RAD` away from).
+
+    The start velocity is a boundary condition of the new spline (eq. 3), which holds its
+    direction for its first metres. The estimate's direction wanders with the estimated yaw
+    rate at the control point ahead of the hull: at 0.35 m/s, standing on at reduced speed,
+    by up to 10 deg, and the next path then turned the vessel 10 deg towards a boat on its
+    port side (rule 17 c). The followed path's direction is the plan's, smooth."""
+    v = np.asarray(now.v_world_mps, dtype=float)
+    speed = float(np.hypot(*v))
+    if current is None or speed < 1e-6:
+        return v
+    plan, k = current.plan, planner.params.degree
+    tau = min(max(now.gamma / max(plan.duration_s, 1e-9), 0.0), 1.0)
+    basis = bspline.basis_matrix(planner.knots[1:-1], k - 1, tau)
+    along = (basis @ (planner.M1 @ plan.control_points_world_m)).reshape(-1)
+    norm = float(np.hypot(*along))
+    if norm < 1e-9:
+        return v
+    cos = float(along @ v) / (norm * speed)
+    if cos < math.cos(FOLLOWED_DIRECTION_RAD):
+        return v
+    return np.asarray(along / norm * speed, dtype=float)
+
+
 def attempt(
     planner: SplinePlanner,
     params: ReplanningParams,
@@ -248,7 +281,8 @@ def attempt(
             return forced_failure(planner, problem)
         return planner.solve(problem, warm_from=warm_from)
 
-    x, v, mission = now.x_world_m, now.v_world_mps, now.mission
+    x, mission = now.x_world_m, now.mission
+    v = start_velocity(planner, current, now)
     clearance = params.safety_distance_m + params.start_margin_m
     zones = polygons_for(near, keep_out)
     if rules is not None and params.colreg is not None:
