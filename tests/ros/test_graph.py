@@ -25,9 +25,11 @@ from typer.testing import CliRunner
 
 from seahelm.cli import app
 from seahelm.logs.report import read_log, replay
+from seahelm.nodes import GOAL
 from seahelm.ros.convert import GENERALIZED_FORCE_TYPE
 from seahelm.ros.launch import Processes, loopback_env, run_graph
 
+from .bad_goals import BAD_GOALS, ROS1_SENDER, ROS2_SENDER, with_bad_goals
 from .conftest import free_port
 from .test_convert import NJORD_FORCE_MD5, NJORD_FORCE_MSG
 
@@ -59,14 +61,29 @@ def _assert_like_inprocess(ros: Path, duration_s: float, tmp_path: Path) -> None
     assert a["x_true_m"][-1] > 1.0 and a["surge_true_mps"][-1] > 0.1
 
 
+def _assert_goals_dropped(out: Path, counts: dict[str, int]) -> None:
+    """The malformed goals sent during the run were dropped by the one node that reads them,
+    counted on /seahelm/dropped and logged; the run itself went on as in-process."""
+    assert counts == {"path_planner": len(BAD_GOALS)}
+    log = (out / "logs" / "path_planner.log").read_text()
+    assert f"path_planner: dropped a message on {GOAL}" in log
+
+
 @pytest.mark.usefixtures("ros1")
-def test_ros1_graph_is_the_inprocess_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ros1_graph_is_the_inprocess_run_with_malformed_goals_dropped(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     uri = f"http://127.0.0.1:{free_port()}"
     monkeypatch.setenv("ROS_MASTER_URI", uri)
     out = tmp_path / "ros1"
-    summary = run_graph(SCENARIO, "ros1", out, duration_s=RUN_S, perception="oracle")
+    summary, counts = with_bad_goals(
+        "ros1",
+        ROS1_SENDER,
+        lambda: run_graph(SCENARIO, "ros1", out, duration_s=RUN_S, perception="oracle"),
+    )
     assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(RUN_S - 0.1)
-    _assert_like_inprocess(out, RUN_S, tmp_path)
+    _assert_like_inprocess(out, RUN_S, tmp_path)  # the dropped goals changed nothing
+    _assert_goals_dropped(out, counts)
     assert replay(read_log(out / "run.mcap", None, None)).summary == summary  # seahelm report
     assert {p.name for p in (out / "logs").iterdir()} >= {"rosmaster.log", "path_planner.log"}
     _assert_no_children_left(f"ROS_MASTER_URI={uri}")
@@ -100,7 +117,7 @@ def test_ros1_nodes_run_free_on_ros_time(tmp_path: Path, monkeypatch: pytest.Mon
 
 
 @pytest.mark.usefixtures("ros2")
-def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
+def test_ros2_graph_is_the_inprocess_run_with_malformed_goals_dropped_and_its_bag_reports_it(
     tmp_path: Path,
     monkeypatch: pytest.MonkeyPatch,
     write_ros2_bag: Callable[[Path, Any, str], Path],
@@ -109,20 +126,26 @@ def test_ros2_graph_is_the_inprocess_run_and_its_bag_reports_it(
     monkeypatch.setenv(*domain.split("="))
     out = tmp_path / "ros2"
     summary: dict[str, Any] = {}
-    run = threading.Thread(
-        target=lambda: summary.update(
-            run_graph(SCENARIO, "ros2", out, duration_s=RUN_S, perception="oracle")
+
+    def watched() -> set[str]:
+        run = threading.Thread(
+            target=lambda: summary.update(
+                run_graph(SCENARIO, "ros2", out, duration_s=RUN_S, perception="oracle")
+            )
         )
-    )
-    run.start()
-    bound: set[str] = set()
-    while run.is_alive():  # every socket of every process, while they run: loopback only
-        bound |= _bound_addresses(_pids_with(domain) - {os.getpid()})
-        time.sleep(0.5)
-    run.join()
+        run.start()
+        bound: set[str] = set()
+        while run.is_alive():  # every socket of every process, while they run: loopback only
+            bound |= _bound_addresses(_pids_with(domain) - {os.getpid()})
+            time.sleep(0.5)
+        run.join()
+        return bound
+
+    bound, counts = with_bad_goals("ros2", ROS2_SENDER, watched)
     assert bound and bound <= LOOPBACK, bound
     assert summary["fault"] is None and summary["sim_time_s"] == pytest.approx(RUN_S - 0.1)
-    _assert_like_inprocess(out, RUN_S, tmp_path)
+    _assert_like_inprocess(out, RUN_S, tmp_path)  # the dropped goals changed nothing
+    _assert_goals_dropped(out, counts)
     _assert_no_children_left(domain)
     # seahelm report of a ROS 2 bag of the run: the topics as they crossed ROS 2 (the simulator
     # logged what it received), in the storage ros2 bag record writes by default
