@@ -62,6 +62,11 @@ BAD = {
         "perception.search_every: expected greater than or equal to 1, got 0",
     ),
     "unreadable-yaml": ("name: [unclosed\n", "expected valid YAML"),
+    # a stand-on course at no speed divided by zero at the manoeuvre (ZeroDivisionError, exit 1)
+    "stand-on-at-rest": (
+        GOOD + "colreg: {stand_on_speed_fractions: [0.5, 0.0]}\n",
+        "colreg.stand_on_speed_fractions.1: expected greater than 0, got 0.0",
+    ),
 }
 
 

@@ -104,9 +104,10 @@ class Colreg(Section):
     #: sees about 150 m, its velocity from a few frames) is avoided as any obstacle
     engage_tcpa_s: Annotated[float, Field(ge=0.0, le=1e5)] = 120.0
     #: the stand-on vessel, acting for a boat crossing from port, first tries its course at
-    #: these fractions of its speed (the boat passes ahead), then the alterations to starboard
+    #: these fractions of its speed (the boat passes ahead), then the alterations to starboard;
+    #: each above 0 (the manoeuvre is a course at a speed: a stop is the emergency's)
     stand_on_speed_fractions: Annotated[
-        tuple[Annotated[float, Field(ge=0.0, lt=1.0)], ...], Field(max_length=12)
+        tuple[Annotated[float, Field(gt=0.0, lt=1.0)], ...], Field(max_length=12)
     ] = (0.5,)
     #: the own vessel overtaking (give-way) alters course at this many times its mission
     #: speed, up to the planner's top speed: at the mission speed, a 35 deg alteration gains
