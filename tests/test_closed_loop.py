@@ -95,11 +95,17 @@ def test_single_obstacle_timeline_resembles_the_report() -> None:
 
 
 def test_same_seed_same_summary_and_other_seed_differs() -> None:
-    """With camera perception: rendering, detector, tracking and map are seeded too."""
-    sc = load_scenario("paper-multi-obstacle").model_copy(update={"duration_s": 150.0})
+    """With camera perception: rendering, detector, tracking and map are seeded too (the
+    report's scenario 1 from 110 m before its boat: the camera sees it)."""
+    sc = _variant(
+        "paper-single-obstacle",
+        vessel__start={"east_m": 440.0, "north_m": 0.0, "heading_deg": 90.0},
+        duration_s=70.0,
+    )
     a = run_scenario(sc, 4, "camera").summary
     b = run_scenario(sc, 4, "camera").summary
     c = run_scenario(sc.model_copy(update={"duration_s": 40.0}), 5, "camera").summary
+    assert a["detections"] > 0 and a["obstacles_mapped"] >= 1  # not vacuous: a boat was seen
     for s in (a, b):  # the wall-clock timings, and only those, may differ
         for key in (
             "wall_time_s",
