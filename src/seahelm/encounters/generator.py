@@ -42,8 +42,9 @@ class GenerationError(SeahelmError):
 @dataclass(frozen=True, slots=True)
 class EncounterTarget:
     """A target as drawn: its type and the drawn parameters (bearing ``beta`` from the own bow
-    [rad, in [0, 2 pi)], speed ratio, tcpa [s], dcpa [m]), and where it starts and how it sails
-    (world frame; course = yaw, its rectangle along it)."""
+    [rad, in [0, 2 pi)], speed ratio, tcpa [s], dcpa [m]), and its track (world frame: where it
+    is at t = 0 and its course = yaw, its rectangle along it); ``turn``: it sails another
+    course until it turns onto that track (:meth:`legs`), None: the track from the start."""
 
     kind: EncounterType
     bearing_rad: float
@@ -81,10 +82,6 @@ class EncounterTarget:
     def start_m(self) -> tuple[float, float]:
         """Where it is at t = 0."""
         return self.legs()[0][1]
-
-    @property
-    def start_course_rad(self) -> float:
-        return self.course_rad if self.turn is None else self.turn.first_course_rad
 
 
 @dataclass(frozen=True, slots=True)
