@@ -7,13 +7,19 @@ does it pass by the rules of the road (``colreg``: per encounter type, each COLR
 passes and pass rate, :func:`seahelm.colreg.section.aggregate_colreg`).
 
 Each run's summary is written to the output folder as soon as the run finishes (whole or not
-at all: written beside and renamed). Interrupted (Ctrl-C, SIGTERM), the campaign stops its
+at all: written beside and renamed), with its ``job``: a digest of the run's validated scenario,
+seed and perception (:func:`job_key`). Interrupted (Ctrl-C, SIGTERM), the campaign stops its
 workers and raises :class:`CampaignInterrupted` with the summaries that finished; the runs in
-progress are lost, the finished ones are on disk.
+progress are lost, the finished ones are on disk. Started again on the same folder, however it
+stopped (a signal, SIGKILL, a power cut), a campaign takes every summary there whose ``job`` is
+its run's and runs only the rest: its aggregate is the uninterrupted campaign's (runs are
+deterministic). A summary of another run (other arguments, an edited scenario) is run again
+and replaced; after changing seahelm itself, start a new folder.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import multiprocessing
 import os
@@ -36,6 +42,7 @@ __all__ = [
     "Job",
     "aggregate",
     "aggregate_by_family",
+    "job_key",
     "run_campaign",
     "run_family",
     "run_jobs",
@@ -61,6 +68,25 @@ def _one(numbered: tuple[int, Job]) -> tuple[int, dict[str, Any]]:
     i, (scenario, seed, perception) = numbered
     loaded = load_scenario(scenario) if isinstance(scenario, str) else scenario
     return i, run_scenario(loaded, seed, perception).summary
+
+
+def job_key(scenario: Scenario, seed: int, perception: str | None) -> str:
+    """What identifies a run: a digest of its validated scenario (every field, defaults
+    included), its seed and the perception asked for (None: the scenario's)."""
+    text = json.dumps([scenario.model_dump(mode="json"), seed, perception], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _finished(path: Path, key: str) -> dict[str, Any] | None:
+    """The summary at ``path`` (without its ``job``) if it is whole JSON of the run ``key``,
+    else None."""
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(summary, dict) or summary.pop("job", None) != key:
+        return None
+    return summary
 
 
 def _worker_init() -> None:
@@ -129,17 +155,30 @@ def run_jobs(
     mark: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
 ) -> list[dict[str, Any]]:
     """Every job's summary in the jobs' order, in ``jobs`` worker processes; ``mark``: what to
-    add to each summary before it is kept."""
+    add to each summary before it is kept. With ``out``, the jobs whose summary is already
+    there (module docstring) are not run again."""
+    done: dict[int, dict[str, Any]] = {}
+    loaded: dict[str, Scenario] = {}  # a scenario of many jobs (a name, a path) loaded once
+    keys = []
+    for scenario, seed, perception in work:
+        if isinstance(scenario, str):
+            if scenario not in loaded:
+                loaded[scenario] = load_scenario(scenario)
+            scenario = loaded[scenario]
+        keys.append((scenario.name, job_key(scenario, seed, perception)))
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    done: dict[int, dict[str, Any]] = {}
+        for i, ((name, key), (_, seed, _)) in enumerate(zip(keys, work, strict=True)):
+            summary = _finished(summary_path({"scenario": name, "seed": seed}, out), key)
+            if summary is not None:
+                done[i] = summary
 
     def keep(i: int, summary: dict[str, Any]) -> None:
         done[i] = summary = mark(summary) if mark is not None else summary
         if out is not None:
-            write_summary(summary, out)
+            write_summary({**summary, "job": keys[i][1]}, out)
 
-    numbered = list(enumerate(work))
+    numbered = [(i, job) for i, job in enumerate(work) if i not in done]
     with _sigterm_interrupts() as received:
         try:
             if jobs <= 1:  # a signal stops the run at its tick (a solve at its iteration)
