@@ -23,7 +23,7 @@ SEEDS = "0-5"
 
 def _argv(scenario: Path, out: Path) -> list[str]:
     argv = [sys.executable, "-m", "seahelm", "campaign", str(scenario), "--perception", "oracle"]
-    return argv + ["--seeds", SEEDS, "--jobs", "1", "--out", str(out)]
+    return [*argv, "--seeds", SEEDS, "--jobs", "1", "--out", str(out)]
 
 
 def _campaign(scenario: Path, out: Path) -> dict[str, object]:
