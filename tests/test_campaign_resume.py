@@ -1,6 +1,7 @@
 """A campaign started again on its folder runs only what is missing: killed outright (SIGKILL)
 halfway and restarted with the same arguments, it gives the uninterrupted campaign's aggregate,
-and it keeps the summaries that were finished; a summary of another run is run again."""
+and it keeps the summaries that were finished; a summary of another run is run again. A run
+that raises is an error row, and the campaign goes on."""
 
 from __future__ import annotations
 
@@ -10,6 +11,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import pytest
+
+from seahelm import campaign
+from seahelm.runner import RunResult
+from seahelm.scenario import Scenario
 
 TINY = """\
 name: tiny
@@ -68,3 +75,39 @@ def test_a_campaign_killed_halfway_and_started_again_is_the_uninterrupted_one(
     again = _campaign(scenario, out)
     assert all(_stamps(out)[name] != stamp for name, stamp in after.items())
     assert again["runs"] == 6 and again != resumed
+
+
+def test_a_run_that_raises_is_an_error_row_and_the_campaign_goes_on(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    scenario = tmp_path / "tiny.yaml"
+    scenario.write_text(TINY)
+    original = campaign.run_scenario
+
+    def run(sc: Scenario, seed: int, perception: str | None = None) -> RunResult:
+        if seed == 1:
+            raise RuntimeError("a bug in one run")
+        return original(sc, seed, perception)
+
+    monkeypatch.setattr(campaign, "run_scenario", run)
+    out = tmp_path / "out"
+    summaries = campaign.run_campaign(str(scenario), [0, 1, 2], 1, "oracle", out)
+    assert [s["seed"] for s in summaries] == [0, 1, 2]
+    assert "error" not in summaries[0] and "error" not in summaries[2]
+    assert (
+        summaries[1]["scenario"] == "tiny"
+        and "RuntimeError: a bug in one run" in summaries[1]["error"]
+    )
+    figures = campaign.aggregate(summaries)
+    assert figures["runs"] == 2 and figures["seeds"] == [0, 2]
+    assert figures["errors"] == [
+        {"scenario": "tiny", "seed": 1, "error": "RuntimeError: a bug in one run"}
+    ]
+    # started again, only the row that raised runs again (and now succeeds)
+    monkeypatch.setattr(campaign, "run_scenario", original)
+    kept = {p.name: p.stat().st_mtime_ns for p in out.glob("*.json")}
+    again = campaign.run_campaign(str(scenario), [0, 1, 2], 1, "oracle", out)
+    assert all("error" not in s for s in again)
+    stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("*.json")}
+    assert stamps["tiny-seed0.json"] == kept["tiny-seed0.json"]
+    assert stamps["tiny-seed1.json"] != kept["tiny-seed1.json"]

@@ -25,6 +25,7 @@ import multiprocessing
 import os
 import signal
 import threading
+import traceback
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -65,9 +66,14 @@ Job = tuple[str | Scenario, int, str | None]
 
 
 def _one(numbered: tuple[int, Job]) -> tuple[int, dict[str, Any]]:
+    """One job's summary; a job that raises (a bug: a run's own faults are in its summary)
+    gives an error row, ``error`` its traceback, and the campaign goes on."""
     i, (scenario, seed, perception) = numbered
-    loaded = load_scenario(scenario) if isinstance(scenario, str) else scenario
-    return i, run_scenario(loaded, seed, perception).summary
+    try:
+        loaded = load_scenario(scenario) if isinstance(scenario, str) else scenario
+        return i, run_scenario(loaded, seed, perception).summary
+    except Exception:  # every bug of one job is that job's row
+        return i, {"seed": seed, "error": traceback.format_exc()}  # named by run_jobs
 
 
 def job_key(scenario: Scenario, seed: int, perception: str | None) -> str:
@@ -84,8 +90,8 @@ def _finished(path: Path, key: str) -> dict[str, Any] | None:
         summary = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if not isinstance(summary, dict) or summary.pop("job", None) != key:
-        return None
+    if not isinstance(summary, dict) or summary.pop("job", None) != key or "error" in summary:
+        return None  # another run's, or a job that raised: run again
     return summary
 
 
@@ -174,6 +180,8 @@ def run_jobs(
                 done[i] = summary
 
     def keep(i: int, summary: dict[str, Any]) -> None:
+        if "error" in summary:
+            summary = {"scenario": keys[i][0], **summary}
         done[i] = summary = mark(summary) if mark is not None else summary
         if out is not None:
             write_summary({**summary, "job": keys[i][1]}, out)
@@ -219,7 +227,16 @@ def aggregate_by_family(summaries: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
-    """Rates and extremes over the runs of a campaign."""
+    """Rates and extremes over the runs of a campaign; the jobs that raised are left out of
+    them and listed in ``errors`` (scenario, seed, the traceback's last line)."""
+    errors = [
+        {"scenario": s["scenario"], "seed": s["seed"], "error": s["error"].strip().split("\n")[-1]}
+        for s in summaries
+        if "error" in s
+    ]
+    summaries = [s for s in summaries if "error" not in s]
+    if not summaries:
+        return {"scenario": None, "runs": 0, "seeds": [], "errors": errors}
 
     def values(key: str) -> np.ndarray:
         return np.array([s[key] for s in summaries if s.get(key) is not None], dtype=float)
@@ -257,6 +274,7 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         if v.size:
             out[f"{key}_max"] = float(v.max())
     out["colreg"] = aggregate_colreg(summaries)
+    out["errors"] = errors
     return out
 
 

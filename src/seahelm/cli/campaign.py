@@ -88,7 +88,16 @@ def campaign(
             file=sys.stderr,
         )
         raise typer.Exit(128 + stop.signum) from None
-    print(json.dumps(summarise(summaries), indent=2))
+    result = summarise(summaries)
+    print(json.dumps(result, indent=2))
+    if result["errors"]:
+        where = f" (their tracebacks in {out})" if out is not None else ""
+        print(
+            f"seahelm: campaign: {len(result['errors'])} of {runs} runs raised an error{where}: "
+            "listed under errors; the other runs are aggregated",
+            file=sys.stderr,
+        )
+        raise typer.Exit(1)
 
 
 Runs = Callable[[int, str | None, Path | None], list[dict[str, Any]]]
