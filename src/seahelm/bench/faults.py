@@ -179,11 +179,12 @@ def _figures(summaries: list[dict[str, Any]], folder: Path) -> dict[str, Any]:
     )
     return {
         "runs": len(summaries),
-        "collisions": sum(bool(s["collision"]) for s in summaries),
-        "crashes": sum(s.get("fault") is not None for s in summaries),
+        "collisions": sum(bool(s.get("collision")) for s in summaries),
+        # a fault ended the run, or the run raised (the campaign's error row)
+        "crashes": sum(s.get("fault") is not None or "error" in s for s in summaries),
         "invalid_json": sum(not _strict_json(p) for p in sorted(folder.glob("*.json"))),
         "min_clearance_m": min(clearance) if clearance else None,
-        "all_goals_rate": float(np.mean([s["all_goals_reached"] for s in summaries])),
+        "all_goals_rate": float(np.mean([bool(s.get("all_goals_reached")) for s in summaries])),
         **{k: sum(int(s.get(k) or 0) for s in summaries) for k in counted},
         **{k: max(float(s.get(k) or 0.0) for s in summaries) for k in SILENCES},
     }
