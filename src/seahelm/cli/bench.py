@@ -12,6 +12,7 @@ from seahelm.cli.checks import CAMERAS_HELP, parse_cameras, with_cameras
 from seahelm.scenario import load_scenario
 
 __all__ = [
+    "bench_campaign",
     "bench_faults",
     "bench_loop",
     "bench_perception",
@@ -179,4 +180,44 @@ def bench_transport(
     from seahelm.bench.transport import run as run_bench
 
     figures = run_bench(samples=samples)
+    print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+
+
+def bench_campaign(
+    json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    family: Annotated[str, typer.Option(help="the generated family, or all")] = "all",
+    count: Annotated[int, typer.Option(min=1, help="encounters per family")] = 20,
+    targets: Annotated[str, typer.Option(help="target ships per encounter: 2, or 1-3")] = "1-3",
+    seed: Annotated[int, typer.Option(help="the seed of the encounters")] = 0,
+    jobs: Annotated[int, typer.Option(min=1, help="parallel worker processes")] = 2,
+) -> None:
+    """Campaign throughput: generated encounters (oracle, the files' four cameras) per hour of
+    wall time on ``jobs`` workers, the median run's wall and simulated time, and each run's
+    share of the time spent outside its closed loop (starting workers, handing work out)."""
+    import time
+
+    import numpy as np
+
+    from seahelm.campaign import run_family
+    from seahelm.cli.checks import check_seed, worker_count
+    from seahelm.encounters.families import MAX_TARGETS, generate, parse_range
+
+    lo, hi = parse_range(targets, "--targets", 1, MAX_TARGETS, integers=True)
+    found = generate(family, count, (int(lo), int(hi)), check_seed(seed))
+    work = [(str(e.family), e.scenario()) for e in found]
+    workers = worker_count(jobs, len(work))
+    t0 = time.perf_counter()
+    summaries = run_family(work, workers, "oracle")
+    wall_s = time.perf_counter() - t0
+    runs = np.array([s["wall_time_s"] for s in summaries], dtype=float)
+    figures = {
+        "runs": len(summaries),
+        "jobs": workers,
+        "wall_s": round(wall_s, 2),
+        "encounters_per_hour": round(len(summaries) / wall_s * 3600.0, 1),
+        "run_wall_s_median": round(float(np.median(runs)), 3),
+        "sim_time_s_median": float(np.median([s["sim_time_s"] for s in summaries])),
+        # wall time x workers not spent inside the runs' closed loops, per run
+        "overhead_s_per_run": round((wall_s * workers - float(runs.sum())) / len(runs), 3),
+    }
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
