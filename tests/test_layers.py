@@ -30,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("graph", "gemini", "video"),
     ("summary", "run_loop"),
     ("runner",),
-    ("plots", "campaign"),
+    ("plots", "campaign", "campaign_table"),
     ("results", "logs"),
     ("ros",),  # the ROS runtimes, the lock step, the orchestration of `seahelm graph`
     ("bench",),

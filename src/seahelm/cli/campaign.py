@@ -81,6 +81,7 @@ def campaign(
         summaries = run(worker_count(jobs, runs), perception, out)
     except CampaignInterrupted as stop:  # the finished runs' aggregate, and a failure
         if stop.summaries:
+            _table(stop.summaries, out)
             print(json.dumps(summarise(stop.summaries), indent=2))
         kept = f", their summaries in {out}" if out is not None and stop.summaries else ""
         print(
@@ -88,6 +89,7 @@ def campaign(
             file=sys.stderr,
         )
         raise typer.Exit(128 + stop.signum) from None
+    _table(summaries, out)
     result = summarise(summaries)
     print(json.dumps(result, indent=2))
     if result["errors"]:
@@ -101,6 +103,14 @@ def campaign(
 
 
 Runs = Callable[[int, str | None, Path | None], list[dict[str, Any]]]
+
+
+def _table(summaries: list[dict[str, Any]], out: Path | None) -> None:
+    """With ``--out``, every run's row in ``OUT/runs.parquet`` (seahelm.campaign_table)."""
+    if out is not None:
+        from seahelm.campaign_table import TABLE_FILE, write_table
+
+        write_table(summaries, out / TABLE_FILE)
 
 
 def _seeds(scenario: str | None, seeds: str | None, cameras: str | None) -> tuple[Runs, int]:
