@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 
 TINY = """\
@@ -52,7 +53,9 @@ def test_an_interrupted_campaign_keeps_the_finished_runs(
     kept = {p.name: json.loads(p.read_text()) for p in out.glob("*.json")}  # each valid JSON
     assert first <= set(kept) and len(kept) < len(SEEDS)
     assert all(s["scenario"] == "tiny" and s["seed"] in SEEDS for s in kept.values())
-    assert not [p for p in out.iterdir() if p.name not in kept]  # no half-written file
+    table = out / "runs.parquet"  # the finished runs' rows
+    assert not [p for p in out.iterdir() if p.name not in kept and p != table]  # nothing half
+    assert pq.read_table(table).num_rows == len(kept)
     aggregate = json.loads(printed)  # of the runs that finished
     assert aggregate["runs"] == len(kept)
     assert sorted(aggregate["seeds"]) == sorted(s["seed"] for s in kept.values())

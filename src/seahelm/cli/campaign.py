@@ -56,20 +56,12 @@ def campaign(
     """Monte Carlo: run a scenario for many seeds, or generated encounters by family, and
     print one aggregate JSON object (with --family: by family too)."""
     from seahelm.campaign import CampaignInterrupted, aggregate, aggregate_by_family
-    from seahelm.errors import SeahelmError, lookup
+    from seahelm.errors import lookup
     from seahelm.graph import PERCEPTION
 
     if perception is not None:
         lookup(PERCEPTION, perception, "--perception")
-    if (scenario is None) == (family is None):
-        raise SeahelmError(
-            "campaign: expected a scenario or --family, got "
-            + ("both" if family is not None else "neither")
-        )
-    if family is not None and seeds is not None:
-        raise SeahelmError("--seeds: each generated encounter runs with its own seed; use --seed")
-    if family is None and manoeuvring != 0.0:
-        raise SeahelmError("--manoeuvring: expected with --family (a scenario's boats are its own)")
+    _check_mix(scenario, family, seeds, manoeuvring)
     if out is not None:
         out = output_folder(out)
     if family:
@@ -92,6 +84,11 @@ def campaign(
     _table(summaries, out)
     result = summarise(summaries)
     print(json.dumps(result, indent=2))
+    _exit_on_errors(result, runs, out)
+
+
+def _exit_on_errors(result: dict[str, Any], runs: int, out: Path | None) -> None:
+    """Exit 1, saying so in one line, when runs raised (the campaign's error rows)."""
     if result["errors"]:
         where = f" (their tracebacks in {out})" if out is not None else ""
         print(
@@ -100,6 +97,23 @@ def campaign(
             file=sys.stderr,
         )
         raise typer.Exit(1)
+
+
+def _check_mix(
+    scenario: str | None, family: str | None, seeds: str | None, manoeuvring: float
+) -> None:
+    """A scenario or generated encounters, and only the options of the one chosen."""
+    from seahelm.errors import SeahelmError
+
+    if (scenario is None) == (family is None):
+        raise SeahelmError(
+            "campaign: expected a scenario or --family, got "
+            + ("both" if family is not None else "neither")
+        )
+    if family is not None and seeds is not None:
+        raise SeahelmError("--seeds: each generated encounter runs with its own seed; use --seed")
+    if family is None and manoeuvring != 0.0:
+        raise SeahelmError("--manoeuvring: expected with --family (a scenario's boats are its own)")
 
 
 Runs = Callable[[int, str | None, Path | None], list[dict[str, Any]]]
