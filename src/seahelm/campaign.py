@@ -61,8 +61,8 @@ class CampaignInterrupted(KeyboardInterrupt):
         self.summaries, self.signum = summaries, signum
 
 
-#: one run of a campaign: the scenario (a name or path, or generated), its seed, the perception
-Job = tuple[str | Scenario, int, str | None]
+#: one run of a campaign: the scenario (validated), its seed, the perception
+Job = tuple[Scenario, int, str | None]
 
 
 def _one(numbered: tuple[int, Job]) -> tuple[int, dict[str, Any]]:
@@ -70,8 +70,7 @@ def _one(numbered: tuple[int, Job]) -> tuple[int, dict[str, Any]]:
     gives an error row, ``error`` its traceback, and the campaign goes on."""
     i, (scenario, seed, perception) = numbered
     try:
-        loaded = load_scenario(scenario) if isinstance(scenario, str) else scenario
-        return i, run_scenario(loaded, seed, perception).summary
+        return i, run_scenario(scenario, seed, perception).summary
     except Exception:  # every bug of one job is that job's row
         return i, {"seed": seed, "error": traceback.format_exc()}  # named by run_jobs
 
@@ -132,7 +131,7 @@ def run_campaign(
     run finishes (:func:`summary_path`). Raises :class:`CampaignInterrupted` on Ctrl-C or
     SIGTERM, after stopping the workers."""
     if isinstance(scenario, str):
-        load_scenario(scenario)  # fail fast, in this process, on a bad file
+        scenario = load_scenario(scenario)  # once, in this process: a bad file fails fast
     return run_jobs([(scenario, seed, perception) for seed in seeds], jobs, out)
 
 
@@ -164,27 +163,22 @@ def run_jobs(
     add to each summary before it is kept. With ``out``, the jobs whose summary is already
     there (module docstring) are not run again."""
     done: dict[int, dict[str, Any]] = {}
-    loaded: dict[str, Scenario] = {}  # a scenario of many jobs (a name, a path) loaded once
-    keys = []
-    for scenario, seed, perception in work:
-        if isinstance(scenario, str):
-            if scenario not in loaded:
-                loaded[scenario] = load_scenario(scenario)
-            scenario = loaded[scenario]
-        keys.append((scenario.name, job_key(scenario, seed, perception)))
+    keys: list[str] = []  # each job's job_key, with ``out`` only: where it is looked for
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        for i, ((name, key), (_, seed, _)) in enumerate(zip(keys, work, strict=True)):
-            summary = _finished(summary_path({"scenario": name, "seed": seed}, out), key)
+        keys = [job_key(*job) for job in work]
+        for i, ((scenario, seed, _), key) in enumerate(zip(work, keys, strict=True)):
+            path = summary_path({"scenario": scenario.name, "seed": seed}, out)
+            summary = _finished(path, key)
             if summary is not None:
                 done[i] = summary
 
     def keep(i: int, summary: dict[str, Any]) -> None:
         if "error" in summary:
-            summary = {"scenario": keys[i][0], **summary}
+            summary = {"scenario": work[i][0].name, **summary}
         done[i] = summary = mark(summary) if mark is not None else summary
         if out is not None:
-            write_summary({**summary, "job": keys[i][1]}, out)
+            write_summary({**summary, "job": keys[i]}, out)
 
     numbered = [(i, job) for i, job in enumerate(work) if i not in done]
     with _sigterm_interrupts() as received:
