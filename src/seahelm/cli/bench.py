@@ -198,16 +198,13 @@ def bench_campaign(
 
     import numpy as np
 
-    from seahelm.campaign import run_family
-    from seahelm.cli.checks import check_seed, worker_count
-    from seahelm.encounters.families import MAX_TARGETS, generate, parse_range
+    from seahelm.cli.campaign import family_runs
+    from seahelm.cli.checks import worker_count
 
-    lo, hi = parse_range(targets, "--targets", 1, MAX_TARGETS, integers=True)
-    found = generate(family, count, (int(lo), int(hi)), check_seed(seed))
-    work = [(str(e.family), e.scenario()) for e in found]
-    workers = worker_count(jobs, len(work))
+    run, count_runs = family_runs(family, count, targets, seed, None, 0.0)
+    workers = worker_count(jobs, count_runs)
     t0 = time.perf_counter()
-    summaries = run_family(work, workers, "oracle")
+    summaries = run(workers, "oracle", None)
     wall_s = time.perf_counter() - t0
     runs = np.array([s["wall_time_s"] for s in summaries], dtype=float)
     figures = {

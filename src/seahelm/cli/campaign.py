@@ -20,7 +20,7 @@ from seahelm.cli.checks import (
     worker_count,
 )
 
-__all__ = ["campaign"]
+__all__ = ["campaign", "family_runs"]
 
 
 FAMILY_HELP = (
@@ -65,7 +65,7 @@ def campaign(
     if out is not None:
         out = output_folder(out)
     if family:
-        run, runs = _family(family, count, targets, seed, cameras, manoeuvring)
+        run, runs = family_runs(family, count, targets, seed, cameras, manoeuvring)
     else:
         run, runs = _seeds(scenario, seeds, cameras)
     summarise = aggregate_by_family if family else aggregate
@@ -140,7 +140,7 @@ def _seeds(scenario: str | None, seeds: str | None, cameras: str | None) -> tupl
     return partial(run_campaign, chosen_scenario, chosen), len(chosen)
 
 
-def _family(
+def family_runs(
     family: str, count: int, targets: str, seed: int, cameras: str | None, manoeuvring: float
 ) -> tuple[Runs, int]:
     """Generated encounters: how to run them, and how many."""
