@@ -22,6 +22,17 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 @pytest.fixture
+def tiny_scenario(tmp_path: Path) -> Path:
+    """A scenario file of a 20 s run to a waypoint 15 m ahead, no boat: a campaign's quickest
+    honest run."""
+    path = tmp_path / "tiny.yaml"
+    path.write_text(
+        "name: tiny\nduration_s: 20\nmission:\n  waypoints:\n    - {east_m: 15.0, north_m: 0.0}\n"
+    )
+    return path
+
+
+@pytest.fixture
 def fusion_fails_at(monkeypatch: pytest.MonkeyPatch) -> Callable[[float], None]:
     """``fusion_fails_at(t)``: from ``t`` seconds on the sensor-fusion node raises
     RuntimeError("simulated bug"), a bug in a node in the middle of a run."""

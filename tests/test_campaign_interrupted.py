@@ -15,23 +15,15 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-TINY = """\
-name: tiny
-duration_s: 20
-mission:
-  waypoints:
-    - {east_m: 15.0, north_m: 0.0}
-"""
 SEEDS = range(40)  # far more than can finish between the first summary and the signal
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_an_interrupted_campaign_keeps_the_finished_runs(
-    tmp_path: Path, signum: int, jobs: int
+    tmp_path: Path, tiny_scenario: Path, signum: int, jobs: int
 ) -> None:
-    scenario = tmp_path / "tiny.yaml"
-    scenario.write_text(TINY)
+    scenario = tiny_scenario
     out = tmp_path / "campaign"
     argv = [sys.executable, "-m", "seahelm", "campaign", str(scenario), "--perception", "oracle"]
     argv += ["--seeds", f"{SEEDS[0]}-{SEEDS[-1]}", "--jobs", str(jobs), "--out", str(out)]

@@ -18,13 +18,6 @@ from seahelm import campaign
 from seahelm.runner import RunResult
 from seahelm.scenario import Scenario
 
-TINY = """\
-name: tiny
-duration_s: 20
-mission:
-  waypoints:
-    - {east_m: 15.0, north_m: 0.0}
-"""
 SEEDS = "0-5"
 
 
@@ -45,10 +38,9 @@ def _stamps(out: Path) -> dict[str, int]:
 
 
 def test_a_campaign_killed_halfway_and_started_again_is_the_uninterrupted_one(
-    tmp_path: Path,
+    tmp_path: Path, tiny_scenario: Path
 ) -> None:
-    scenario = tmp_path / "tiny.yaml"
-    scenario.write_text(TINY)
+    scenario = tiny_scenario
     out = tmp_path / "killed"
     proc = subprocess.Popen(_argv(scenario, out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
@@ -71,17 +63,16 @@ def test_a_campaign_killed_halfway_and_started_again_is_the_uninterrupted_one(
     assert resumed == _campaign(scenario, tmp_path / "whole")  # the same totals
 
     # a summary of another run in the folder (here the scenario edited since) is run again
-    scenario.write_text(TINY.replace("east_m: 15.0", "east_m: 16.0"))
+    scenario.write_text(scenario.read_text().replace("east_m: 15.0", "east_m: 16.0"))
     again = _campaign(scenario, out)
     assert all(_stamps(out)[name] != stamp for name, stamp in after.items())
     assert again["runs"] == 6 and again != resumed
 
 
 def test_a_run_that_raises_is_an_error_row_and_the_campaign_goes_on(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, tiny_scenario: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    scenario = tmp_path / "tiny.yaml"
-    scenario.write_text(TINY)
+    scenario = tiny_scenario
     original = campaign.run_scenario
 
     def run(sc: Scenario, seed: int, perception: str | None = None) -> RunResult:

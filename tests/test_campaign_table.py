@@ -11,18 +11,11 @@ from typer.testing import CliRunner
 
 from seahelm.cli import app
 
-TINY = """\
-name: tiny
-duration_s: 20
-mission:
-  waypoints:
-    - {east_m: 15.0, north_m: 0.0}
-"""
 
-
-def test_a_campaign_writes_a_row_per_run_with_its_summarys_figures(tmp_path: Path) -> None:
-    scenario = tmp_path / "tiny.yaml"
-    scenario.write_text(TINY)
+def test_a_campaign_writes_a_row_per_run_with_its_summarys_figures(
+    tmp_path: Path, tiny_scenario: Path
+) -> None:
+    scenario = tiny_scenario
     out = tmp_path / "out"
     args = ["campaign", str(scenario), "--seeds", "0-2", "--jobs", "1", "--perception", "oracle"]
     done = CliRunner().invoke(app, [*args, "--out", str(out)])

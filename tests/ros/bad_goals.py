@@ -20,7 +20,19 @@ BAD_GOALS = (
     '{"type": "MissionGoal", "stamp_s": 0.0, "waypoints_world_m": [[NaN, 0.0]]}',
 )
 
-ROS2_SENDER = """
+#: the senders' end: until the path planner has counted every bad goal (its status on
+#: /seahelm/dropped), the counts per node, printed as the last line
+COUNT_DROPS = """counts = {}
+while time.monotonic() < deadline and counts.get("path_planner", 0) < len(sys.argv) - 1:
+    for s in list(statuses):
+        seen = [c.count for c in s.dropped if c.topic == "/seahelm/goal"]
+        counts[s.node] = max([counts.get(s.node, 0), *seen])
+    time.sleep(0.05)
+print(json.dumps(counts), flush=True)
+"""
+
+ROS2_SENDER = (
+    """
 import json, sys, time
 from std_msgs.msg import String
 from seahelm.ros.drops import DROPPED, DroppedMessages
@@ -35,17 +47,14 @@ for text in sys.argv[1:]:
     goal.publish(String(data=text))
 print("sent", flush=True)
 deadline = time.monotonic() + 150.0
-counts = {}
-while time.monotonic() < deadline and counts.get("path_planner", 0) < len(sys.argv) - 1:
-    for s in list(statuses):
-        seen = [c.count for c in s.dropped if c.topic == "/seahelm/goal"]
-        counts[s.node] = max([counts.get(s.node, 0), *seen])
-    time.sleep(0.05)
-print(json.dumps(counts), flush=True)
-transport.close()
 """
+    + COUNT_DROPS
+    + """transport.close()
+"""
+)
 
-ROS1_SENDER = """
+ROS1_SENDER = (
+    """
 import json, sys, time
 from seahelm.ros.ros1 import Ros1Transport, use_debian_messages
 
@@ -66,15 +75,11 @@ while goal.get_num_connections() == 0 and time.monotonic() < deadline:
 time.sleep(0.2)
 for text in sys.argv[1:]:
     goal.publish(String(data=text))
-counts = {}
-while time.monotonic() < deadline and counts.get("path_planner", 0) < len(sys.argv) - 1:
-    for s in list(statuses):
-        seen = [c.count for c in s.dropped if c.topic == "/seahelm/goal"]
-        counts[s.node] = max([counts.get(s.node, 0), *seen])
-    time.sleep(0.05)
-print(json.dumps(counts), flush=True)
-rospy.signal_shutdown("done")
 """
+    + COUNT_DROPS
+    + """rospy.signal_shutdown("done")
+"""
+)
 
 
 def with_bad_goals(runtime: str, sender: str, run: Callable[[], T]) -> tuple[T, dict[str, int]]:
