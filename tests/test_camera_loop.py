@@ -22,7 +22,11 @@ FULL = os.environ.get("SEAHELM_ACCEPTANCE") == "full"
 
 
 def _cases(cases: list[tuple[str, int]]) -> list[tuple[str, int]]:
-    return cases if FULL else [(name, seed) for name, seed in cases if seed == 0]
+    """Every case in full; else each on seed 0, but ``ahead``: the camera-dropout tests below
+    run its stretch and pass its boat too."""
+    if FULL:
+        return cases
+    return [(name, seed) for name, seed in cases if seed == 0 and name != "ahead"]
 
 
 @cache

@@ -1,3 +1,4 @@
 from seahelm.cli import main
 
-main()
+if __name__ == "__main__":  # not in a campaign's worker processes, which import this module
+    main()

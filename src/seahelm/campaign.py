@@ -1,10 +1,17 @@
 """Monte Carlo campaigns: one scenario over many seeds, in parallel processes.
 
 Each run is the deterministic closed loop of `seahelm.runner.run_scenario` for one seed, so a
-campaign is reproducible whatever the number of workers. The aggregate answers the questions
-a team asks of a change: does it always arrive, does it ever touch, how close does it come, and
-does it pass by the rules of the road (``colreg``: per encounter type, each COLREG rule's
-passes and pass rate, :func:`seahelm.colreg.section.aggregate_colreg`).
+campaign is reproducible whatever the number and the place of its workers. With more than one
+job the runs go to Dask's distributed scheduler: a ``LocalCluster`` of ``jobs`` single-threaded
+worker processes on 127.0.0.1 (no dashboard), or an existing cluster by its scheduler's address
+(``tcp://HOST:PORT``) or scheduler file, whose workers need only seahelm installed. A run whose
+worker dies (a crash in native code, the OOM killer) is retried on another worker as Dask
+retries (``distributed.scheduler.allowed-failures``), then kept as an error row.
+
+The aggregate answers the questions a team asks of a change: does it always arrive, does it
+ever touch, how close does it come, and does it pass by the rules of the road (``colreg``: per
+encounter type, each COLREG rule's passes and pass rate,
+:func:`seahelm.colreg.section.aggregate_colreg`).
 
 Each run's summary is written to the output folder as soon as the run finishes (whole or not
 at all: written beside and renamed), with its ``job``: a digest of the run's validated scenario,
@@ -21,7 +28,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing
 import os
 import signal
 import threading
@@ -29,9 +35,12 @@ import traceback
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 from seahelm import interrupt
 from seahelm.colreg.section import aggregate_colreg
@@ -94,9 +103,55 @@ def _finished(path: Path, key: str) -> dict[str, Any] | None:
     return summary
 
 
-def _worker_init() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group: the parent stops
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # how the parent stops a worker
+@contextmanager
+def _client(jobs: int, scheduler: str | None) -> Iterator[Client]:
+    """A Dask client: of the cluster at ``scheduler`` (an address, or the path of a scheduler
+    file), else of a LocalCluster of ``jobs`` worker processes on the loopback. The local
+    workers ignore SIGINT (Ctrl-C reaches the whole group: the parent stops them)."""
+    from distributed import Client, LocalCluster
+
+    from seahelm.errors import SeahelmError
+
+    if scheduler is not None:
+        named = (
+            {"scheduler_file": scheduler} if Path(scheduler).is_file() else {"address": scheduler}
+        )
+        try:
+            client = Client(**named, timeout="10s")
+        except (OSError, ValueError, TypeError) as exc:
+            raise SeahelmError(f"--scheduler: cannot reach {scheduler!r}: {exc}") from None
+        with client:
+            yield client
+        return
+    ignored = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the spawned workers
+    try:
+        cluster = LocalCluster(
+            n_workers=jobs,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        )
+    finally:
+        signal.signal(signal.SIGINT, ignored)
+    with cluster, Client(cluster) as client:
+        yield client
+
+
+def _on_cluster(
+    numbered: Sequence[tuple[int, Job]], client: Client
+) -> Iterator[tuple[int, dict[str, Any]]]:
+    """Each job's ``(index, summary)`` as it finishes on the cluster; a job whose worker died
+    more often than Dask retries is an error row."""
+    from distributed import as_completed
+
+    placed = {client.submit(_one, (i, job), pure=False): (i, job[1]) for i, job in numbered}
+    for future in as_completed(placed):
+        try:
+            yield future.result()
+        except Exception:  # the job never returned: its worker died (KilledWorker)
+            i, seed = placed[future]
+            yield i, {"seed": seed, "error": traceback.format_exc()}
 
 
 @contextmanager
@@ -125,14 +180,16 @@ def run_campaign(
     jobs: int = 2,
     perception: str | None = None,
     out: Path | None = None,
+    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
     """The summaries of ``scenario`` for every seed, in seed order (``perception`` as for
     `run_scenario`: None keeps the scenario's); with ``out``, each also written there as its
-    run finishes (:func:`summary_path`). Raises :class:`CampaignInterrupted` on Ctrl-C or
-    SIGTERM, after stopping the workers."""
+    run finishes (:func:`summary_path`); ``scheduler``: a Dask cluster to run on (module
+    docstring). Raises :class:`CampaignInterrupted` on Ctrl-C or SIGTERM, after stopping the
+    workers."""
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)  # once, in this process: a bad file fails fast
-    return run_jobs([(scenario, seed, perception) for seed in seeds], jobs, out)
+    return run_jobs([(scenario, seed, perception) for seed in seeds], jobs, out, None, scheduler)
 
 
 def run_family(
@@ -140,6 +197,7 @@ def run_family(
     jobs: int = 2,
     perception: str | None = None,
     out: Path | None = None,
+    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
     """The summaries of generated encounters (``(family, scenario)``, each run with its own
     seed: seahelm.encounters), in their order, each marked with its ``family``; otherwise as
@@ -150,7 +208,7 @@ def run_family(
         return {**summary, "family": family[summary["scenario"]]}
 
     work: list[Job] = [(sc, sc.seed, perception) for _, sc in encounters]
-    return run_jobs(work, jobs, out, marked)
+    return run_jobs(work, jobs, out, marked, scheduler)
 
 
 def run_jobs(
@@ -158,8 +216,10 @@ def run_jobs(
     jobs: int,
     out: Path | None = None,
     mark: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
-    """Every job's summary in the jobs' order, in ``jobs`` worker processes; ``mark``: what to
+    """Every job's summary in the jobs' order: in this process for one job, else on Dask (in
+    ``jobs`` local worker processes, or on the cluster at ``scheduler``); ``mark``: what to
     add to each summary before it is kept. With ``out``, the jobs whose summary is already
     there (module docstring) are not run again."""
     done: dict[int, dict[str, Any]] = {}
@@ -183,16 +243,16 @@ def run_jobs(
     numbered = [(i, job) for i, job in enumerate(work) if i not in done]
     with _sigterm_interrupts() as received:
         try:
-            if jobs <= 1:  # a signal stops the run at its tick (a solve at its iteration)
+            if jobs <= 1 and scheduler is None:  # a signal stops the run at its tick
                 with interrupt.signals_stop_runs():
                     for job in numbered:
                         i, summary = _one(job)
                         if interrupt.requested() is not None:
                             raise KeyboardInterrupt  # the run cut short is not kept
                         keep(i, summary)
-            else:  # leaving the block terminates the workers, whatever happened
-                with multiprocessing.Pool(jobs, initializer=_worker_init) as pool:
-                    for i, summary in pool.imap_unordered(_one, numbered):
+            elif numbered:  # leaving the block stops the local workers, whatever happened
+                with _client(jobs, scheduler) as client:
+                    for i, summary in _on_cluster(numbered, client):
                         keep(i, summary)
         except KeyboardInterrupt:
             finished = [done[i] for i in range(len(work)) if i in done]

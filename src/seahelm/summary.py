@@ -4,8 +4,8 @@ The table has one row per control step and the columns of :data:`COLUMNS` (true 
 estimate, commands, forces, barrier values, clearance, path error); :func:`summarize` turns it
 into the figures (the ``colreg`` section by :func:`colreg_figures`: seahelm.colreg),
 :func:`berth_errors` adds the final errors against a berth, and :func:`finite_figures` makes
-the whole JSON-safe. Every figure is a function of the scenario and the seed, except
-``wall_time_s`` and ``real_time_factor``.
+the whole JSON-safe. Every figure is a function of the scenario and the seed, except those of
+:data:`WALL_CLOCK_FIGURES`, which measure the machine.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from seahelm.scenario import Scenario
 
 __all__ = [
     "COLUMNS",
+    "WALL_CLOCK_FIGURES",
     "avoidance_figures",
     "berth_errors",
     "colreg_figures",
@@ -63,6 +64,12 @@ COLUMNS = (
     "path_error_m",
     "gamma",
     "waypoints_reached",
+)
+
+#: the figures that measure the machine's speed, not the run: they differ between two runs of
+#: one scenario and seed
+WALL_CLOCK_FIGURES = frozenset(
+    {"wall_time_s", "real_time_factor", "planner_solve_ms_median", "planner_solve_ms_max"}
 )
 
 

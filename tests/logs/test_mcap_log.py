@@ -26,7 +26,7 @@ from seahelm.logs.report import read_log, replay
 from seahelm.runner import Recorder, run_scenario
 from seahelm.runtime.executor import Executor
 from seahelm.scenario import load_scenario
-from seahelm.summary import COLUMNS
+from seahelm.summary import COLUMNS, WALL_CLOCK_FIGURES
 
 SCENARIO = Path(__file__).parents[1] / "data" / "boat-ahead.yaml"
 # what seahelm.runner.Recorder reads, lossless, and the Foxglove views
@@ -54,7 +54,7 @@ VIEWS = {
     "/viz/camera/annotations": "foxglove.ImageAnnotations",
 }
 WALL_NS = 1_765_000_000 * 10**9  # a wall-clock time in 2025, as a bag's record time
-WALL_CLOCK = {"wall_time_s", "real_time_factor", "planner_solve_ms_median", "planner_solve_ms_max"}
+WALL_CLOCK = WALL_CLOCK_FIGURES
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:

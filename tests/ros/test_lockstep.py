@@ -26,9 +26,10 @@ from seahelm.ros.lockstep import (
 )
 from seahelm.runner import Recorder, run_scenario
 from seahelm.scenario import Scenario, load_scenario
+from seahelm.summary import WALL_CLOCK_FIGURES
 
 READY = -1  # StepDone.tick of a node that announces itself
-WALL = {"wall_time_s", "real_time_factor", "planner_solve_ms_median", "planner_solve_ms_max"}
+WALL = WALL_CLOCK_FIGURES
 
 
 class Bus:

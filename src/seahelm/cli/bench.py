@@ -204,7 +204,7 @@ def bench_campaign(
     run, count_runs = family_runs(family, count, targets, seed, None, 0.0)
     workers = worker_count(jobs, count_runs)
     t0 = time.perf_counter()
-    summaries = run(workers, "oracle", None)
+    summaries = run(workers, "oracle", None, None)
     wall_s = time.perf_counter() - t0
     runs = np.array([s["wall_time_s"] for s in summaries], dtype=float)
     figures = {

@@ -28,6 +28,11 @@ FAMILY_HELP = (
     "overtaking-stand-on, crossing-give-way, crossing-stand-on, or all (docs/encounters.md)"
 )
 
+SCHEDULER_HELP = (
+    "run on an existing Dask cluster: its scheduler's address (tcp://HOST:PORT) or scheduler "
+    "file; --jobs is then the cluster's (default: a local cluster of --jobs workers)"
+)
+
 
 def campaign(
     scenario: Annotated[
@@ -37,6 +42,7 @@ def campaign(
         str | None, typer.Option(help="seeds: a range 0-9 or a list 0,3,7 (default 0-9)")
     ] = None,
     jobs: Annotated[int, typer.Option(help="parallel worker processes")] = 2,
+    scheduler: Annotated[str | None, typer.Option(help=SCHEDULER_HELP)] = None,
     out: Annotated[Path | None, typer.Option(help="folder for every run's summary")] = None,
     perception: Annotated[
         str | None, typer.Option(help="camera or oracle (default: the scenario's)")
@@ -70,7 +76,7 @@ def campaign(
         run, runs = _seeds(scenario, seeds, cameras)
     summarise = aggregate_by_family if family else aggregate
     try:
-        summaries = run(worker_count(jobs, runs), perception, out)
+        summaries = run(worker_count(jobs, runs), perception, out, scheduler)
     except CampaignInterrupted as stop:  # the finished runs' aggregate, and a failure
         if stop.summaries:
             _table(stop.summaries, out)
@@ -116,7 +122,8 @@ def _check_mix(
         raise SeahelmError("--manoeuvring: expected with --family (a scenario's boats are its own)")
 
 
-Runs = Callable[[int, str | None, Path | None], list[dict[str, Any]]]
+#: how a campaign's runs are run: (jobs, perception, out, scheduler) -> their summaries
+Runs = Callable[[int, str | None, Path | None, str | None], list[dict[str, Any]]]
 
 
 def _table(summaries: list[dict[str, Any]], out: Path | None) -> None:

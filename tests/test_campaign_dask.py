@@ -1,0 +1,90 @@
+"""A campaign on Dask: a local cluster (``--jobs``) and a separately started ``dask scheduler``
+with two ``dask worker`` processes on the loopback give the runs of the same seeds in this
+process, figure for figure; an unreachable scheduler is a one-line error."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from seahelm.campaign import run_campaign
+from seahelm.errors import SeahelmError
+from seahelm.summary import WALL_CLOCK_FIGURES
+
+SEEDS = [0, 1, 2]
+
+
+def _runs(summaries: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{k: v for k, v in s.items() if k not in WALL_CLOCK_FIGURES} for s in summaries]
+
+
+@pytest.fixture
+def dask_cluster(tmp_path: Path) -> Iterator[Path]:
+    """A Dask scheduler and a worker host of two single-threaded processes, each its own
+    command as an operator starts them, bound to 127.0.0.1; yields the scheduler file."""
+    file = tmp_path / "scheduler.json"
+    dask = [sys.executable, "-m", "dask"]
+    local = ["--host", "127.0.0.1", "--no-dashboard"]
+    logs = (tmp_path / "scheduler.log").open("w"), (tmp_path / "workers.log").open("w")
+    procs = [
+        subprocess.Popen(
+            [*dask, "scheduler", *local, "--port", "0", "--scheduler-file", str(file)],
+            stdout=logs[0],
+            stderr=subprocess.STDOUT,
+        )
+    ]
+    try:
+        deadline = time.monotonic() + 60.0
+        while not file.exists() and time.monotonic() < deadline:
+            assert procs[0].poll() is None, (tmp_path / "scheduler.log").read_text()
+            time.sleep(0.1)
+        worker = ["worker", "--scheduler-file", str(file), "--nworkers", "2", "--nthreads", "1"]
+        procs.append(
+            subprocess.Popen([*dask, *worker, *local], stdout=logs[1], stderr=subprocess.STDOUT)
+        )
+        from distributed import Client
+
+        with Client(scheduler_file=str(file), timeout="30s") as client:
+            client.wait_for_workers(2, timeout=90)
+            address = json.loads(file.read_text())["address"]
+            assert address.startswith("tcp://127.0.0.1:"), address
+        yield file
+    finally:
+        for proc in reversed(procs):
+            proc.terminate()
+        for proc in reversed(procs):
+            try:
+                proc.wait(30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        for log in logs:
+            log.close()
+
+
+def test_a_local_cluster_and_a_separate_one_give_the_runs_of_this_process(
+    tiny_scenario: Path, dask_cluster: Path
+) -> None:
+    here = run_campaign(str(tiny_scenario), SEEDS, jobs=1, perception="oracle")
+    local = run_campaign(str(tiny_scenario), SEEDS, jobs=2, perception="oracle")
+    remote = run_campaign(
+        str(tiny_scenario), SEEDS, jobs=2, perception="oracle", scheduler=str(dask_cluster)
+    )
+    assert [s["seed"] for s in here] == SEEDS
+    assert len({s["fusion_position_rms_m"] for s in here}) == len(SEEDS)  # the seeds differ
+    assert _runs(local) == _runs(here)
+    assert _runs(remote) == _runs(here)
+    by_address = json.loads(dask_cluster.read_text())["address"]
+    again = run_campaign(str(tiny_scenario), SEEDS[:1], perception="oracle", scheduler=by_address)
+    assert _runs(again) == _runs(here[:1])
+
+
+def test_an_unreachable_scheduler_is_a_one_line_error(tiny_scenario: Path) -> None:
+    with pytest.raises(SeahelmError, match=r"^--scheduler: cannot reach 'tcp://127.0.0.1:9'"):
+        run_campaign(str(tiny_scenario), SEEDS, perception="oracle", scheduler="tcp://127.0.0.1:9")
