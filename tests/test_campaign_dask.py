@@ -1,10 +1,12 @@
 """A campaign on Dask: a local cluster (``--jobs``) and a separately started ``dask scheduler``
 with two ``dask worker`` processes on the loopback give the runs of the same seeds in this
-process, figure for figure; an unreachable scheduler is a one-line error."""
+process, figure for figure; a job that kills its worker is an error row and the others run;
+an unreachable scheduler is a one-line error."""
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
@@ -14,8 +16,9 @@ from typing import Any
 
 import pytest
 
-from seahelm.campaign import run_campaign
+from seahelm.campaign import Job, run_campaign, run_jobs
 from seahelm.errors import SeahelmError
+from seahelm.scenario import load_scenario
 from seahelm.summary import WALL_CLOCK_FIGURES
 
 SEEDS = [0, 1, 2]
@@ -88,3 +91,34 @@ def test_a_local_cluster_and_a_separate_one_give_the_runs_of_this_process(
 def test_an_unreachable_scheduler_is_a_one_line_error(tiny_scenario: Path) -> None:
     with pytest.raises(SeahelmError, match=r"^--scheduler: cannot reach 'tcp://127.0.0.1:9'"):
         run_campaign(str(tiny_scenario), SEEDS, perception="oracle", scheduler="tcp://127.0.0.1:9")
+
+
+class _KillsItsWorker:
+    """A job's scenario that ends the process running it at once (as a crash in native code
+    would) when the run reads any of its fields; only its ``name`` is safe."""
+
+    name = "killer"
+
+    def __getattr__(self, field: str) -> Any:
+        if field.startswith("__"):  # pickling and tokenizing ask for these
+            raise AttributeError(field)
+        os._exit(70)
+
+
+def test_a_job_that_kills_its_worker_is_an_error_row_and_the_others_run(
+    tiny_scenario: Path,
+) -> None:
+    import cloudpickle
+    import dask
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import it
+    tiny = load_scenario(str(tiny_scenario))
+    work: list[Job] = [(tiny, 0, "oracle"), (_KillsItsWorker(), 1, "oracle"), (tiny, 2, "oracle")]  # type: ignore[list-item]
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):  # no retry: one death
+        summaries = run_jobs(work, 2)
+    assert [s["seed"] for s in summaries] == [0, 1, 2]
+    assert summaries[1]["scenario"] == "killer" and "KilledWorker" in summaries[1]["error"]
+    assert "error" not in summaries[0] and "error" not in summaries[2]
+    assert _runs([summaries[0], summaries[2]]) == _runs(
+        run_campaign(tiny, [0, 2], jobs=1, perception="oracle")
+    )
