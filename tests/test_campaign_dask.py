@@ -34,7 +34,7 @@ def dask_cluster(tmp_path: Path) -> Iterator[Path]:
     command as an operator starts them, bound to 127.0.0.1; yields the scheduler file."""
     file = tmp_path / "scheduler.json"
     dask = [sys.executable, "-m", "dask"]
-    local = ["--host", "127.0.0.1", "--no-dashboard"]
+    local = ["--host", "127.0.0.1", "--dashboard-address", "127.0.0.1:0"]
     logs = (tmp_path / "scheduler.log").open("w"), (tmp_path / "workers.log").open("w")
     procs = [
         subprocess.Popen(
@@ -122,3 +122,31 @@ def test_a_job_that_kills_its_worker_is_an_error_row_and_the_others_run(
     assert _runs([summaries[0], summaries[2]]) == _runs(
         run_campaign(tiny, [0, 2], jobs=1, perception="oracle")
     )
+
+
+def _listening(pid: int) -> set[str]:
+    """The addresses that process ``pid`` and its children listen on."""
+    import psutil
+
+    here = psutil.Process(pid)
+    found = set()
+    for proc in [here, *here.children(recursive=True)]:
+        try:
+            found |= {
+                c.laddr.ip for c in proc.net_connections("inet") if c.status == psutil.CONN_LISTEN
+            }
+        except psutil.NoSuchProcess:
+            continue
+    return found
+
+
+def test_a_local_cluster_listens_on_the_loopback_only(tiny_scenario: Path) -> None:
+    tiny = load_scenario(str(tiny_scenario))
+    seen: set[str] = set()
+
+    def sample(summary: dict[str, Any]) -> dict[str, Any]:  # while the cluster runs
+        seen.update(_listening(os.getpid()))
+        return summary
+
+    run_jobs([(tiny, seed, "oracle") for seed in SEEDS], 2, mark=sample)
+    assert seen == {"127.0.0.1"}

@@ -3,7 +3,7 @@
 Each run is the deterministic closed loop of `seahelm.runner.run_scenario` for one seed, so a
 campaign is reproducible whatever the number and the place of its workers. With more than one
 job the runs go to Dask's distributed scheduler: a ``LocalCluster`` of ``jobs`` single-threaded
-worker processes on 127.0.0.1 (no dashboard), or an existing cluster by its scheduler's address
+worker processes, every socket on 127.0.0.1, or an existing cluster by its scheduler's address
 (``tcp://HOST:PORT``) or scheduler file, whose workers need only seahelm installed. A run whose
 worker dies (a crash in native code, the OOM killer) is retried on another worker as Dask
 retries (``distributed.scheduler.allowed-failures``), then kept as an error row.
@@ -130,7 +130,7 @@ def _client(jobs: int, scheduler: str | None) -> Iterator[Client]:
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            dashboard_address="127.0.0.1:0",  # its HTTP server (/metrics) on a free port
         )
     finally:
         signal.signal(signal.SIGINT, ignored)
