@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -16,11 +17,12 @@ from seahelm.runner import run_scenario
 from seahelm.scenario import Scenario
 
 
-def _short(family: str, count: int, duration_s: float) -> list[tuple[str, Scenario]]:
+def _short(
+    family: str, count: int, duration_s: float
+) -> list[tuple[str, Scenario, dict[str, Any]]]:
     found = generate(family, count, (1, 2), seed=3)
-    return [
-        (str(e.family), e.scenario().model_copy(update={"duration_s": duration_s})) for e in found
-    ]
+    short = {"duration_s": duration_s}
+    return [(str(e.family), e.scenario().model_copy(update=short), e.parameters()) for e in found]
 
 
 def test_a_family_campaign_runs_each_encounter_with_its_seed_and_aggregates_by_family(
@@ -28,9 +30,10 @@ def test_a_family_campaign_runs_each_encounter_with_its_seed_and_aggregates_by_f
 ) -> None:
     encounters = [*_short("head-on", 2, 20.0), *_short("crossing-stand-on", 1, 20.0)]
     summaries = run_family(encounters, jobs=2, perception="oracle", out=tmp_path)
-    assert [s["scenario"] for s in summaries] == [sc.name for _, sc in encounters]
+    assert [s["scenario"] for s in summaries] == [sc.name for _, sc, _ in encounters]
     assert [s["family"] for s in summaries] == ["head-on", "head-on", "crossing-stand-on"]
-    _, scenario = encounters[2]
+    assert [s["encounter"] for s in summaries] == [drawn for _, _, drawn in encounters]
+    _, scenario, _ = encounters[2]
     alone = run_scenario(scenario, scenario.seed, "oracle").summary
     assert summaries[2]["seed"] == scenario.seed
     assert summaries[2]["min_clearance_m"] == alone["min_clearance_m"]

@@ -15,7 +15,8 @@ encounter type, each COLREG rule's passes and pass rate,
 
 Each run's summary is written to the output folder as soon as the run finishes (whole or not
 at all: written beside and renamed), with its ``job``: a digest of the run's validated scenario,
-seed and perception (:func:`job_key`). Interrupted (Ctrl-C, SIGTERM), the campaign stops its
+seed and perception (:func:`job_key`), and the ``code`` that ran it
+(:func:`seahelm.version.code_version`). Interrupted (Ctrl-C, SIGTERM), the campaign stops its
 workers and raises :class:`CampaignInterrupted` with the summaries that finished; the runs in
 progress are lost, the finished ones are on disk. Started again on the same folder, however it
 stopped (a signal, SIGKILL, a power cut), a campaign takes every summary there whose ``job`` is
@@ -46,6 +47,7 @@ from seahelm import interrupt
 from seahelm.colreg.section import aggregate_colreg
 from seahelm.runner import run_scenario
 from seahelm.scenario import Scenario, load_scenario
+from seahelm.version import code_version
 
 __all__ = [
     "CampaignInterrupted",
@@ -193,21 +195,22 @@ def run_campaign(
 
 
 def run_family(
-    encounters: Sequence[tuple[str, Scenario]],
+    encounters: Sequence[tuple[str, Scenario, dict[str, Any]]],
     jobs: int = 2,
     perception: str | None = None,
     out: Path | None = None,
     scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
-    """The summaries of generated encounters (``(family, scenario)``, each run with its own
-    seed: seahelm.encounters), in their order, each marked with its ``family``; otherwise as
+    """The summaries of generated encounters (``(family, scenario, drawn)``, each run with its
+    own seed; ``drawn``: its parameters, ``EncounterScenario.parameters``), in their order, each
+    marked with its ``family`` and, as ``encounter``, what was drawn; otherwise as
     :func:`run_campaign`."""
-    family = {sc.name: kind for kind, sc in encounters}
+    marks = {sc.name: {"family": kind, "encounter": drawn} for kind, sc, drawn in encounters}
 
     def marked(summary: dict[str, Any]) -> dict[str, Any]:
-        return {**summary, "family": family[summary["scenario"]]}
+        return {**summary, **marks[summary["scenario"]]}
 
-    work: list[Job] = [(sc, sc.seed, perception) for _, sc in encounters]
+    work: list[Job] = [(sc, sc.seed, perception) for _, sc, _ in encounters]
     return run_jobs(work, jobs, out, marked, scheduler)
 
 
@@ -236,6 +239,7 @@ def run_jobs(
     def keep(i: int, summary: dict[str, Any]) -> None:
         if "error" in summary:
             summary = {"scenario": work[i][0].name, **summary}
+        summary = {**summary, "code": code_version()}
         done[i] = summary = mark(summary) if mark is not None else summary
         if out is not None:
             write_summary({**summary, "job": keys[i]}, out)

@@ -6,8 +6,11 @@ encounters), written as Parquet (pyarrow) for DuckDB, pandas or polars to query:
     duckdb -c "SELECT family, count(*), sum(collision::int), min(min_clearance_m)
                FROM 'runs/families/runs.parquet' GROUP BY family"
 
-A figure a run does not have (a berth's final errors, a rule no encounter of it applied to)
-is null in its row. The per-run summaries stay the record; the table is made from them.
+A generated encounter's row also holds what was drawn: ``encounter_*`` columns and its targets
+as a list column ``targets`` (bearing, speed ratio, tcpa, dcpa, turn, ...); ``code`` is the
+seahelm that ran it. A figure a run does not have (a berth's final errors, a rule no
+encounter of it applied to) is null in its row. The per-run summaries stay the record; the
+table is made from them.
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ def row(summary: dict[str, Any]) -> dict[str, Any]:
             out[f"{key}_count"] = len(value)
         elif key == "error":
             out[key] = str(value).strip().split("\n")[-1]
+        elif key == "encounter" and isinstance(value, dict):
+            out.update(_encounter(value))
         elif key == "colreg" and isinstance(value, dict):
             for rule, tally in value.get("rules", {}).items():
                 out[f"rule_{rule}_encounters"] = tally["encounters"]
@@ -44,6 +49,25 @@ def row(summary: dict[str, Any]) -> dict[str, Any]:
                 out[f"encounters_{kind.replace('-', '_')}"] = n
         elif value is None or isinstance(value, bool | int | float | str):
             out[key] = value
+    return out
+
+
+#: what each generated target's entry in the ``targets`` column holds (null where it has not)
+TARGET_FIELDS = (
+    "type", "bearing_deg", "speed_ratio", "speed_mps", "tcpa_s", "dcpa_m", "east_m", "north_m",
+    "heading_deg", "turn_s", "first_heading_deg",
+)  # fmt: skip
+
+
+def _encounter(drawn: dict[str, Any]) -> dict[str, Any]:
+    """A generated encounter's parameters as ``encounter_*`` columns and its targets as one
+    list column ``targets`` (DuckDB: ``unnest(targets)``)."""
+    out = {
+        f"encounter_{k}": v
+        for k, v in drawn.items()
+        if k not in ("name", "family", "seed", "targets")
+    }
+    out["targets"] = [{f: t.get(f) for f in TARGET_FIELDS} for t in drawn.get("targets", ())]
     return out
 
 

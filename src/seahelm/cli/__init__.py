@@ -7,11 +7,14 @@ exits with code 2, never a traceback.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import typer
+from typer.core import TyperGroup
 
 from seahelm.cli import bench
 from seahelm.cli.campaign import campaign
+from seahelm.cli.campaign_report import campaign_report
 from seahelm.cli.detector import detector_eval, detector_train
 from seahelm.cli.encounters import encounters
 from seahelm.cli.graph import graph
@@ -22,6 +25,17 @@ from seahelm.errors import SeahelmError
 
 __all__ = ["app", "main"]
 
+
+class _RunUnlessNamed(TyperGroup):
+    """``seahelm campaign ARGS`` is ``seahelm campaign run ARGS`` unless ARGS start with one
+    of its commands (report, search) or ask for help."""
+
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:  # typer's own click Context
+        if not args or (args[0] not in self.commands and args[0] not in ("--help", "-h")):
+            args = ["run", *args]
+        return super().parse_args(ctx, args)
+
+
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
@@ -31,10 +45,16 @@ bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks that print figure
 app.add_typer(bench_app, name="bench")
 detector_app = typer.Typer(no_args_is_help=True, help="The boat detector: train and evaluate.")
 app.add_typer(detector_app, name="detector")
+campaign_app = typer.Typer(
+    cls=_RunUnlessNamed,
+    help="Monte Carlo campaigns: run one (the default command), report on one, search one.",
+)
+app.add_typer(campaign_app, name="campaign")
 app.command()(run)
 app.command()(report)
 app.command()(graph)
-app.command()(campaign)
+campaign_app.command("run")(campaign)
+campaign_app.command("report")(campaign_report)
 app.command()(scenarios)
 app.command()(encounters)
 bench_app.command("loop")(bench.bench_loop)

@@ -158,5 +158,7 @@ def family_runs(
     lo, hi = parse_range(targets, "--targets", 1, MAX_TARGETS, integers=True)
     settings = encounter_settings(manoeuvring=manoeuvring)
     found = generate(family, count, (int(lo), int(hi)), check_seed(seed), settings)
-    encounters = [(str(e.family), with_cameras(e.scenario(), cameras)) for e in found]
+    encounters = [
+        (str(e.family), with_cameras(e.scenario(), cameras), e.parameters()) for e in found
+    ]
     return partial(run_family, encounters), len(encounters)
