@@ -28,6 +28,10 @@ __all__ = [
     "Turn",
     "draw_encounter",
     "draw_target",
+    "due_s",
+    "encounter_of",
+    "target_at",
+    "turned_target",
 ]
 
 
@@ -141,19 +145,104 @@ def _turned(
     rng: np.random.Generator,
     settings: EncounterSettings,
 ) -> EncounterTarget | None:
-    """``target`` made to turn onto its track (the turn drawn from ``rng``), or None when its
-    first leg would be a risk of collision already (straight-line closest approach within
-    ``risk_horizon_s`` and nearer than ``first_leg_clear_m``)."""
-    at_s = _uniform(rng, settings.turn_fraction) * target.tcpa_s
+    """``target`` made to turn onto its track, its turn drawn from ``rng``
+    (:func:`turned_target`)."""
+    at = _uniform(rng, settings.turn_fraction)
     side = 1.0 if rng.random() < 0.5 else -1.0
-    first = wrap_angle(target.course_rad + side * _uniform(rng, settings.turn_offset_rad))
-    turning = replace(target, turn=Turn(at_s, first))
+    offset = side * _uniform(rng, settings.turn_offset_rad)
+    return turned_target(target, own_velocity_mps, at, offset, settings)
+
+
+def turned_target(
+    target: EncounterTarget,
+    own_velocity_mps: tuple[float, float],
+    at_fraction: float,
+    offset_rad: float,
+    settings: EncounterSettings,
+) -> EncounterTarget | None:
+    """``target`` made to turn onto its track at ``at_fraction`` of its tcpa, from a first
+    course ``offset_rad`` off it (positive: counter-clockwise); None when that first leg would
+    be a risk of collision already (straight-line closest approach within ``risk_horizon_s``
+    and nearer than ``first_leg_clear_m``)."""
+    first = wrap_angle(target.course_rad + offset_rad)
+    turning = replace(target, turn=Turn(at_fraction * target.tcpa_s, first))
     (x, y), (vx, vy) = _state(turning, 0.0)
     w = (vx - own_velocity_mps[0], vy - own_velocity_mps[1])
     t, d = closest_approach((x, y), w)
     if 0.0 <= t <= settings.risk_horizon_s and d < settings.first_leg_clear_m:
         return None
     return turning
+
+
+def _own_velocity(own_course_rad: float, settings: EncounterSettings) -> tuple[float, float]:
+    u = settings.own_speed_mps
+    return u * math.cos(own_course_rad), u * math.sin(own_course_rad)
+
+
+def _placed(
+    kind: EncounterType,
+    own_course_rad: float,
+    drawn: tuple[float, float, float, float],
+    settings: EncounterSettings,
+) -> list[EncounterTarget]:
+    """The targets of type ``kind`` on the tracks that meet the drawn bearing, speed ratio,
+    tcpa and dcpa (none, one or two), not yet checked against their type or the others."""
+    beta, ratio, tcpa, dcpa = drawn
+    u = settings.own_speed_mps
+    line = own_course_rad - beta  # world direction own -> target
+    out = []
+    for p in place_target(_own_velocity(own_course_rad, settings), line, ratio * u, tcpa, dcpa):
+        course = math.atan2(p.vy_mps, p.vx_mps)
+        out.append(EncounterTarget(
+            kind, beta, ratio, tcpa, dcpa, p.x_m, p.y_m, course, ratio * u,
+            settings.target_length_m, settings.target_width_m,
+        ))  # fmt: skip
+    return out
+
+
+def _fits(
+    target: EncounterTarget,
+    own_course_rad: float,
+    settings: EncounterSettings,
+    others: Sequence[EncounterTarget],
+    horizon_s: float,
+) -> bool:
+    """Whether ``target`` classifies as its type where it is on its track (at the start, or at
+    the turn onto it) and keeps clear of the own vessel's start and of ``others``."""
+    v_own = _own_velocity(own_course_rad, settings)
+    at_s = target.turn.at_s if target.turn is not None else 0.0
+    own = (v_own[0] * at_s, v_own[1] * at_s)
+    here = _state(target, at_s)[0]
+    typed = classify(own, own_course_rad, here, target.course_rad, settings.criteria)
+    clear = math.hypot(*target.start_m) >= settings.min_separation_m and all(
+        _separated(target, o, horizon_s, settings.min_separation_m) for o in others
+    )
+    return typed == target.kind and clear
+
+
+def target_at(
+    kind: EncounterType,
+    own_course_rad: float,
+    drawn: tuple[float, float, float, float],
+    settings: EncounterSettings,
+    others: Sequence[EncounterTarget] = (),
+    horizon_s: float = math.inf,
+    turn: tuple[float, float] | None = None,
+) -> EncounterTarget | None:
+    """The target of type ``kind`` with the given bearing [rad, clockwise from the own bow],
+    speed ratio, tcpa [s] and dcpa [m] (``drawn``), turning onto its track as
+    ``turn = (at_fraction, offset_rad)`` (:func:`turned_target`) or not at all: the first of
+    its tracks that fits (:func:`draw_target`'s conditions), or None when none does. What a
+    search proposes rather than draws."""
+    for target in _placed(kind, own_course_rad, drawn, settings):
+        if turn is not None:
+            turned = turned_target(target, _own_velocity(own_course_rad, settings), *turn, settings)
+            if turned is None:
+                continue
+            target = turned
+        if _fits(target, own_course_rad, settings, others, horizon_s):
+            return target
+    return None
 
 
 def draw_target(
@@ -170,35 +259,20 @@ def draw_target(
     one fits, at most ``settings.max_draws`` times (else :class:`GenerationError`).
     ``turning``: the target turns onto its track, its turn drawn from this generator (and
     its type is that where it turns); None: it sails its track from the start."""
-    u = settings.own_speed_mps
-    v_own = (u * math.cos(own_course_rad), u * math.sin(own_course_rad))
+    v_own = _own_velocity(own_course_rad, settings)
     sector = bearing_sector(kind, settings.criteria)
     for _ in range(settings.max_draws):
         beta = _uniform(rng, sector) % (2.0 * math.pi)
         ratio = _uniform(rng, settings.speed_ratio[kind])
         tcpa, dcpa = _uniform(rng, settings.tcpa_s), _uniform(rng, settings.dcpa_m)
-        line = own_course_rad - beta  # world direction own -> target
         fits = []
-        for p in place_target(v_own, line, ratio * u, tcpa, dcpa):
-            course = math.atan2(p.vy_mps, p.vx_mps)
-            target = EncounterTarget(
-                kind, beta, ratio, tcpa, dcpa, p.x_m, p.y_m, course, ratio * u,
-                settings.target_length_m, settings.target_width_m,
-            )  # fmt: skip
+        for target in _placed(kind, own_course_rad, (beta, ratio, tcpa, dcpa), settings):
             if turning is not None:
                 turned = _turned(target, v_own, turning, settings)
                 if turned is None:
                     continue
                 target = turned
-            at_s = target.turn.at_s if target.turn is not None else 0.0
-            # its type where it is on its track: at the start, or at the turn onto it
-            own = (v_own[0] * at_s, v_own[1] * at_s)
-            here = _state(target, at_s)[0]
-            typed = classify(own, own_course_rad, here, course, settings.criteria)
-            clear = math.hypot(*target.start_m) >= settings.min_separation_m and all(
-                _separated(target, o, horizon_s, settings.min_separation_m) for o in others
-            )
-            if typed == kind and clear:
+            if _fits(target, own_course_rad, settings, others, horizon_s):
                 fits.append(target)
         if fits:
             return fits[int(rng.integers(len(fits)))]
@@ -248,15 +322,29 @@ def draw_encounter(
         own_course = wrap_angle(float(rng.uniform(0.0, 2.0 * math.pi)))
     else:
         own_course = yaw_from_heading_deg(settings.own_heading_deg)
-    u = settings.own_speed_mps
-    due_s = settings.tcpa_s[1] + settings.goal_after_cpa_s  # the goal, for the latest tcpa
     turns = [
         turning if turning is not None and turning.random() < settings.manoeuvring else None
         for _ in kinds
     ]
-    targets = _draw_targets(kinds, own_course, rng, settings, due_s, turns)
+    targets = _draw_targets(kinds, own_course, rng, settings, due_s(settings), turns)
+    return encounter_of(own_course, targets, settings)
+
+
+def due_s(settings: EncounterSettings) -> float:
+    """Until when targets keep clear of each other: the own vessel due at its goal after the
+    latest tcpa the settings draw."""
+    return settings.tcpa_s[1] + settings.goal_after_cpa_s
+
+
+def encounter_of(
+    own_course_rad: float, targets: Sequence[EncounterTarget], settings: EncounterSettings
+) -> Encounter:
+    """The encounter of ``targets`` for the own vessel leaving the origin on
+    ``own_course_rad``: its goal ``goal_after_cpa_s`` past the latest closest approach, and
+    its duration."""
+    u = settings.own_speed_mps
     reach_m = u * (max(t.tcpa_s for t in targets) + settings.goal_after_cpa_s)
-    goal = (reach_m * math.cos(own_course), reach_m * math.sin(own_course))
+    goal = (reach_m * math.cos(own_course_rad), reach_m * math.sin(own_course_rad))
     # time to spare for going round the targets; a run ends 10 s after its goal anyway
     duration = math.ceil(1.5 * reach_m / u + 60.0)
-    return Encounter(own_course, u, goal, float(duration), tuple(targets))
+    return Encounter(own_course_rad, u, goal, float(duration), tuple(targets))
