@@ -34,7 +34,7 @@ import signal
 import threading
 import traceback
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -54,6 +54,7 @@ __all__ = [
     "Job",
     "aggregate",
     "aggregate_by_family",
+    "cluster",
     "job_key",
     "run_campaign",
     "run_family",
@@ -106,7 +107,7 @@ def _finished(path: Path, key: str) -> dict[str, Any] | None:
 
 
 @contextmanager
-def _client(jobs: int, scheduler: str | None) -> Iterator[Client]:
+def cluster(jobs: int, scheduler: str | None = None) -> Iterator[Client]:
     """A Dask client: of the cluster at ``scheduler`` (an address, or the path of a scheduler
     file), else of a LocalCluster of ``jobs`` worker processes on the loopback. The local
     workers ignore SIGINT (Ctrl-C reaches the whole group: the parent stops them)."""
@@ -220,10 +221,12 @@ def run_jobs(
     out: Path | None = None,
     mark: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
     scheduler: str | None = None,
+    client: Client | None = None,
 ) -> list[dict[str, Any]]:
     """Every job's summary in the jobs' order: in this process for one job, else on Dask (in
-    ``jobs`` local worker processes, or on the cluster at ``scheduler``); ``mark``: what to
-    add to each summary before it is kept. With ``out``, the jobs whose summary is already
+    ``jobs`` local worker processes, on the cluster at ``scheduler``, or with ``client``, a
+    :func:`cluster` kept open over several calls); ``mark``: what to add to each summary
+    before it is kept. With ``out``, the jobs whose summary is already
     there (module docstring) are not run again."""
     done: dict[int, dict[str, Any]] = {}
     keys: list[str] = []  # each job's job_key, with ``out`` only: where it is looked for
@@ -247,7 +250,7 @@ def run_jobs(
     numbered = [(i, job) for i, job in enumerate(work) if i not in done]
     with _sigterm_interrupts() as received:
         try:
-            if jobs <= 1 and scheduler is None:  # a signal stops the run at its tick
+            if jobs <= 1 and scheduler is None and client is None:  # stopped at its tick
                 with interrupt.signals_stop_runs():
                     for job in numbered:
                         i, summary = _one(job)
@@ -255,8 +258,8 @@ def run_jobs(
                             raise KeyboardInterrupt  # the run cut short is not kept
                         keep(i, summary)
             elif numbered:  # leaving the block stops the local workers, whatever happened
-                with _client(jobs, scheduler) as client:
-                    for i, summary in _on_cluster(numbered, client):
+                with nullcontext(client) if client is not None else cluster(jobs, scheduler) as on:
+                    for i, summary in _on_cluster(numbered, on):
                         keep(i, summary)
         except KeyboardInterrupt:
             finished = [done[i] for i in range(len(work)) if i in done]

@@ -15,6 +15,7 @@ from typer.core import TyperGroup
 from seahelm.cli import bench
 from seahelm.cli.campaign import campaign
 from seahelm.cli.campaign_report import campaign_report
+from seahelm.cli.campaign_search import campaign_search
 from seahelm.cli.detector import detector_eval, detector_train
 from seahelm.cli.encounters import encounters
 from seahelm.cli.graph import graph
@@ -55,6 +56,7 @@ app.command()(report)
 app.command()(graph)
 campaign_app.command("run")(campaign)
 campaign_app.command("report")(campaign_report)
+campaign_app.command("search")(campaign_search)
 app.command()(scenarios)
 app.command()(encounters)
 bench_app.command("loop")(bench.bench_loop)
