@@ -10,8 +10,10 @@ a hull). Each target has the generator's own parameters within the generator's o
 share of manoeuvring targets: then every target turns) also the fraction of its tcpa at which
 it turns and the offset of its first course (``turn_offset_rad``, to either side: the sign of
 ``turn_side``). A proposal with no track of its type there (where the generator would draw
-again) is told to Optuna as failed and costs no run: the budget is runs. Each run has its
-trial's number as its seed.
+again) costs no run (the budget is runs) and is told to Optuna as a very poor one
+(:data:`NO_ENCOUNTER_M`), so that its sampler learns where the family's encounters are: told
+as failed trials instead, which TPE leaves out, 1,228 of 1,428 proposals had no encounter in a
+search of 200 runs on crossing-stand-on. Each run has its trial's number as its seed.
 
 The runs are a campaign's (:func:`seahelm.campaign.run_jobs`, on one Dask cluster for the whole
 search): each summary kept in ``out`` as its run ends, marked with the family, what was
@@ -47,6 +49,9 @@ __all__ = ["Dimension", "SearchResult", "dimensions", "proposed", "replay_comman
 
 #: proposals without a track of their type, per run of the budget, before the search gives up
 MAX_INFEASIBLE_PER_RUN = 20
+#: what a proposal with no encounter is told to the sampler: far more than any closest
+#: approach [m]
+NO_ENCOUNTER_M = 1e6
 #: proposals per batch, per job: run side by side, then told to the sampler
 BATCH_PER_JOB = 2
 
@@ -136,15 +141,16 @@ def search(
     scheduler: str | None = None,
 ) -> SearchResult:
     """``budget`` runs of encounters of ``kind`` with ``targets`` targets proposed by the
-    sampler seeded with ``seed`` (module docstring), kept in ``out``; the first tenth of the
-    budget (at least 10) proposed at random, as the sampler's start."""
+    sampler seeded with ``seed`` (module docstring), kept in ``out``; as the sampler's start,
+    as many proposals as a fifth of the budget (at least 20, with or without an encounter)
+    are drawn at random."""
     import optuna
 
     chosen = settings if settings is not None else EncounterSettings()
     dims = dimensions(kind, targets, chosen)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(
-        seed=seed, n_startup_trials=max(10, budget // 10), multivariate=True, constant_liar=True
+        seed=seed, n_startup_trials=max(20, budget // 5), multivariate=True, constant_liar=True
     )
     study = optuna.create_study(direction="minimize", sampler=sampler)
     (out / "scenarios").mkdir(parents=True, exist_ok=True)
@@ -168,7 +174,7 @@ def search(
                 }
                 found = proposed(kind, values, targets, chosen)
                 if found is None:
-                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                    study.tell(trial, NO_ENCOUNTER_M)
                     infeasible += 1
                     continue
                 name = f"search-{kind}-{trial.number:04d}"
