@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "seahelm"
 
 #: bottom to top; units of one layer import none of each other
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "messages", "interrupt", "models"),  # models: the committed detector weights
+    ("errors", "messages", "interrupt", "models", "version"),  # models: the detector weights
     ("geometry", "interface"),
     ("runtime",),  # the framework: node contract, executor, check_node
     ("ros.convert",),  # ROS message formats, no middleware: the logs write them too
@@ -31,7 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("summary", "run_loop"),
     ("runner",),
     ("plots", "campaign", "campaign_table"),
-    ("results", "logs"),
+    ("results", "logs", "campaign_report", "search"),  # the last two: campaigns read, searched
     ("ros",),  # the ROS runtimes, the lock step, the orchestration of `seahelm graph`
     ("bench",),
     ("cli",),
