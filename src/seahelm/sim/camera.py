@@ -136,8 +136,10 @@ def _draw_boat(
     cam: tuple[FloatArray, FloatArray, FloatArray],
     light: FloatArray,
     haze: tuple[FloatArray, float],
+    ambient: FloatArray,
 ) -> list[NDArray[np.int32]]:
-    """Draw one boat (faces, texture) and its label into ids; return its face polygons."""
+    """Draw one boat (faces, texture) and its label into ids; return its face polygons.
+    ``light``: the sun's direction; ``ambient``: the light's BGR gains (ones by day)."""
     r_wc, x_wc, k = cam
     m = boat_model(ob.id, ob.length_m, ob.width_m, app)
     rz, centre = _rz(ob.yaw_rad), np.array([ob.x_world_m, ob.y_world_m, 0.0])
@@ -168,7 +170,7 @@ def _draw_boat(
                     continue
                 quv = (q @ k.T)[:, :2] / q[:, 2:3]
             pts = np.round(quv * scale).astype(np.int32)
-            col = (1 - hz) * shade[fi] * m.colours[fi] + hz * haze[0]
+            col = (1 - hz) * shade[fi] * (m.colours[fi] * ambient) + hz * haze[0]
             cv2.fillConvexPoly(img, pts, col.tolist(), cv2.LINE_AA, _SHIFT)
             cv2.fillConvexPoly(ids, pts, (label,), cv2.LINE_8, _SHIFT)
             polys.append(pts)
@@ -176,7 +178,7 @@ def _draw_boat(
                 continue  # no texture on faces a few pixels across
             ok = pc[a + 4 : e, 2].reshape(-1, 4).min(axis=1) >= _NEAR_M
             ppts = np.round(uv[a + 4 : e].reshape(-1, 4, 2)[ok] * scale).astype(np.int32)
-            pcol = (1 - hz) * shade[fi] * m.patch_colours[fi][ok] + hz * haze[0]
+            pcol = (1 - hz) * shade[fi] * (m.patch_colours[fi][ok] * ambient) + hz * haze[0]
             for p, c in zip(ppts, pcol.tolist(), strict=True):
                 cv2.fillConvexPoly(img, p, c, cv2.LINE_AA, _SHIFT)
     return polys
@@ -235,8 +237,9 @@ def render(
     drawn: list[tuple[int, list[NDArray[np.int32]], FloatArray, bool]] = []
     for i in order:
         polys = _draw_boat(
-            img, ids, i + 1, *boats[i], (r_wc, x_wc, k), light, (bg.haze, scene.haze_distance_m)
-        )
+            img, ids, i + 1, *boats[i], (r_wc, x_wc, k), light,
+            (bg.haze, scene.haze_distance_m), bg.boat_light,
+        )  # fmt: skip
         if polys:
             xy = np.vstack(polys) / float(1 << _SHIFT)
             lo, hi = xy.min(0), xy.max(0)

@@ -17,7 +17,7 @@ Seed ranges (disjoint): training ``0 .. N-1`` (:data:`TRAIN_SEED0` = 0), held-ou
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,9 +26,9 @@ from numpy.typing import NDArray
 from seahelm.geometry import polygon_signed_distance, rectangle_corners
 from seahelm.messages import Obstacle
 from seahelm.perception.camera_model import CameraParams
-from seahelm.sim.boat_model import random_appearance
+from seahelm.sim.boat_model import BoatAppearance, random_appearance
 from seahelm.sim.camera import render
-from seahelm.sim.sky_and_sea import random_scene
+from seahelm.sim.sky_and_sea import SceneParams, random_scene
 
 __all__ = [
     "HELDOUT_SEED0",
@@ -82,8 +82,24 @@ def heldout_seeds(n: int) -> range:
     return range(HELDOUT_SEED0, HELDOUT_SEED0 + n)
 
 
+@dataclass(frozen=True, slots=True)
+class BoatDraws:
+    """What the boats of a frame are drawn from: distance, length and width ranges [m] (the
+    width at most ``max_width_ratio`` of the length) and their appearance."""
+
+    distance_m: tuple[float, float] = DISTANCE_RANGE_M
+    length_m: tuple[float, float] = LENGTH_RANGE_M
+    width_m: tuple[float, float] = WIDTH_RANGE_M
+    max_width_ratio: float = 0.6
+    appearance: Callable[[np.random.Generator], BoatAppearance] = random_appearance
+
+
 def _boats(
-    rng: np.random.Generator, own: _Pose, params: CameraParams, seed: int
+    rng: np.random.Generator,
+    own: _Pose,
+    params: CameraParams,
+    seed: int,
+    draws: BoatDraws = BoatDraws(),
 ) -> list[tuple[Obstacle, object]]:
     n = int(rng.integers(0, MAX_BOATS + 1))
     half_fov = math.radians(params.hfov_deg) / 2.0
@@ -91,10 +107,10 @@ def _boats(
     feet: list[np.ndarray] = []
     for k in range(n):
         for _ in range(20):  # rejection sampling of non-overlapping footprints
-            dist = float(rng.uniform(*DISTANCE_RANGE_M))
+            dist = float(rng.uniform(*draws.distance_m))
             bearing = float(rng.uniform(-half_fov, half_fov))
-            length = float(rng.uniform(*LENGTH_RANGE_M))
-            width = float(min(rng.uniform(*WIDTH_RANGE_M), 0.6 * length))
+            length = float(rng.uniform(*draws.length_m))
+            width = float(min(rng.uniform(*draws.width_m), draws.max_width_ratio * length))
             yaw = float(rng.uniform(-math.pi, math.pi))
             x = own.x_world_m + dist * math.cos(own.yaw_rad + bearing)
             y = own.y_world_m + dist * math.sin(own.yaw_rad + bearing)
@@ -106,7 +122,7 @@ def _boats(
                 break
         else:
             continue
-        app = random_appearance(rng)
+        app = draws.appearance(rng)
         feet.append(foot)
         boats.append((Obstacle(seed * 8 + k, x, y, yaw, length, width), app))
     return boats
@@ -117,12 +133,28 @@ def make_sample(seed: int, params: CameraParams | None = None) -> Sample:
     params = params or CameraParams()
     rng = np.random.default_rng([int(seed), 20_251])
     scene = random_scene(rng)
-    own = _Pose(
+    own = _random_pose(rng)
+    return labelled(seed, own, _boats(rng, own, params, int(seed)), params, scene, rng)
+
+
+def _random_pose(rng: np.random.Generator) -> _Pose:
+    return _Pose(
         float(rng.uniform(-500.0, 500.0)),
         float(rng.uniform(-500.0, 500.0)),
         float(rng.uniform(-math.pi, math.pi)),
     )
-    boats = _boats(rng, own, params, int(seed))
+
+
+def labelled(
+    seed: int,
+    own: _Pose,
+    boats: list[tuple[Obstacle, object]],
+    params: CameraParams,
+    scene: SceneParams,
+    rng: np.random.Generator,
+) -> Sample:
+    """The frame of ``boats`` seen from ``own`` in ``scene`` (at a frame index drawn from
+    ``rng``), with its labels and ignore boxes (module docstring)."""
     frame = render(own, boats, params, scene, int(rng.integers(0, 10_000)))  # type: ignore[arg-type]
     b = frame.boxes
     keep = (frame.visible_fraction >= MIN_VISIBLE_FRACTION) & (
