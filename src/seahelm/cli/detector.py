@@ -48,7 +48,17 @@ def detector_eval(
     model: Annotated[
         str, typer.Option(help="'model' (the packaged one) or an .onnx path")
     ] = "model",
-    images: Annotated[int, typer.Option(help="held-out frames")] = 500,
+    images: Annotated[
+        int | None,
+        typer.Option(help="frames (default 500; with --split test, per condition, 200)"),
+    ] = None,
+    split: Annotated[
+        str,
+        typer.Option(help="validation (the frames models were chosen on) or test (per condition)"),
+    ] = "validation",
+    resamples: Annotated[
+        int, typer.Option(min=10, help="with --split test: bootstrap draws per condition")
+    ] = 100,
     json_out: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
     camera_height: Annotated[
         float, typer.Option(min=0.1, help="camera mount height above the water [m]")
@@ -57,11 +67,27 @@ def detector_eval(
     width: Annotated[int, typer.Option(min=64, help="image width [px]")] = 640,
     height: Annotated[int, typer.Option(min=48, help="image height [px]")] = 360,
 ) -> None:
-    """COCO mAP (pycocotools), precision, recall and latency on held-out rendered frames, from
-    a camera at that height and pitch, the detector searching the rows the graph gives it."""
+    """COCO mAP (pycocotools), precision, recall and latency on the validation frames, from a
+    camera at that height and pitch, the detector searching the rows the graph gives it; with
+    --split test, per condition of the test split (light, sea, boats, camera) with 95 %
+    bootstrap intervals (docs/detector.md)."""
+    from seahelm.errors import lookup
     from seahelm.perception.camera_model import CameraParams
     from seahelm.perception.detector import make_detector
-    from seahelm.training.detector_eval import evaluate
+    from seahelm.training.detector_eval import evaluate, evaluate_conditions
+
+    lookup({"validation": 0, "test": 1}, split, "--split")
+    if images is not None and images < 1:
+        raise SeahelmError(f"--images: expected at least 1, got {images}")
+    if split == "test":
+        make_detector(model)  # a bad model is one line before any frame is drawn
+        figures = evaluate_conditions(
+            lambda camera: make_detector(model, camera=camera),
+            n_images=images if images is not None else 200,
+            resamples=resamples,
+        )
+        print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))
+        return
 
     base = CameraParams()
     camera = CameraParams(
@@ -72,5 +98,9 @@ def detector_eval(
         (base.x_body_m[0], base.x_body_m[1], camera_height),
         camera_pitch,
     )
-    figures = evaluate(make_detector(model, camera=camera), n_images=images, camera=camera)
+    figures = evaluate(
+        make_detector(model, camera=camera),
+        n_images=images if images is not None else 500,
+        camera=camera,
+    )
     print(json.dumps(figures) if json_out else json.dumps(figures, indent=2))

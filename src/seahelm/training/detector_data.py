@@ -55,12 +55,14 @@ _MIN_GAP_M = 2.0
 
 @dataclass(frozen=True, eq=False)
 class Sample:
-    """One rendered frame: BGR image, labelled boxes (n, 4) and ignore boxes (m, 4), pixels."""
+    """One rendered frame: BGR image, labelled boxes (n, 4) and ignore boxes (m, 4), pixels;
+    the camera that saw it."""
 
     seed: int
     image: NDArray[np.uint8]
     boxes: NDArray[np.float64]
     ignore: NDArray[np.float64]
+    camera: CameraParams
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,7 +162,7 @@ def labelled(
     keep = (frame.visible_fraction >= MIN_VISIBLE_FRACTION) & (
         (b[:, 3] - b[:, 1]) >= MIN_BOX_HEIGHT_PX
     )
-    return Sample(int(seed), frame.image, b[keep].copy(), b[~keep].copy())
+    return Sample(int(seed), frame.image, b[keep].copy(), b[~keep].copy(), params)
 
 
 def make_samples(seeds: Iterable[int], params: CameraParams | None = None) -> list[Sample]:

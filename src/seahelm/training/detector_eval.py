@@ -31,7 +31,7 @@ from __future__ import annotations
 import contextlib
 import io
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -40,9 +40,17 @@ from numpy.typing import NDArray
 from seahelm.perception.boxes import box_iou
 from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.detector import Detector
+from seahelm.training.detector_conditions import CONDITIONS, Condition, condition_sample, test_seeds
 from seahelm.training.detector_data import Sample, heldout_seeds, make_sample
 
-__all__ = ["bottom_errors", "evaluate", "overlapping", "precision_recall"]
+__all__ = [
+    "bootstrap_interval",
+    "bottom_errors",
+    "evaluate",
+    "evaluate_conditions",
+    "overlapping",
+    "precision_recall",
+]
 
 FloatArray = NDArray[np.float64]
 MIN_BOTTOM_BOX_PX = 8.0
@@ -240,3 +248,87 @@ def evaluate(
             "pitch_deg": camera.pitch_deg,
         },
     }
+
+
+def _detect_low(detector: Detector, image: NDArray[np.uint8], low: float) -> FloatArray:
+    if hasattr(detector, "conf_threshold"):
+        return detector.detect(image, conf_threshold=low)  # type: ignore[call-arg]
+    return detector.detect(image)
+
+
+def bootstrap_interval(
+    samples: Sequence[Sample],
+    low: Sequence[FloatArray],
+    threshold: float,
+    resamples: int,
+    rng: np.random.Generator,
+    level: float = 0.95,
+) -> dict[str, list[float]]:
+    """Percentile bootstrap intervals (``level``) of map50, map50_95, precision and recall:
+    the frames drawn again with replacement ``resamples`` times, every figure computed anew
+    on each draw (COCOeval for the mAPs)."""
+    n = len(samples)
+    draws: dict[str, list[float]] = {"map50": [], "map50_95": [], "precision": [], "recall": []}
+    for _ in range(resamples):
+        idx = rng.integers(0, n, n)
+        picked = [samples[i] for i in idx]
+        dets = [low[i] for i in idx]
+        m50, m5095 = _coco(picked, dets)
+        op = [d[d[:, 4] >= threshold] for d in dets]
+        precision, recall, *_ = precision_recall(
+            op, [s.boxes for s in picked], [s.ignore for s in picked]
+        )
+        for key, v in zip(draws, (m50, m5095, precision, recall), strict=True):
+            draws[key].append(v)
+    tail = 50.0 * (1.0 - level)
+    return {
+        k: [float(np.nanpercentile(v, tail)), float(np.nanpercentile(v, 100.0 - tail))]
+        for k, v in draws.items()
+    }
+
+
+def evaluate_conditions(
+    detector_for: Callable[[CameraParams], Detector],
+    n_images: int = 200,
+    conditions: Sequence[Condition] = CONDITIONS,
+    resamples: int = 100,
+    seed: int = 0,
+    map_conf_threshold: float = 0.01,
+) -> dict[str, Any]:
+    """Figures of the detector on the test split (seahelm.training.detector_conditions): per
+    condition its first ``n_images`` frames, mAP@0.5, mAP@0.5:0.95 (COCOeval), precision and
+    recall at the operating threshold, each with its 95 % bootstrap interval (``resamples``
+    draws of the frames, seeded by ``seed``). ``detector_for(camera)``: the detector as the
+    graph runs it for that camera (the ``camera`` condition changes the camera per frame)."""
+    detectors: dict[CameraParams, Detector] = {}
+    rng = np.random.default_rng(seed)
+    out: dict[str, Any] = {}
+    for condition in conditions:
+        samples, low = [], []
+        for s in test_seeds(condition.name, n_images):
+            smp = condition_sample(s, condition)
+            camera = smp.camera
+            if camera not in detectors:
+                detectors[camera] = detector_for(camera)
+            samples.append(smp)
+            low.append(_detect_low(detectors[camera], smp.image, map_conf_threshold))
+        threshold = float(getattr(next(iter(detectors.values())), "conf_threshold", 0.0))
+        op = [d[d[:, 4] >= threshold] for d in low]
+        map50, map50_95 = _coco(samples, low)
+        precision, recall, tp, fp, fn = precision_recall(
+            op, [s.boxes for s in samples], [s.ignore for s in samples]
+        )
+        out[condition.name] = {
+            "description": condition.description,
+            "images": len(samples),
+            "boxes": int(sum(len(s.boxes) for s in samples)),
+            "map50": map50,
+            "map50_95": map50_95,
+            "precision": precision,
+            "recall": recall,
+            "tp": tp,
+            "fp": fp,
+            "fn": fn,
+            "interval_95": bootstrap_interval(samples, low, threshold, resamples, rng),
+        }
+    return {"split": "test", "resamples": resamples, "conditions": out}
