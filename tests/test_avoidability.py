@@ -23,8 +23,14 @@ def straight(
     """A hull l x w from (x0, y0) on a straight course at a constant speed."""
     vx, vy = speed * math.cos(course), speed * math.sin(course)
     return Track(
-        t, x0 + vx * t, y0 + vy * t, np.full_like(t, course), np.full_like(t, vx),
-        np.full_like(t, vy), l, w,
+        t,
+        x0 + vx * t,
+        y0 + vy * t,
+        np.full_like(t, course),
+        np.full_like(t, vx),
+        np.full_like(t, vy),
+        l,
+        w,
     )
 
 

@@ -21,18 +21,34 @@ from seahelm.perception.detector import (
     searched_rows,
 )
 from seahelm.perception.nms import nms
-from seahelm.training.detector_data import HELDOUT_SEED0, make_sample, train_seeds
+from seahelm.training.detector_conditions import CONDITIONS, condition_sample, condition_seeds
+from seahelm.training.detector_data import HELDOUT_SEED0, Sample, make_sample, train_seeds
 from seahelm.training.detector_eval import bottom_errors, overlapping, precision_recall
 
 pytest.importorskip("onnxruntime")
 
-CLEAR_SEEDS = (1_000_000, 1_000_001, 1_000_004, 1_000_006, 1_000_007, 1_000_017)
-EMPTY_SEEDS = (1_000_003, 1_000_018)
+#: the detector's figures on the first frames of the test split, whatever seeds they are: on
+#: the first 200 standard test frames the committed model has precision 0.924 and recall 0.929
+#: at its operating threshold (no detection on the 39 frames without a boat); over 2,000 draws
+#: of TEST_FRAMES of those frames (with replacement) the 1st percentiles are 0.810 and 0.859
+#: (seahelm detector eval --split test; the draws: docs/detector.md, "Honest tests")
+TEST_FRAMES = 40
+PRECISION_MIN = 0.81
+RECALL_MIN = 0.85
 
 
 @pytest.fixture(scope="module")
 def model() -> OnnxDetector:
     return OnnxDetector()
+
+
+def _first_with_a_boat() -> Sample:
+    """The first standard frame of the test split that shows a labelled boat."""
+    return next(
+        smp
+        for smp in (condition_sample(s, CONDITIONS[0]) for s in condition_seeds("standard", 100))
+        if len(smp.boxes)
+    )
 
 
 def test_committed_model_is_in_the_package() -> None:
@@ -43,7 +59,7 @@ def test_committed_model_is_in_the_package() -> None:
 
 
 def test_output_format(model: OnnxDetector) -> None:
-    smp = make_sample(CLEAR_SEEDS[0])
+    smp = _first_with_a_boat()
     det = model.detect(smp.image)
     assert det.ndim == 2 and det.shape[1] == 6 and det.dtype == np.float64
     assert np.all(np.diff(det[:, 4]) <= 0)  # by decreasing confidence
@@ -66,26 +82,31 @@ def test_rows_of_a_model_that_are_not_finite_are_dropped(monkeypatch: pytest.Mon
     assert box.tolist() == [10, 20, 30, 40, pytest.approx(0.9), 0]
 
 
-@pytest.mark.parametrize("seed", CLEAR_SEEDS)
-def test_finds_clearly_visible_boats(model: OnnxDetector, seed: int) -> None:
-    smp = make_sample(seed)
-    det = model.detect(smp.image)
-    size = smp.boxes[:, 2:] - smp.boxes[:, :2]
-    clear = smp.boxes[(size[:, 0] >= 12) & (size[:, 1] >= 12)]
-    assert len(clear)
-    iou = box_iou(clear, det[:, :4])
-    assert np.all(iou.max(axis=1) >= 0.5), iou
-    _, _, _, fp, _ = precision_recall([det], [smp.boxes], [smp.ignore])
-    assert fp == 0
+@pytest.fixture(scope="module")
+def first_test_frames(model: OnnxDetector) -> tuple[list[Sample], list[np.ndarray]]:
+    """The first TEST_FRAMES standard frames of the test split and the committed model's
+    detections at its operating threshold."""
+    samples = [condition_sample(s, CONDITIONS[0]) for s in condition_seeds("standard", TEST_FRAMES)]
+    return samples, [model.detect(smp.image) for smp in samples]
 
 
-@pytest.mark.parametrize("seed", EMPTY_SEEDS)
-def test_nothing_on_an_empty_sea(model: OnnxDetector, seed: int) -> None:
-    smp = make_sample(seed)
-    assert len(smp.boxes) == 0 and len(smp.ignore) == 0
-    det = model.detect(smp.image, conf_threshold=0.01)
-    assert len(model.detect(smp.image)) == 0
-    assert len(det) == 0 or det[:, 4].max() < 0.1
+def test_the_first_frames_of_the_test_split_are_found_as_measured(
+    first_test_frames: tuple[list[Sample], list[np.ndarray]],
+) -> None:
+    samples, found = first_test_frames
+    precision, recall, *_ = precision_recall(
+        found, [s.boxes for s in samples], [s.ignore for s in samples]
+    )
+    assert precision >= PRECISION_MIN and recall >= RECALL_MIN, (precision, recall)
+
+
+def test_nothing_is_found_on_the_empty_seas_of_the_first_test_frames(
+    first_test_frames: tuple[list[Sample], list[np.ndarray]],
+) -> None:
+    samples, found = first_test_frames
+    empty = [d for s, d in zip(samples, found, strict=True) if not len(s.boxes) + len(s.ignore)]
+    assert empty  # about a fifth of the frames show no boat
+    assert sum(len(d) for d in empty) == 0
 
 
 def test_bottom_errors_are_signed_over_matched_boxes_tall_enough() -> None:
@@ -136,7 +157,7 @@ def test_searched_rows() -> None:
 
 
 def test_the_sea_below_the_searched_rows_is_not_searched(model: OnnxDetector) -> None:
-    smp = make_sample(CLEAR_SEEDS[0])
+    smp = _first_with_a_boat()
     rows = searched_rows(640, 360, model.input_w, model.input_h)
     assert rows < 360
     noisy = smp.image.copy()

@@ -224,6 +224,7 @@ def test_a_holding_vessel_does_not_keep_the_path_it_dropped(
     assert status.fallback == "emergency" and path is not None
     assert state.path_id == 1 and state.current is not None
 
+
 def test_a_path_about_to_end_is_not_kept_against_a_boat_that_arrives_after(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:

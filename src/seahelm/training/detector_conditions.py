@@ -34,7 +34,7 @@ from seahelm.training.detector_data import (
     make_sample,
 )
 
-__all__ = ["CONDITIONS", "TEST_SEED0", "Condition", "condition_sample", "test_seeds"]
+__all__ = ["CONDITIONS", "TEST_SEED0", "Condition", "condition_sample", "condition_seeds"]
 
 TEST_SEED0 = 2_000_000
 #: seeds per condition in the test split
@@ -104,8 +104,8 @@ CONDITIONS: tuple[Condition, ...] = (
 )  # fmt: skip
 
 
-def test_seeds(condition: str, n: int) -> range:
-    """The first ``n`` test seeds of ``condition`` (a name of :data:`CONDITIONS`)."""
+def condition_seeds(condition: str, n: int) -> range:
+    """The first ``n`` seeds of ``condition`` in the test split (a name of :data:`CONDITIONS`)."""
     k = [c.name for c in CONDITIONS].index(condition)
     if n > PER_CONDITION:
         raise ValueError(f"at most {PER_CONDITION} test frames per condition, got {n}")

@@ -40,7 +40,12 @@ from numpy.typing import NDArray
 from seahelm.perception.boxes import box_iou
 from seahelm.perception.camera_model import CameraParams
 from seahelm.perception.detector import Detector
-from seahelm.training.detector_conditions import CONDITIONS, Condition, condition_sample, test_seeds
+from seahelm.training.detector_conditions import (
+    CONDITIONS,
+    Condition,
+    condition_sample,
+    condition_seeds,
+)
 from seahelm.training.detector_data import Sample, heldout_seeds, make_sample
 
 __all__ = [
@@ -305,7 +310,7 @@ def evaluate_conditions(
     out: dict[str, Any] = {}
     for condition in conditions:
         samples, low = [], []
-        for s in test_seeds(condition.name, n_images):
+        for s in condition_seeds(condition.name, n_images):
             smp = condition_sample(s, condition)
             camera = smp.camera
             if camera not in detectors:
