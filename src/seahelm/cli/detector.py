@@ -22,6 +22,10 @@ def detector_train(
     out: Annotated[
         Path | None, typer.Option(help="ONNX file (default: the packaged model)")
     ] = None,
+    varied: Annotated[
+        bool,
+        typer.Option(help="train under the varied conditions (--no-varied: the committed model's)"),
+    ] = True,
 ) -> None:
     """Train the detector on rendered frames and export it to ONNX (needs the train extra)."""
     try:
@@ -40,6 +44,7 @@ def detector_train(
         epochs=epochs,
         threads=threads,
         log=lambda line: console.print(line),
+        varied=varied,
     )
     print(json.dumps(figures, indent=2))
 

@@ -12,6 +12,11 @@ Seeds: the three splits are disjoint: training ``0 ..`` (below 1,000,000), valid
 ``1,000,000 ..`` (the frames models and thresholds were chosen on: ``standard`` only) and test
 ``2,000,000 + 100,000 k ..`` for the k-th condition of :data:`CONDITIONS`, used only for the
 figures reported (``seahelm detector eval --split test``).
+
+Varied training (``seahelm detector train``, :func:`varied_sample`) renders half its frames as
+``standard`` and half under one of :data:`TRAINING_CONDITIONS` (its own seeds, below
+1,000,000); glare, hull colours off the palette and the moved camera stay unseen in training,
+left to the photometric jitter of the frames (docs/detector.md).
 """
 
 from __future__ import annotations
@@ -34,7 +39,15 @@ from seahelm.training.detector_data import (
     make_sample,
 )
 
-__all__ = ["CONDITIONS", "TEST_SEED0", "Condition", "condition_sample", "condition_seeds"]
+__all__ = [
+    "CONDITIONS",
+    "TEST_SEED0",
+    "TRAINING_CONDITIONS",
+    "Condition",
+    "condition_sample",
+    "condition_seeds",
+    "varied_sample",
+]
 
 TEST_SEED0 = 2_000_000
 #: seeds per condition in the test split
@@ -127,3 +140,19 @@ def condition_sample(seed: int, condition: Condition, params: CameraParams | Non
         scene = replace(scene, sun_azimuth_deg=ahead % 360.0)
     boats = _boats(rng, own, camera, int(seed), condition.boats)
     return labelled(seed, own, boats, camera, scene, rng)
+
+
+#: the conditions varied training renders besides ``standard``; the others stay unseen
+TRAINING_CONDITIONS = ("low-sun", "dusk", "overcast", "rough-sea", "otter", "large")
+
+
+def varied_sample(seed: int, params: CameraParams | None = None) -> Sample:
+    """Training frame ``seed`` of varied training: ``standard`` or, as often, one of
+    :data:`TRAINING_CONDITIONS`, chosen from the seed."""
+    if not 0 <= seed < TEST_SEED0 // 2:
+        raise ValueError(f"a training seed is below 1,000,000, got {seed}")
+    rng = np.random.default_rng([int(seed), 20_281])
+    if rng.random() < 0.5:
+        return make_sample(seed, params)
+    name = TRAINING_CONDITIONS[int(rng.integers(len(TRAINING_CONDITIONS)))]
+    return condition_sample(seed, CONDITIONS[[c.name for c in CONDITIONS].index(name)], params)

@@ -17,7 +17,11 @@ predicted box (IoU-aware, YOLOv5 style).
 
 Training: fixed torch/numpy seeds, ``torch.set_num_threads(2)``, deterministic algorithms, AdamW,
 cosine schedule with a short warm-up, light augmentation (horizontal flip, scale
-jitter with translation, brightness/contrast/colour gains). The export wraps the decoding: the
+jitter with translation, brightness/contrast/colour gains). Varied training (the default;
+``varied=False`` is the committed model's recipe) renders its frames under the training
+conditions too (:func:`~seahelm.training.detector_conditions.varied_sample`) and jitters half
+the frames' light as a whole: brightness 0.3-1.3 (not about the mean), per-channel gains
+0.75-1.25 and gamma 0.7-1.5. The export wraps the decoding: the
 ONNX graph ``boat_detector`` maps ``images`` (1, 3, INPUT_H, INPUT_W) float32 to ``boxes``
 (1, N, 5) = [x1, y1, x2, y2, score] in input pixels, N = the number of grid cells; the run-time
 :class:`seahelm.perception.detector.OnnxDetector` un-letterboxes and runs NMS.
@@ -37,6 +41,7 @@ from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
 from seahelm.perception.detector import INPUT_H, INPUT_W, letterbox
+from seahelm.training.detector_conditions import varied_sample
 from seahelm.training.detector_data import make_sample, train_seeds
 
 __all__ = ["TRAIN_INPUT_H", "BoatNet", "export_onnx", "train"]
@@ -191,25 +196,28 @@ def _augment(
     return out, nb[ok], np.concatenate([ni, nb[~ok]])
 
 
-def _letterboxed(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    smp = make_sample(seed)
+def _letterboxed(seed: int, varied: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    smp = varied_sample(seed) if varied else make_sample(seed)
     im, scale = letterbox(smp.image, INPUT_W, TRAIN_INPUT_H)
     b = ((smp.boxes + 0.5) * scale - 0.5).astype(np.float32)
     return im, b, ((smp.ignore + 0.5) * scale - 0.5).astype(np.float32)
 
 
 def _prepare(
-    n_images: int, processes: int = 2
+    n_images: int, processes: int = 2, varied: bool = False
 ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
     """Render training seeds 0 .. n-1, letterboxed to the network input (boxes scaled)."""
+    from functools import partial
+
     seeds = list(train_seeds(n_images))
+    one = partial(_letterboxed, varied=varied)
     if processes > 1:
         import multiprocessing as mp
 
         with mp.get_context("fork").Pool(processes) as pool:
-            rows = pool.map(_letterboxed, seeds, chunksize=32)
+            rows = pool.map(one, seeds, chunksize=32)
     else:
-        rows = [_letterboxed(s) for s in seeds]
+        rows = [one(s) for s in seeds]
     imgs = (
         np.stack([r[0] for r in rows])
         if rows
@@ -246,8 +254,10 @@ def _batch(
     rng: np.random.Generator,
     hg: int,
     wg: int,
+    varied: bool = False,
 ) -> tuple[Any, Any, Any, Any]:
-    """One augmented batch (images scaled to [0, 1], RGB, NCHW) and its grid targets."""
+    """One augmented batch (images scaled to [0, 1], RGB, NCHW) and its grid targets; with
+    ``varied``, half its frames' light jittered as a whole (module docstring)."""
     bi, bb, bg = [], [], []
     for k in idx:
         im, b, g = _augment(imgs[k], boxes[k], ignores[k], rng)
@@ -260,6 +270,14 @@ def _batch(
     off = torch.from_numpy(rng.uniform(-25, 25, (len(idx), 1, 1, 1))).float()
     mean = x.mean(dim=(1, 2, 3), keepdim=True)
     x = ((x - mean) * gain * col + mean + off).clamp(0, 255) / 255.0
+    if varied:
+        n = len(idx)
+        whole = torch.from_numpy(rng.random((n, 1, 1, 1)) < 0.5)
+        bright = torch.from_numpy(np.exp(rng.uniform(np.log(0.3), np.log(1.3), (n, 1, 1, 1))))
+        cast = torch.from_numpy(rng.uniform(0.75, 1.25, (n, 3, 1, 1)))
+        gamma = torch.from_numpy(np.exp(rng.uniform(np.log(0.7), np.log(1.5), (n, 1, 1, 1))))
+        lit = ((x * bright * cast).clamp(0.0, 1.0) ** gamma).float()
+        x = torch.where(whole, lit, x)
     tbox, pos, weight = (torch.from_numpy(a) for a in _targets(bb, bg, hg, wg))
     return x, tbox, pos, weight
 
@@ -305,10 +323,12 @@ def train(
     weight_decay: float = 5e-4,
     threads: int = 2,
     log: Any = print,
+    varied: bool = True,
 ) -> dict[str, float]:
     """Train BoatNet on training seeds ``0 .. train_images - 1`` and export it to ``out_path``.
 
-    ``seed`` fixes the weight initialisation, the batch order and the augmentation. Returns
+    ``seed`` fixes the weight initialisation, the batch order and the augmentation; ``varied``:
+    varied training (module docstring), else the committed model's recipe. Returns
     figures: parameter count, file size, final losses, data and training time in seconds.
     """
     torch.set_num_threads(threads)
@@ -316,7 +336,7 @@ def train(
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
-    imgs, boxes, ignores = _prepare(train_images, max(threads, 2))
+    imgs, boxes, ignores = _prepare(train_images, max(threads, 2), varied)
     t_data = time.perf_counter() - t0
     log(f"rendered {train_images} training images in {t_data:.0f} s")
     net = BoatNet()
@@ -335,7 +355,7 @@ def train(
         sums = np.zeros(3)
         for it in range(steps_per_epoch):
             idx = order[it * batch_size : (it + 1) * batch_size]
-            batch = _batch(imgs, boxes, ignores, idx, rng, hg, wg)
+            batch = _batch(imgs, boxes, ignores, idx, rng, hg, wg, varied)
             sums += _step(net, opt, batch, _lr_at(step, lr, warm, total))
             step += 1
         sums /= max(steps_per_epoch, 1)
@@ -350,6 +370,7 @@ def train(
     figures.update(
         params=float(n_params), file_bytes=float(size), data_s=t_data, train_s=t_train,
         seed=float(seed), train_images=float(train_images), epochs=float(epochs),
+        varied=float(varied),
     )  # fmt: skip
     log(f"exported {out_path} ({size / 1e6:.2f} MB, {n_params} parameters)")
     return figures
