@@ -2,17 +2,18 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 from seahelm.campaign import aggregate, run_campaign
 from seahelm.runner import run_scenario
 from seahelm.scenario import load_scenario
 
 
-def test_campaign_is_the_same_runs_in_parallel() -> None:
-    summaries = run_campaign("open-water", [2, 3], jobs=2, perception="oracle")
-    direct = run_scenario(load_scenario("open-water"), 3, "oracle").summary
+def test_campaign_is_the_same_runs_in_parallel(tiny_scenario: Path) -> None:
+    summaries = run_campaign(str(tiny_scenario), [2, 3], jobs=2, perception="oracle")
+    direct = run_scenario(load_scenario(str(tiny_scenario)), 3, "oracle").summary
     assert [s["seed"] for s in summaries] == [2, 3]
-    for key in ("min_clearance_m", "fusion_position_rms_m", "path_error_rms_m", "sim_time_s"):
+    for key in ("fusion_position_rms_m", "path_error_rms_m", "sim_time_s", "control_steps"):
         assert summaries[1][key] == direct[key]
     agg = aggregate(summaries)
     assert agg["runs"] == 2 and agg["all_goals_reached_rate"] == 1.0 and agg["collisions"] == 0

@@ -75,7 +75,15 @@ def test_a_local_cluster_and_a_separate_one_give_the_runs_of_this_process(
     tiny_scenario: Path, dask_cluster: Path
 ) -> None:
     here = run_campaign(str(tiny_scenario), SEEDS, jobs=1, perception="oracle")
-    local = run_campaign(str(tiny_scenario), SEEDS, jobs=2, perception="oracle")
+    tiny = load_scenario(str(tiny_scenario))
+    listening: set[str] = set()
+
+    def sample(summary: dict[str, Any]) -> dict[str, Any]:  # while the local cluster runs
+        listening.update(_listening(os.getpid()))
+        return summary
+
+    local = run_jobs([(tiny, seed, "oracle") for seed in SEEDS], 2, mark=sample)
+    assert listening == {"127.0.0.1"}  # every socket of the local cluster on the loopback
     remote = run_campaign(
         str(tiny_scenario), SEEDS, jobs=2, perception="oracle", scheduler=str(dask_cluster)
     )
@@ -138,15 +146,3 @@ def _listening(pid: int) -> set[str]:
         except psutil.NoSuchProcess:
             continue
     return found
-
-
-def test_a_local_cluster_listens_on_the_loopback_only(tiny_scenario: Path) -> None:
-    tiny = load_scenario(str(tiny_scenario))
-    seen: set[str] = set()
-
-    def sample(summary: dict[str, Any]) -> dict[str, Any]:  # while the cluster runs
-        seen.update(_listening(os.getpid()))
-        return summary
-
-    run_jobs([(tiny, seed, "oracle") for seed in SEEDS], 2, mark=sample)
-    assert seen == {"127.0.0.1"}

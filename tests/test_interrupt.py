@@ -28,6 +28,9 @@ from seahelm.runner import run_scenario
 from seahelm.scenario import load_scenario
 
 SEED = int(os.environ.get("SEAHELM_SIGNAL_SEED", random.SystemRandom().randrange(2**32)))
+#: runs signalled at a random time per signal: `make acceptance` several (`seahelm bench
+#: signals` 20), `make test` one, a fresh random time each session
+RUNS_PER_SIGNAL = 4 if os.environ.get("SEAHELM_ACCEPTANCE") == "full" else 1
 HANG_S = 120.0  # a run that has not stopped by then never will (the defect: it goes on)
 
 
@@ -74,7 +77,7 @@ def test_a_signal_at_a_random_time_stops_the_run_with_its_record(
 ) -> None:
     rng = random.Random(f"{SEED}-{sig.name}")
     scenario = write_scenario(tmp_path)
-    for i in range(2):
+    for i in range(RUNS_PER_SIGNAL):
         perception = rng.choice(("oracle", "camera"))
         delay_s = rng.uniform(0.0, 4.0)
         why = f"seed {SEED}, {sig.name} {delay_s:.2f} s into the run #{i} ({perception})"
