@@ -128,7 +128,7 @@ def cluster(jobs: int, scheduler: str | None = None) -> Iterator[Client]:
         return
     ignored = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the spawned workers
     try:
-        cluster = LocalCluster(
+        local = LocalCluster(
             n_workers=jobs,
             threads_per_worker=1,
             processes=True,
@@ -137,7 +137,7 @@ def cluster(jobs: int, scheduler: str | None = None) -> Iterator[Client]:
         )
     finally:
         signal.signal(signal.SIGINT, ignored)
-    with cluster, Client(cluster) as client:
+    with local, Client(local) as client:
         yield client
 
 
@@ -226,8 +226,8 @@ def run_jobs(
     """Every job's summary in the jobs' order: in this process for one job, else on Dask (in
     ``jobs`` local worker processes, on the cluster at ``scheduler``, or with ``client``, a
     :func:`cluster` kept open over several calls); ``mark``: what to add to each summary
-    before it is kept. With ``out``, the jobs whose summary is already
-    there (module docstring) are not run again."""
+    before it is kept. With ``out``, the jobs whose summary is already there (module
+    docstring) are not run again."""
     done: dict[int, dict[str, Any]] = {}
     keys: list[str] = []  # each job's job_key, with ``out`` only: where it is looked for
     if out is not None:
