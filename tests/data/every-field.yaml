@@ -62,7 +62,8 @@ control:
     surge_min_mps: -0.2
     surge_max_mps: 1.8
     yaw_rate_max_rps: 0.5
-    safe_speed: {blind_after_s: 3.0, sight_m: 90.0, unseen_speed_mps: 1.2, decel_mps2: 0.25}
+    safe_speed: {blind_after_s: 3.0, sight_m: 90.0, unseen_speed_mps: 1.2, decel_mps2: 0.25,
+                 blind_alteration_deg: 25.0, blind_heading_gain_per_s: 0.4}
   inner_loop: {kind: pi, rate_hz: 25.0, nominal_mass_kg: 160.0, nominal_surge_drag_nspm: 52.0,
                nominal_yaw_inertia_kgm2: 65.0, nominal_yaw_drag_nmsprad: 82.0}
 interface: {force_y: port, force_n: port, twist_y: port, twist_yaw_rate: port}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -9,7 +10,7 @@ import numpy as np
 
 from seahelm.control.inner_loop import InnerLoopController
 from seahelm.control.path_following import PathFollowingParams, control_point
-from seahelm.control.safe_speed import SafeSpeedParams, safe_speed_mps
+from seahelm.control.safe_speed import SafeSpeedParams, blind_yaw_rate_rps, safe_speed_mps
 from seahelm.control.safety_filter import SafetyFilterParams, filter_command
 from seahelm.interface import NJORD, BoundarySigns, force_message
 from seahelm.messages import (
@@ -33,11 +34,13 @@ __all__ = ["InnerLoopNode", "SafetyNode"]
 class _SafetyState:
     obstacles: ObstacleArray | None = None
     ellipses: tuple[SafetyEllipse, ...] = ()
+    blind_yaw_rad: float | None = None  # the heading held while blind (None: seeing)
 
 
 class SafetyNode(Node[_SafetyState]):
     """Filters the nominal command through the CBF-QP (eq. 15) against the keep-out ellipse
-    of every known obstacle (seahelm.planning.keep_out)."""
+    of every known obstacle (seahelm.planning.keep_out); blind, at the safe speed on a
+    starboard alteration (seahelm.control.safe_speed)."""
 
     def __init__(
         self,
@@ -79,6 +82,15 @@ class SafetyNode(Node[_SafetyState]):
         )
         if cap < params.surge_max_mps:
             params = replace(params, surge_max_mps=cap)
+        if math.isinf(cap) or self.safe_speed.blind_alteration_deg == 0.0:
+            state.blind_yaw_rad = None
+        else:  # blind: a starboard alteration held (seahelm.control.safe_speed)
+            if state.blind_yaw_rad is None:
+                turn = math.radians(self.safe_speed.blind_alteration_deg)
+                state.blind_yaw_rad = est.yaw_rad - turn
+            wn = blind_yaw_rate_rps(
+                est.yaw_rad, state.blind_yaw_rad, params.yaw_rate_max_rps, self.safe_speed
+            )
         result = filter_command(vn, wn, x_eps, est.yaw_rad, self.eps_body_m, state.ellipses, params)
         cmd = TwistStamped(
             Header(t_s, "base_link"),
