@@ -111,19 +111,31 @@ def test_the_map_holds_the_boat_while_the_camera_is_silent(frozen: bool) -> None
     assert s["min_clearance_m"] > 2.0
 
 
+#: camera silences about the head-on meeting (at about 250 s): the minute before it, and from
+#: 40 s before to 20 s after (bench faults' camera-silent: the boat seen only from 100 to 80 m)
+SILENCES = [(190.0, 250.0), (210.0, 270.0)]
+
+
 @pytest.mark.acceptance
-@pytest.mark.parametrize("seed", range(10) if FULL else [0])
-def test_a_head_on_boat_met_with_the_camera_silent_is_passed_clear(seed: int) -> None:
-    """The bundled head-on scenario with the front camera silent for the minute before the
-    boat arrives (190-250 s; the two meet at about 250 s): the safe-speed rule slows the
-    vessel while it is blind, and the head-on turn to starboard (COLREG rule 14) made before
-    the silence keeps it off the boat's track. Before either it passed at 0.35 m (seed 0).
-    The run ends once the boat is well past (330 s), not at the goal."""
+@pytest.mark.parametrize(
+    ("silent", "seed"),
+    [(w, seed) for w in SILENCES for seed in range(10)] if FULL else [(SILENCES[0], 0)],
+    ids=lambda v: f"{v[0]:.0f}-{v[1]:.0f}s" if isinstance(v, tuple) else str(v),
+)
+def test_a_head_on_boat_met_with_the_camera_silent_is_passed_clear(
+    silent: tuple[float, float], seed: int
+) -> None:
+    """The bundled head-on scenario with the front camera silent about the meeting: the
+    safe-speed rule slows the vessel while it is blind, on a course altered to starboard.
+    Before either it passed at 0.35 m (190-250 s, seed 0); before the alteration the later
+    silence ran it down (seed 1, -0.10 m). The run ends once the boat is well past (330 s)."""
     data = yaml.safe_load(bundled_scenarios()["head-on"].read_text())
     data["duration_s"] = 330.0
     data["perception"] = {"kind": "camera"}
     data["sensors"] = {
-        "dropouts": [{"topic": "/optical/Front/image_raw", "start_s": 190.0, "end_s": 250.0}]
+        "dropouts": [
+            {"topic": "/optical/Front/image_raw", "start_s": silent[0], "end_s": silent[1]}
+        ]
     }
     s = run_scenario(parse_scenario(data, "blind-head-on"), seed).summary
     assert s["fault"] is None and not s["collision"], s
