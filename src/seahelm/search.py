@@ -13,7 +13,9 @@ it turns and the offset of its first course (``turn_offset_rad``, to either side
 again) costs no run (the budget is runs) and is told to Optuna as a very poor one
 (:data:`NO_ENCOUNTER_M`), so that its sampler learns where the family's encounters are: told
 as failed trials instead, which TPE leaves out, 1,228 of 1,428 proposals had no encounter in a
-search of 200 runs on crossing-stand-on. Each run has its trial's number as its seed.
+search of 200 runs on crossing-stand-on. Several targets are proposed jointly, and rarely does
+every one of them fit (3 crossing stand-on targets: none in 4,001 proposals): the search then
+stops with a one-line error. Each run has its trial's number as its seed.
 
 The runs are a campaign's (:func:`seahelm.campaign.run_jobs`, on one Dask cluster for the whole
 search): each summary kept in ``out`` as its run ends, marked with the family, what was
@@ -165,7 +167,8 @@ def search(
             while len(batch) < min(batch_size, budget - len(summaries)):
                 if infeasible > MAX_INFEASIBLE_PER_RUN * budget:
                     raise GenerationError(
-                        f"{infeasible} proposals had no {kind} track: the settings leave no room"
+                        f"{infeasible} proposals had no encounter of {targets} {kind} targets "
+                        "(each of its type, clear of the others): search fewer targets"
                     )
                 trial = study.ask()
                 values = {
