@@ -176,9 +176,9 @@ def _sky_light(
 
 def _glare(scene: SceneParams, params: CameraParams, elev: FloatArray, row0: int) -> F32:
     """The glare of the sun on the optical axis (grey levels, the frame's height and three
-    times its width, centred on the frame): a halo on the
-    horizon and a glitter path down the sea, narrow far off, wide near; shifted per frame to
-    where the sun is (:func:`sky_and_sea`)."""
+    times its width, centred on the frame): a halo on the horizon and a glitter path down the
+    sea, narrow far off, wide near; shifted per frame to where the sun is
+    (:func:`sky_and_sea`)."""
     h, w = params.height_px, params.width_px
     cols = np.arange(3 * w, dtype=np.float64) - 0.5 * (3 * w - 1)  # a frame to either side
     rows = np.arange(h, dtype=np.float64)
