@@ -131,6 +131,47 @@ def replay_command(path: Path, seed: int, perception: str | None) -> str:
     return f"seahelm run {path} --seed {seed}{chosen}"
 
 
+def _propose(
+    study: Any,
+    dims: list[Dimension],
+    kind: EncounterType,
+    targets: int,
+    settings: EncounterSettings,
+) -> tuple[Any, EncounterScenario | None]:
+    """One trial asked of the sampler and its encounter (named by the trial, seeded with its
+    number), or None, told to the sampler at once, when it has none."""
+    trial = study.ask()
+    values = {
+        d.name: trial.suggest_float(d.name, d.low, d.high) if d.high > d.low else d.low
+        for d in dims
+    }
+    found = proposed(kind, values, targets, settings)
+    if found is None:
+        study.tell(trial, NO_ENCOUNTER_M)
+        return trial, None
+    name = f"search-{kind}-{trial.number:04d}"
+    return trial, EncounterScenario(name, kind, trial.number, found.encounter)
+
+
+def _written(
+    batch: list[tuple[Any, EncounterScenario]], out: Path, perception: str | None, seed: int
+) -> tuple[list[Job], dict[str, dict[str, Any]], dict[str, Path]]:
+    """A batch's jobs, what marks each summary, and each scenario file, written first."""
+    work: list[Job] = []
+    marks: dict[str, dict[str, Any]] = {}
+    files: dict[str, Path] = {}
+    for trial, e in batch:
+        files[e.name] = out / "scenarios" / f"{e.name}.yaml"
+        files[e.name].write_text(e.yaml())
+        work.append((e.scenario(), e.seed, perception))
+        marks[e.name] = {
+            "family": str(e.family),
+            "encounter": e.parameters(),
+            "search": {"trial": trial.number, "seed": seed},
+        }
+    return work, marks, files
+
+
 def search(
     kind: EncounterType,
     budget: int,
@@ -159,40 +200,22 @@ def search(
     summaries: list[dict[str, Any]] = []
     files: dict[str, Path] = {}
     infeasible = 0
-    batch_size = max(1, jobs * BATCH_PER_JOB)
     local = nullcontext(None) if jobs <= 1 and scheduler is None else cluster(jobs, scheduler)
     with local as client:
         while len(summaries) < budget:
-            batch: list[tuple[optuna.trial.Trial, EncounterScenario]] = []
-            while len(batch) < min(batch_size, budget - len(summaries)):
+            batch: list[tuple[Any, EncounterScenario]] = []
+            while len(batch) < min(max(1, jobs * BATCH_PER_JOB), budget - len(summaries)):
                 if infeasible > MAX_INFEASIBLE_PER_RUN * budget:
                     raise GenerationError(
                         f"{infeasible} proposals had no encounter of {targets} {kind} targets "
                         "(each of its type, clear of the others): search fewer targets"
                     )
-                trial = study.ask()
-                values = {
-                    d.name: trial.suggest_float(d.name, d.low, d.high) if d.high > d.low else d.low
-                    for d in dims
-                }
-                found = proposed(kind, values, targets, chosen)
-                if found is None:
-                    study.tell(trial, NO_ENCOUNTER_M)
-                    infeasible += 1
-                    continue
-                name = f"search-{kind}-{trial.number:04d}"
-                batch.append((trial, EncounterScenario(name, kind, trial.number, found.encounter)))
-            work: list[Job] = []
-            marks: dict[str, dict[str, Any]] = {}
-            for trial, e in batch:
-                files[e.name] = out / "scenarios" / f"{e.name}.yaml"
-                files[e.name].write_text(e.yaml())
-                work.append((e.scenario(), e.seed, perception))
-                marks[e.name] = {
-                    "family": str(kind),
-                    "encounter": e.parameters(),
-                    "search": {"trial": trial.number, "seed": seed},
-                }
+                trial, found = _propose(study, dims, kind, targets, chosen)
+                infeasible += found is None
+                if found is not None:
+                    batch.append((trial, found))
+            work, marks, written = _written(batch, out, perception, seed)
+            files.update(written)
             done = run_jobs(work, jobs, out, partial(_marked, marks), client=client)
             for (trial, _), summary in zip(batch, done, strict=True):
                 value = summary.get("min_clearance_m")

@@ -328,9 +328,8 @@ def train(
     """Train BoatNet on training seeds ``0 .. train_images - 1`` and export it to ``out_path``.
 
     ``seed`` fixes the weight initialisation, the batch order and the augmentation; ``varied``:
-    varied training (module docstring), else the committed model's recipe. Returns
-    figures: parameter count, file size, final losses, data and training time in seconds.
-    """
+    varied training (module docstring), else the committed model's recipe. Returns figures:
+    parameter count, file size, final losses, data and training time in seconds."""
     torch.set_num_threads(threads)
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True)
