@@ -9,8 +9,9 @@ from seahelm.runner import run_scenario
 from seahelm.scenario import load_scenario
 
 
-def test_campaign_is_the_same_runs_in_parallel(tiny_scenario: Path) -> None:
-    summaries = run_campaign(str(tiny_scenario), [2, 3], jobs=2, perception="oracle")
+def test_a_campaign_is_the_single_runs_of_its_seeds_aggregated(tiny_scenario: Path) -> None:
+    # in parallel on Dask, the same runs: tests/test_campaign_dask.py
+    summaries = run_campaign(str(tiny_scenario), [2, 3], jobs=1, perception="oracle")
     direct = run_scenario(load_scenario(str(tiny_scenario)), 3, "oracle").summary
     assert [s["seed"] for s in summaries] == [2, 3]
     for key in ("fusion_position_rms_m", "path_error_rms_m", "sim_time_s", "control_steps"):

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -16,6 +17,7 @@ from typing import Any
 
 import pytest
 
+from seahelm import campaign
 from seahelm.campaign import Job, run_campaign, run_jobs
 from seahelm.errors import SeahelmError
 from seahelm.scenario import load_scenario
@@ -41,6 +43,7 @@ def dask_cluster(tmp_path: Path) -> Iterator[Path]:
             [*dask, "scheduler", *local, "--port", "0", "--scheduler-file", str(file)],
             stdout=logs[0],
             stderr=subprocess.STDOUT,
+            start_new_session=True,
         )
     ]
     try:
@@ -50,7 +53,12 @@ def dask_cluster(tmp_path: Path) -> Iterator[Path]:
             time.sleep(0.1)
         worker = ["worker", "--scheduler-file", str(file), "--nworkers", "2", "--nthreads", "1"]
         procs.append(
-            subprocess.Popen([*dask, *worker, *local], stdout=logs[1], stderr=subprocess.STDOUT)
+            subprocess.Popen(
+                [*dask, *worker, *local],
+                stdout=logs[1],
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
         )
         from distributed import Client
 
@@ -59,14 +67,10 @@ def dask_cluster(tmp_path: Path) -> Iterator[Path]:
             address = json.loads(file.read_text())["address"]
             assert address.startswith("tcp://127.0.0.1:"), address
         yield file
-    finally:
+    finally:  # each command's whole group (the worker host's nanny and its workers) at once
         for proc in reversed(procs):
-            proc.terminate()
-        for proc in reversed(procs):
-            try:
-                proc.wait(30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(30)
         for log in logs:
             log.close()
 
@@ -96,7 +100,10 @@ def test_a_local_cluster_and_a_separate_one_give_the_runs_of_this_process(
     assert _runs(again) == _runs(here[:1])
 
 
-def test_an_unreachable_scheduler_is_a_one_line_error(tiny_scenario: Path) -> None:
+def test_an_unreachable_scheduler_is_a_one_line_error(
+    tiny_scenario: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(campaign, "CONNECT_TIMEOUT_S", 1.0)  # nothing listens on port 9
     with pytest.raises(SeahelmError, match=r"^--scheduler: cannot reach 'tcp://127.0.0.1:9'"):
         run_campaign(str(tiny_scenario), SEEDS, perception="oracle", scheduler="tcp://127.0.0.1:9")
 

@@ -29,7 +29,7 @@ def test_a_family_campaign_runs_each_encounter_with_its_seed_and_aggregates_by_f
     tmp_path: Path,
 ) -> None:
     encounters = [*_short("head-on", 2, 20.0), *_short("crossing-stand-on", 1, 20.0)]
-    summaries = run_family(encounters, jobs=2, perception="oracle", out=tmp_path)
+    summaries = run_family(encounters, jobs=1, perception="oracle", out=tmp_path)
     assert [s["scenario"] for s in summaries] == [sc.name for _, sc, _ in encounters]
     assert [s["family"] for s in summaries] == ["head-on", "head-on", "crossing-stand-on"]
     assert [s["encounter"] for s in summaries] == [drawn for _, _, drawn in encounters]

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import signal
 import threading
@@ -72,6 +73,9 @@ class CampaignInterrupted(KeyboardInterrupt):
         super().__init__(f"interrupted by {signal.Signals(signum).name}")
         self.summaries, self.signum = summaries, signum
 
+
+#: how long a campaign waits for the Dask scheduler given by ``--scheduler`` [s]
+CONNECT_TIMEOUT_S = 10.0
 
 #: one run of a campaign: the scenario (validated), its seed, the perception
 Job = tuple[Scenario, int, str | None]
@@ -120,12 +124,16 @@ def cluster(jobs: int, scheduler: str | None = None) -> Iterator[Client]:
             {"scheduler_file": scheduler} if Path(scheduler).is_file() else {"address": scheduler}
         )
         try:
-            client = Client(**named, timeout="10s")
+            client = Client(**named, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, ValueError, TypeError) as exc:
             raise SeahelmError(f"--scheduler: cannot reach {scheduler!r}: {exc}") from None
         with client:
             yield client
         return
+    # a campaign reports what goes wrong in its runs (error rows); Dask's own logs of a cluster
+    # stopped at a signal (heartbeats cut short, with tracebacks) are not for the user
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")  # the spawned workers'
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
     ignored = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the spawned workers
     try:
         local = LocalCluster(
