@@ -40,13 +40,18 @@ def test_blind_long_enough_the_vessel_stops() -> None:
     assert safe_speed_mps(RULE.sight_m / 3.5 + 0.1, 2.0, RULE) == 0.0
 
 
-def _node_command(sensed_s: float | None, t_s: float) -> tuple[float, float | None]:
-    node = SafetyNode(
+def _node(rule: SafeSpeedParams) -> SafetyNode:
+    """The safety node with the default filter and follower, and ``rule``."""
+    return SafetyNode(
         safety_filter_params(Safety()),
         path_following_params(PathFollowing()),
         KeepOut(0.6, 3.0),
-        safe_speed=RULE,
+        safe_speed=rule,
     )
+
+
+def _node_command(sensed_s: float | None, t_s: float) -> tuple[float, float | None]:
+    node = _node(RULE)
     state = node.initial_state(np.random.default_rng(0))
     est = Odometry(t_s, 0.0, 0.0, 0.0, 1.5, 0.0, 0.0)
     nominal = TwistStamped(Header(t_s), Twist(Vector3(1.5, 0.0, 0.0), Vector3()))
@@ -68,12 +73,7 @@ def _blind_steps(
 ) -> list[float]:
     """The safety node's yaw-rate command at each of ``yaws_rad``, one step each, 27.5 s after
     the last perception update: blind throughout."""
-    node = SafetyNode(
-        safety_filter_params(Safety()),
-        path_following_params(PathFollowing()),
-        KeepOut(0.6, 3.0),
-        safe_speed=rule,
-    )
+    node = _node(rule)
     state = node.initial_state(np.random.default_rng(0))
     out = []
     for k, yaw in enumerate(yaws_rad):

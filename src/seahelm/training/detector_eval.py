@@ -214,33 +214,15 @@ def evaluate(
     camera = camera or CameraParams()
     seeds = list(heldout_seeds(n_images) if seeds is None else seeds)
     samples = [make_sample(s, camera) for s in seeds]
-    low: list[FloatArray] = []
-    op: list[FloatArray] = []
     thr = float(getattr(detector, "conf_threshold", 0.0))
-    for smp in samples:
-        if hasattr(detector, "conf_threshold"):
-            d = detector.detect(smp.image, conf_threshold=map_conf_threshold)  # type: ignore[call-arg]
-        else:
-            d = detector.detect(smp.image)
-        low.append(d)
-        op.append(d[d[:, 4] >= thr])
-    map50, map50_95 = _coco(samples, low)
+    low = [_detect_low(detector, smp.image, map_conf_threshold) for smp in samples]
+    op = [d[d[:, 4] >= thr] for d in low]
     bottoms = bottom_errors(op, [s.boxes for s in samples])
-    precision, recall, tp, fp, fn = precision_recall(op, [s.boxes for s in samples],
-                                                     [s.ignore for s in samples])  # fmt: skip
     recall_overlapping, n_overlapping = _recall_overlapping(op, [s.boxes for s in samples])
     times = _latencies_s(detector, samples, warmup, latency_images)
     return {
         "detector": detector.name,
-        "images": len(samples),
-        "boxes": int(sum(len(s.boxes) for s in samples)),
-        "map50": map50,
-        "map50_95": map50_95,
-        "precision": precision,
-        "recall": recall,
-        "tp": tp,
-        "fp": fp,
-        "fn": fn,
+        **_figures(samples, low, thr),
         "recall_overlapping": recall_overlapping,
         "overlapping": n_overlapping,
         "conf_threshold": thr,
@@ -261,6 +243,29 @@ def _detect_low(detector: Detector, image: NDArray[np.uint8], low: float) -> Flo
     return detector.detect(image)
 
 
+def _figures(
+    samples: Sequence[Sample], low: Sequence[FloatArray], threshold: float
+) -> dict[str, Any]:
+    """images, boxes, map50, map50_95 (COCOeval on the detections ``low``), and precision,
+    recall, tp, fp, fn at the operating ``threshold``."""
+    op = [d[d[:, 4] >= threshold] for d in low]
+    map50, map50_95 = _coco(samples, low)
+    precision, recall, tp, fp, fn = precision_recall(
+        op, [s.boxes for s in samples], [s.ignore for s in samples]
+    )
+    return {
+        "images": len(samples),
+        "boxes": int(sum(len(s.boxes) for s in samples)),
+        "map50": map50,
+        "map50_95": map50_95,
+        "precision": precision,
+        "recall": recall,
+        "tp": tp,
+        "fp": fp,
+        "fn": fn,
+    }
+
+
 def bootstrap_interval(
     samples: Sequence[Sample],
     low: Sequence[FloatArray],
@@ -276,15 +281,9 @@ def bootstrap_interval(
     draws: dict[str, list[float]] = {"map50": [], "map50_95": [], "precision": [], "recall": []}
     for _ in range(resamples):
         idx = rng.integers(0, n, n)
-        picked = [samples[i] for i in idx]
-        dets = [low[i] for i in idx]
-        m50, m5095 = _coco(picked, dets)
-        op = [d[d[:, 4] >= threshold] for d in dets]
-        precision, recall, *_ = precision_recall(
-            op, [s.boxes for s in picked], [s.ignore for s in picked]
-        )
-        for key, v in zip(draws, (m50, m5095, precision, recall), strict=True):
-            draws[key].append(v)
+        figures = _figures([samples[i] for i in idx], [low[i] for i in idx], threshold)
+        for key, values in draws.items():
+            values.append(figures[key])
     tail = 50.0 * (1.0 - level)
     return {
         k: [float(np.nanpercentile(v, tail)), float(np.nanpercentile(v, 100.0 - tail))]
@@ -318,22 +317,9 @@ def evaluate_conditions(
             samples.append(smp)
             low.append(_detect_low(detectors[camera], smp.image, map_conf_threshold))
         threshold = float(getattr(next(iter(detectors.values())), "conf_threshold", 0.0))
-        op = [d[d[:, 4] >= threshold] for d in low]
-        map50, map50_95 = _coco(samples, low)
-        precision, recall, tp, fp, fn = precision_recall(
-            op, [s.boxes for s in samples], [s.ignore for s in samples]
-        )
         out[condition.name] = {
             "description": condition.description,
-            "images": len(samples),
-            "boxes": int(sum(len(s.boxes) for s in samples)),
-            "map50": map50,
-            "map50_95": map50_95,
-            "precision": precision,
-            "recall": recall,
-            "tp": tp,
-            "fp": fp,
-            "fn": fn,
+            **_figures(samples, low, threshold),
             "interval_95": bootstrap_interval(samples, low, threshold, resamples, rng),
         }
     return {"split": "test", "resamples": resamples, "conditions": out}
