@@ -117,9 +117,13 @@ CONDITIONS: tuple[Condition, ...] = (
 )  # fmt: skip
 
 
+#: each condition's place in CONDITIONS, by name
+_PLACE = {c.name: k for k, c in enumerate(CONDITIONS)}
+
+
 def condition_seeds(condition: str, n: int) -> range:
     """The first ``n`` seeds of ``condition`` in the test split (a name of :data:`CONDITIONS`)."""
-    k = [c.name for c in CONDITIONS].index(condition)
+    k = _PLACE[condition]
     if n > PER_CONDITION:
         raise ValueError(f"at most {PER_CONDITION} test frames per condition, got {n}")
     return range(TEST_SEED0 + PER_CONDITION * k, TEST_SEED0 + PER_CONDITION * k + n)
@@ -155,4 +159,4 @@ def varied_sample(seed: int, params: CameraParams | None = None) -> Sample:
     if rng.random() < 0.5:
         return make_sample(seed, params)
     name = TRAINING_CONDITIONS[int(rng.integers(len(TRAINING_CONDITIONS)))]
-    return condition_sample(seed, CONDITIONS[[c.name for c in CONDITIONS].index(name)], params)
+    return condition_sample(seed, CONDITIONS[_PLACE[name]], params)
