@@ -45,11 +45,12 @@ def visible_obstacles(
     """The obstacles within range and a camera's field of view, with noise from ``rng``."""
     seen = []
     for ob in obstacles:
-        corners = obstacle_corners(ob)
-        rel = corners - np.array([x_world_m, y_world_m])
-        dist = np.hypot(rel[:, 0], rel[:, 1])
-        near = dist <= params.range_m
-        if any(_in_sector(rel, near, yaw_rad + axis, params.fov_rad) for axis in params.axes_rad):
+        rel = obstacle_corners(ob) - np.array([x_world_m, y_world_m])
+        near = np.hypot(rel[:, 0], rel[:, 1]) <= params.range_m
+        # the world bearing of each corner within range (one atan2 per corner, not per camera)
+        rel_near = [xy for xy, n in zip(rel.tolist(), near, strict=True) if n]
+        bearings = [math.atan2(y, x) for x, y in rel_near]
+        if any(_in_sector(bearings, yaw_rad + a, params.fov_rad) for a in params.axes_rad):
             if params.noise_std_m > 0.0:
                 dx, dy = rng.normal(0.0, params.noise_std_m, 2)
                 ob = replace(
@@ -59,7 +60,6 @@ def visible_obstacles(
     return tuple(seen)
 
 
-def _in_sector(rel: np.ndarray, near: np.ndarray, axis_rad: float, fov_rad: float) -> bool:
-    """Whether a corner within range (``near``) lies within ``fov_rad`` about ``axis_rad``."""
-    bearing = np.array([abs(wrap_angle(math.atan2(y, x) - axis_rad)) for x, y in rel])
-    return bool(np.any(near & (bearing <= fov_rad / 2.0)))
+def _in_sector(bearings_rad: list[float], axis_rad: float, fov_rad: float) -> bool:
+    """Whether one of ``bearings_rad`` lies within ``fov_rad`` about ``axis_rad`` (world)."""
+    return any(abs(wrap_angle(b - axis_rad)) <= fov_rad / 2.0 for b in bearings_rad)

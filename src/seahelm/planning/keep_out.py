@@ -11,6 +11,7 @@ planner does the avoiding, the filter is the last line.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -102,11 +103,45 @@ def ellipse_for_obstacle(
     ellipse contains every point within d of the un-inflated one. H = R diag(1/A^2, 1/B^2) R^T.
     The centre is the obstacle's position and the ellipse moves with the obstacle's velocity.
     """
+    o = obstacle
+    H, A, B, yaw = _shape(o.length_m, o.width_m, o.yaw_rad, math.copysign(1.0, o.yaw_rad),
+                          axis_ratio, inflation_m)  # fmt: skip
+    x, y, vx, vy = (float(v) for v in (o.x_world_m, o.y_world_m, o.vx_world_mps, o.vy_world_mps))
+    if not all(math.isfinite(v) for v in (x, y, vx, vy)):
+        raise ValueError("SafetyEllipse: centre, H and velocity must be finite")
+    ellipse = object.__new__(SafetyEllipse)  # its parts checked here and by _shape
+    for name, value in (
+        ("center_world_m", _frozen([x, y])),
+        ("H", H),
+        ("semi_major_m", A),
+        ("semi_minor_m", B),
+        ("yaw_rad", yaw),
+        ("velocity_world_mps", _frozen([vx, vy])),
+        ("_k", (x, y, float(H[0, 0]), float(H[0, 1]), float(H[1, 1]), vx, vy)),
+    ):
+        object.__setattr__(ellipse, name, value)  # fmt: skip
+    return ellipse
+
+
+def _frozen(values: list[float]) -> FloatArray:
+    arr = np.array(values, dtype=np.float64)
+    arr.setflags(write=False)
+    return arr
+
+
+@functools.lru_cache(maxsize=1024)
+def _shape(
+    length_m: float, width_m: float, yaw_rad: float, yaw_sign: float, axis_ratio: float,
+    inflation_m: float,
+) -> tuple[FloatArray, float, float, float]:  # fmt: skip
+    """H (symmetric, read-only), A, B and the major axis's yaw of an obstacle's ellipse: they
+    depend on its size and heading only, the same for every step of a boat that keeps them
+    (a third of a run's keep-out work was recomputing them). ``yaw_sign`` keeps -0.0 apart."""
     if not 0.0 < axis_ratio <= 1.0:
         raise ValueError("axis_ratio must lie in (0, 1]")
-    if inflation_m < 0.0 or obstacle.length_m < 0.0 or obstacle.width_m < 0.0:
+    if inflation_m < 0.0 or length_m < 0.0 or width_m < 0.0:
         raise ValueError("sizes and inflation must be non-negative")
-    a0, b0, yaw = 0.5 * obstacle.length_m, 0.5 * obstacle.width_m, obstacle.yaw_rad
+    a0, b0, yaw = 0.5 * length_m, 0.5 * width_m, yaw_rad
     if b0 > a0:  # major axis along the longer side
         a0, b0, yaw = b0, a0, yaw + 0.5 * math.pi
     A0 = math.sqrt(a0**2 + (b0 / axis_ratio) ** 2)
@@ -120,10 +155,13 @@ def ellipse_for_obstacle(
         raise ValueError("degenerate obstacle: zero size and zero inflation")
     R = rot2(yaw)
     H = R @ np.diag([1.0 / A**2, 1.0 / B**2]) @ R.T
-    center = np.array([obstacle.x_world_m, obstacle.y_world_m])
-    velocity = np.array([obstacle.vx_world_mps, obstacle.vy_world_mps])
-    yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-    return SafetyEllipse(center, H, A, B, yaw, velocity)
+    if not np.all(np.isfinite(H)):
+        raise ValueError("SafetyEllipse: centre, H and velocity must be finite")
+    H = 0.5 * (H + H.T)
+    if H[0, 0] <= 0.0 or H[0, 0] * H[1, 1] - H[0, 1] ** 2 <= 0.0:
+        raise ValueError("SafetyEllipse: H must be positive definite")
+    H.setflags(write=False)
+    return H, A, B, math.atan2(math.sin(yaw), math.cos(yaw))
 
 
 def hull_radius_about(eps_body_m: FloatArray, length_m: float, width_m: float) -> float:
