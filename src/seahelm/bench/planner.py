@@ -161,7 +161,7 @@ def _constraints(g_fun: Any, par: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) 
 
 def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str, float]:
     """The same NLP through SLSQP: CasADi evaluates f, g and their exact Jacobians."""
-    built = planner._built[(3, 0, 4, 0)]
+    built = planner._solvers((3, 0, 4, 0))
     nlp_f = built.solver_cold
     x = ca.MX.sym("x", built.n_x)
     p = ca.MX.sym("p", nlp_f.size_in("p")[0])
@@ -217,7 +217,8 @@ def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 10) -> dict[st
     cold_all: list[float] = []
     suite3: list[PlanningProblem] = []
     for count in (1, 3, 5):
-        build_ms[str(count)] = round(planner.build(count, 4), 1)  # static rectangles
+        # static rectangles, built afresh (another planner in this process may have built it)
+        build_ms[str(count)] = round(planner._build(count, 0, 4, 0).build_ms, 1)
         rng = np.random.default_rng([seed, count])
         suite = [random_problem(rng, count, params) for _ in range(problems)]
         if count == 3:

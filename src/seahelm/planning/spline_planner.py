@@ -29,8 +29,8 @@ The solver sees J scaled to order one (by T^3 over the squared start-goal distan
 not move the minimum) plus ``HYPERPLANE_WEIGHT`` sum ||a||^2, which picks the maximum-margin
 hyperplane among the equally feasible ones and keeps IPOPT from stalling on that continuum.
 
-The NLP is built once per (number of obstacles, vertices per obstacle) with CasADi and solved by
-IPOPT (start, goal, T, delta and the obstacles are parameters), warm-started from the previous
+The NLP is built once per process for each shape (static and moving obstacles, vertices per
+obstacle, soft goal) and planner parameters, with CasADi, and solved by IPOPT (start, goal, T, delta and the obstacles are parameters), warm-started from the previous
 solution when there is one. An initial guess comes from the shortest path in the visibility graph
 of the grown obstacles (the solver starts on a sensible side of each), control points placed
 along it by a feasible speed profile. Every solution is verified by dense sampling
@@ -142,6 +142,14 @@ class _Built:
     stop: StopOnSignal  # referenced by both solvers: kept alive with them
 
 
+#: the NLPs built in this process, by planner parameters and shape: every planner (every run of
+#: a campaign's worker) with the same parameters uses the same solvers. A solver keeps nothing
+#: between solves (the warm start is passed in), so a run is the same whether it built them or
+#: not; building took 40-110 ms of each generated encounter's 3-5 s.
+_BUILT: dict[tuple[PlannerParams, tuple[int, int, int, int]], _Built] = {}
+_BUILT_MAX = 64
+
+
 class SplinePlanner:
     """Builds and caches the NLP per obstacle shape; solves, warm-starts and verifies."""
 
@@ -160,7 +168,6 @@ class SplinePlanner:
         self.B0 = bspline.basis_matrix(self.knots, k, s)
         self.B1 = bspline.basis_matrix(self.knots[1:-1], k - 1, s) @ self.M1
         self.B2 = bspline.basis_matrix(self.knots[2:-2], k - 2, s) @ self.M2
-        self._built: dict[tuple[int, int, int, int], _Built] = {}
 
     @property
     def control_point_count(self) -> int:
@@ -175,10 +182,18 @@ class SplinePlanner:
         moving one gets a set at each end of the interval (for a static one the two sets would
         be identical, which makes the constraints linearly dependent and IPOPT slow)."""
         key = (static, moving, vertices, int(soft_goal))
-        if key not in self._built:
-            self._built[key] = self._build(*key)
-            return self._built[key].build_ms
-        return 0.0
+        if (self.params, key) in _BUILT:
+            return 0.0
+        return self._solvers(key).build_ms
+
+    def _solvers(self, key: tuple[int, int, int, int]) -> _Built:
+        """The NLP of shape ``key`` (static, moving, vertices, soft goal), built if not yet."""
+        built = _BUILT.get((self.params, key))
+        if built is None:
+            if len(_BUILT) >= _BUILT_MAX:
+                _BUILT.clear()
+            _BUILT[self.params, key] = built = self._build(*key)
+        return built
 
     def _build(self, n_static: int, n_moving: int, n_vert: int, soft: int) -> _Built:
         t0 = time.perf_counter()
@@ -327,8 +342,7 @@ class SplinePlanner:
         n_vert = len(prob.obstacles[0].vertices_world_m) if n_obs else 0
         n_moving = sum(_moving(o) for o in prob.obstacles)
         key = (n_obs - n_moving, n_moving, n_vert, int(prob.soft_goal))
-        self.build(key[0], n_vert, n_moving, prob.soft_goal)
-        built = self._built[key]
+        built = self._solvers(key)
         par = self._parameters(prob)
         warm = bool(
             warm_from is not None
