@@ -30,8 +30,9 @@ not move the minimum) plus ``HYPERPLANE_WEIGHT`` sum ||a||^2, which picks the ma
 hyperplane among the equally feasible ones and keeps IPOPT from stalling on that continuum.
 
 The NLP is built once per process for each shape (static and moving obstacles, vertices per
-obstacle, soft goal) and planner parameters, with CasADi, and solved by IPOPT (start, goal, T, delta and the obstacles are parameters), warm-started from the previous
-solution when there is one. An initial guess comes from the shortest path in the visibility graph
+obstacle, soft goal) and planner parameters, with CasADi, and solved by IPOPT (start, goal, T,
+delta and the obstacles are parameters), warm-started from the previous solution when there is
+one. An initial guess comes from the shortest path in the visibility graph
 of the grown obstacles (the solver starts on a sensible side of each), control points placed
 along it by a feasible speed profile. Every solution is verified by dense sampling
 (`seahelm.planning.verification`) before it is returned as usable.
