@@ -31,6 +31,7 @@ from seahelm.geometry import polygon_signed_distance, rectangle_corners
 from seahelm.parameters import planner_params
 from seahelm.planning import bspline
 from seahelm.planning.problem import PlanningProblem, guess_route, nominal_duration
+from seahelm.planning.spline_nlp import build_nlp, nlp_for
 from seahelm.planning.spline_planner import PlannerParams, PlanResult, SplinePlanner
 from seahelm.planning.verification import MovingPolygon
 from seahelm.schema.planning import Planner
@@ -161,7 +162,7 @@ def _constraints(g_fun: Any, par: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) 
 
 def _slsqp(planner: SplinePlanner, problems: list[PlanningProblem]) -> dict[str, float]:
     """The same NLP through SLSQP: CasADi evaluates f, g and their exact Jacobians."""
-    built = planner._solvers((3, 0, 4, 0))
+    built = nlp_for(planner.params, (3, 0, 4, 0))
     nlp_f = built.solver_cold
     x = ca.MX.sym("x", built.n_x)
     p = ca.MX.sym("p", nlp_f.size_in("p")[0])
@@ -218,7 +219,7 @@ def run(seed: int = 0, problems: int = 100, slsqp_problems: int = 10) -> dict[st
     suite3: list[PlanningProblem] = []
     for count in (1, 3, 5):
         # static rectangles, built afresh (another planner in this process may have built it)
-        build_ms[str(count)] = round(planner._build(count, 0, 4, 0).build_ms, 1)
+        build_ms[str(count)] = round(build_nlp(params, (count, 0, 4, 0)).build_ms, 1)
         rng = np.random.default_rng([seed, count])
         suite = [random_problem(rng, count, params) for _ in range(problems)]
         if count == 3:

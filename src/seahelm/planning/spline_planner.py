@@ -29,61 +29,32 @@ The solver sees J scaled to order one (by T^3 over the squared start-goal distan
 not move the minimum) plus ``HYPERPLANE_WEIGHT`` sum ||a||^2, which picks the maximum-margin
 hyperplane among the equally feasible ones and keeps IPOPT from stalling on that continuum.
 
-The NLP is built once per process for each shape (static and moving obstacles, vertices per
-obstacle, soft goal) and planner parameters, with CasADi, and solved by IPOPT (start, goal, T,
-delta and the obstacles are parameters), warm-started from the previous solution when there is
-one. An initial guess comes from the shortest path in the visibility graph
-of the grown obstacles (the solver starts on a sensible side of each), control points placed
-along it by a feasible speed profile. Every solution is verified by dense sampling
+The NLP (`seahelm.planning.spline_nlp`) is built with CasADi once per process for each shape
+(static and moving obstacles, vertices per obstacle, soft goal) and planner parameters, and
+solved by IPOPT (start, goal, T, delta and the obstacles are parameters), warm-started from
+the previous solution when there is one. An initial guess comes from the shortest path in the
+visibility graph of the grown obstacles (the solver starts on a sensible side of each), control
+points placed along it by a feasible speed profile. Every solution is verified by dense sampling
 (`seahelm.planning.verification`) before it is returned as usable.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any
 
-import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.messages import BSplinePath
 from seahelm.planning import bspline
-from seahelm.planning.ipopt import StopOnSignal, ipopt_options
 from seahelm.planning.problem import PlanningProblem, initial_guess, start_accel
-from seahelm.planning.soft_goal import goal_penalty
+from seahelm.planning.spline_nlp import PlannerParams, is_built, nlp_for
 from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
 
 __all__ = ["PlanResult", "PlannerParams", "SplinePlanner"]
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class PlannerParams:
-    """Shape of the NLP and the limits.
-
-    One IPOPT solve is bounded by ``max_iterations`` (deterministic: the same problem gives the
-    same answer on any machine). ``max_solve_s`` bounds it by wall time as well, for a planner
-    that runs against the wall clock (the vessel-side nodes running free); ``None`` (a run in
-    simulated time) leaves it out, so that a run's result never depends on the machine's speed
-    or load. A run asked to stop (Ctrl-C, SIGTERM: `seahelm.interrupt`) ends a solve at its next
-    iteration. ``samples_per_interval``: the dense check's samples per knot interval;
-    ``route_clearance_factor``: the initial route keeps that many times the clearance
-    (seahelm.planning.problem). Built from the scenario's ``control.planner``.
-    """
-
-    degree: int
-    intervals: int
-    max_speed_mps: float
-    max_accel_mps2: float
-    samples_per_interval: int
-    max_iterations: int
-    tolerance: float
-    route_clearance_factor: float
-    max_solve_s: float | None
 
 
 @dataclass(frozen=True)
@@ -127,30 +98,6 @@ def _moving(obstacle: MovingPolygon) -> bool:
     return bool(np.any(np.asarray(obstacle.velocity_world_mps) != 0.0))
 
 
-# A small weight on ||a||^2 makes each hyperplane unique (the maximum-margin one, as in a hard-
-# margin SVM) instead of a continuum of equally good ones, on which IPOPT stalls.
-HYPERPLANE_WEIGHT = 1e-3
-
-
-@dataclass
-class _Built:
-    solver_cold: Any
-    solver_warm: Any
-    lbg: FloatArray
-    ubg: FloatArray
-    n_x: int
-    build_ms: float
-    stop: StopOnSignal  # referenced by both solvers: kept alive with them
-
-
-#: the NLPs built in this process, by planner parameters and shape: every planner (every run of
-#: a campaign's worker) with the same parameters uses the same solvers. A solver keeps nothing
-#: between solves (the warm start is passed in), so a run is the same whether it built them or
-#: not; building took 40-110 ms of each generated encounter's 3-5 s.
-_BUILT: dict[tuple[PlannerParams, tuple[int, int, int, int]], _Built] = {}
-_BUILT_MAX = 64
-
-
 class SplinePlanner:
     """Builds and caches the NLP per obstacle shape; solves, warm-starts and verifies."""
 
@@ -177,120 +124,14 @@ class SplinePlanner:
 
     # ----------------------------------------------------------------------------------- build
     def build(self, static: int, vertices: int, moving: int = 0, soft_goal: bool = False) -> float:
-        """Build (once) the NLP for ``static`` + ``moving`` obstacles of ``vertices`` vertices,
-        the goal's position an equality or, ``soft_goal``, penalised; returns the milliseconds it
-        took (0 when already built). Static obstacles get one set of vertex rows per interval; a
-        moving one gets a set at each end of the interval (for a static one the two sets would
-        be identical, which makes the constraints linearly dependent and IPOPT slow)."""
-        key = (static, moving, vertices, int(soft_goal))
-        if (self.params, key) in _BUILT:
-            return 0.0
-        return self._solvers(key).build_ms
-
-    def _solvers(self, key: tuple[int, int, int, int]) -> _Built:
-        """The NLP of shape ``key`` (static, moving, vertices, soft goal), built if not yet."""
-        built = _BUILT.get((self.params, key))
-        if built is None:
-            if len(_BUILT) >= _BUILT_MAX:
-                _BUILT.clear()
-            _BUILT[self.params, key] = built = self._build(*key)
-        return built
-
-    def _build(self, n_static: int, n_moving: int, n_vert: int, soft: int) -> _Built:
-        t0 = time.perf_counter()
-        p, n, N = self.params, self.n, self.params.intervals
-        n_obs = n_static + n_moving
-        c = ca.SX.sym("c", n, 2)
-        a = ca.SX.sym("a", n_obs * N, 2)
-        b = ca.SX.sym("b", n_obs * N)
-        x = ca.veccat(c, a, b)
-        # parameters: p0, v0, pT, vT (8), T, delta, per obstacle vertices (2 n_vert) + velocity,
-        # then the start's acceleration a0 (2)
-        par = ca.SX.sym("p", 10 + n_obs * (2 * n_vert + 2) + 2)
-        p0, pT = par[0:2].T, par[4:6].T
-        g: list[Any] = []
-        lb: list[float] = []
-        ub: list[float] = []
-
-        def add(expr: Any, lo: float, hi: float) -> None:
-            m = expr.numel()
-            g.append(ca.vec(expr))
-            lb.extend([lo] * m)
-            ub.extend([hi] * m)
-
-        self._boundary_and_limits(add, c, par, bool(soft))
-        self._separating_hyperplanes(add, c, a, b, par, n_static, n_obs, n_vert)
-        Q = ca.DM(self.Q)
-        # J = T^-3 sum c^T Q c; T is fixed, so the solver minimises the same J scaled to O(1)
-        # by the squared straight-line distance (IPOPT stalls on a 1e-6 objective)
-        reach = ca.sumsqr(pT - p0) + 1.0
-        cost = (
-            ca.dot(c[:, 0], ca.mtimes(Q, c[:, 0])) + ca.dot(c[:, 1], ca.mtimes(Q, c[:, 1]))
-        ) / reach + HYPERPLANE_WEIGHT * ca.sumsqr(a)
-        if soft:
-            cost = cost + goal_penalty(c[n - 1, :] - pT, reach)
-        nlp = {"x": x, "p": par, "f": cost, "g": ca.vertcat(*g)}
-        stop = StopOnSignal(int(x.numel()), len(lb))
-        common, warm = ipopt_options(p.max_iterations, p.tolerance, p.max_solve_s, stop)
-        solver_cold = ca.nlpsol("planner_cold", "ipopt", nlp, common)
-        solver_warm = ca.nlpsol("planner_warm", "ipopt", nlp, warm)
-        return _Built(
-            solver_cold,
-            solver_warm,
-            np.array(lb),
-            np.array(ub),
-            int(x.numel()),
-            (time.perf_counter() - t0) * 1e3,
-            stop,
-        )
-
-    def _boundary_and_limits(
-        self, add: Callable[[Any, float, float], None], c: Any, par: Any, soft: bool
-    ) -> None:
-        """The boundary conditions of eq. 3 (without the goal's position when ``soft``) and the
-        kinodynamic limits on the coefficients (convex-hull property)."""
-        p, n = self.params, self.n
-        p0, v0, pT, vT = par[0:2].T, par[2:4].T, par[4:6].T, par[6:8].T
-        a0, T = par[-2:].T, par[8]
-        d1 = ca.mtimes(ca.DM(self.M1), c)  # velocity coefficients * T
-        d2 = ca.mtimes(ca.DM(self.M2), c)  # acceleration coefficients * T^2
-        add(c[0, :] - p0, 0.0, 0.0)
-        add(d1[0, :] - v0 * T, 0.0, 0.0)
-        add(d2[0, :] - a0 * T**2, 0.0, 0.0)
-        if not soft:
-            add(c[n - 1, :] - pT, 0.0, 0.0)
-        add(d1[-1, :] - vT * T, 0.0, 0.0)
-        add(d2[-1, :], 0.0, 0.0)
-        add(ca.sum2(d1**2) - (p.max_speed_mps * T) ** 2, -ca.inf, 0.0)
-        add(ca.sum2(d2**2) - (p.max_accel_mps2 * T**2) ** 2, -ca.inf, 0.0)
-
-    def _separating_hyperplanes(
-        self,
-        add: Callable[[Any, float, float], None],
-        c: Any,
-        a: Any,
-        b: Any,
-        par: Any,
-        n_static: int,
-        n_obs: int,
-        n_vert: int,
-    ) -> None:
-        """The rows of the separating hyperplanes, one per obstacle and knot interval."""
-        N = self.params.intervals
-        T, delta = par[8], par[9]
-        for o in range(n_obs):
-            base = 10 + o * (2 * n_vert + 2)
-            verts = ca.reshape(par[base : base + 2 * n_vert], 2, n_vert).T  # (n_vert, 2)
-            w = par[base + 2 * n_vert : base + 2 * n_vert + 2].T
-            for j in range(N):
-                row = o * N + j
-                aj, bj = a[row, :], b[row]
-                for s_edge in (j / N, (j + 1) / N) if o >= n_static else (0.0,):
-                    moved = verts + ca.repmat(w * (s_edge * T), n_vert, 1)
-                    add(ca.mtimes(moved, aj.T) - bj, 0.0, ca.inf)
-                span = list(self.spans[j])
-                add(ca.mtimes(c[span, :], aj.T) - bj + delta, -ca.inf, 0.0)
-                add(ca.dot(aj, aj), -ca.inf, 1.0)
+        """Build (once per process: `seahelm.planning.spline_nlp`) the NLP for ``static`` +
+        ``moving`` obstacles of ``vertices`` vertices, the goal's position an equality or,
+        ``soft_goal``, penalised; returns the milliseconds it took (0 when already built).
+        Static obstacles get one set of vertex rows per interval; a moving one gets a set at
+        each end of the interval (for a static one the two sets would be identical, which makes
+        the constraints linearly dependent and IPOPT slow)."""
+        shape = (static, moving, vertices, int(soft_goal))
+        return 0.0 if is_built(self.params, shape) else nlp_for(self.params, shape).build_ms
 
     # ----------------------------------------------------------------------------------- solve
     @staticmethod
@@ -343,7 +184,7 @@ class SplinePlanner:
         n_vert = len(prob.obstacles[0].vertices_world_m) if n_obs else 0
         n_moving = sum(_moving(o) for o in prob.obstacles)
         key = (n_obs - n_moving, n_moving, n_vert, int(prob.soft_goal))
-        built = self._solvers(key)
+        built = nlp_for(self.params, key)
         par = self._parameters(prob)
         warm = bool(
             warm_from is not None
