@@ -173,6 +173,47 @@ def test_a_role_is_kept_while_the_bearings_change_and_let_go_once_the_boat_has_p
     assert 0 not in state.engaged
 
 
+def _stood_on(course_deg: float) -> cm.ColregState:
+    """A boat crossing from port stood on, the own vessel on ``course_deg`` (ccw from east) at
+    1 m/s since its mission course east."""
+    kept = cm.Engagement(EncounterType.CROSSING_STAND_ON, Role.STAND_ON, 0.0)
+    return cm.ColregState({0: kept}, cm.Manoeuvre(math.radians(course_deg), 1.0, 0.0, 0.0))
+
+
+def test_a_stand_on_vessel_comes_back_parallel_to_its_course_once_the_boat_is_past_on_its_own():
+    # altered 65 deg to starboard for a boat from port going south-east at 1.4 m/s, which stays
+    # on its port side for minutes; once the boat is past its closest approach on the course
+    # held, the course back to the mission's (no alteration to port of it: rule 17 c) clears
+    # it by far more than the passing distance: the vessel goes on parallel to its course
+    c = math.radians(-70.0)
+    v_boat = (1.4 * math.cos(c), 1.4 * math.sin(c))
+    for north_m, parallel in ((0.0, True), (30.0, False)):  # past on the course held, or not
+        boat = Obstacle(0, 100.0, north_m, c, 12.0, 4.0, *v_boat)
+        held = np.array([math.cos(math.radians(-65.0)), math.sin(math.radians(-65.0))])
+        assert (cm._cpa(OWN, held, boat)[0] <= 0.0) is parallel
+        assert cm._cpa(OWN, EAST, boat)[0] > 0.0  # not yet past on the mission course
+        state = cm.update(_stood_on(-65.0), 100.0, OWN, EAST, [boat], P)
+        assert state.manoeuvre is not None and 0 in state.engaged
+        assert math.degrees(state.manoeuvre.course_rad) == pytest.approx(0.0 if parallel else -65.0)
+
+
+def test_the_manoeuvre_ends_only_when_the_boat_is_past_on_every_course_of_the_turn_back():
+    # on the parallel course east, the mission course now north-east (back to the track): a boat
+    # 60 m off on a bearing between the two is past its closest approach on both courses, but
+    # turning between them heads at it (its speed away from the vessel, 0.97 m/s, is less than
+    # the vessel's 1 m/s towards it): held; the same boat 60 deg off is past on every course
+    north_east = np.array([math.cos(math.pi / 4.0), math.sin(math.pi / 4.0)])
+    for bearing_deg, ends in ((20.0, False), (60.0, True)):
+        b = math.radians(bearing_deg)
+        away, across = np.array([math.cos(b), math.sin(b)]), np.array([math.sin(b), -math.cos(b)])
+        v_boat = 0.97 * away + 0.8 * across
+        boat = Obstacle(0, *(60.0 * away), math.atan2(v_boat[1], v_boat[0]), 12.0, 4.0, *v_boat)
+        assert cm._cpa(OWN, EAST, boat)[0] <= 0.0 and cm._cpa(OWN, north_east, boat)[0] <= 0.0
+        state = cm.update(_stood_on(0.0), 100.0, OWN, north_east, [boat], P)
+        assert (state.manoeuvre is None) is ends, bearing_deg
+        assert (0 in state.engaged) is not ends
+
+
 def test_without_the_rules_the_planner_sees_every_boat_and_nothing_is_engaged():
     """The same stand-on boat beyond stage 3, with the rules (left out of the path's obstacles)
     and with ``plan_by_rules: false`` (planned around, no role kept)."""

@@ -20,8 +20,9 @@ What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
   ``alterations_rad`` to starboard (for overtaking, to port if no starboard one clears) whose
   straight-line closest approach to every engaged boat is at least ``preferred_passing_m``,
   or the one that comes closest to it, and holds it (the planner's horizon goal lies on that
-  course) until every engaged boat is past its closest approach on that course and on the
-  mission course (turning back earlier would be a turn to port), or, for a boat it overtakes,
+  course) until every engaged boat is past its closest approach on that course, on the
+  mission course and on every course between (turning back earlier would be a turn to port,
+  or towards a boat it has not passed), or, for a boat it overtakes,
   until the mission course clears it, on a course parallel to the mission's from when the
   offset clears the boat (a slow boat takes long to pass; holding the alteration ran the vessel
   hundreds of metres off its track), and at ``overtaking_speed_factor`` times the mission
@@ -36,8 +37,10 @@ What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
   the safety filter still guards it), then planned around and, if the risk is still there,
   a manoeuvre: for a boat crossing from port, first the mission course at each of
   ``stand_on_speed_fractions`` of the mission speed (the boat then passes ahead), then the
-  alterations to starboard only (rule 17 c: never to port for a boat on the own port side);
-  for a boat overtaking, the alterations to either side.
+  alterations to starboard only (rule 17 c: never to port for a boat on the own port side),
+  back parallel to the mission course (not to port of it) once every boat is past on the
+  course held and the parallel course clears them; for a boat overtaking, the alterations to
+  either side.
 
 The alteration search is the finite set of course offsets of scenario-based MPC (Johansen,
 Perez and Cristofaro, IEEE T-ITS 2016), taken in the order of the rules' preference rather
@@ -187,11 +190,16 @@ def update(
     x, v = x_world_m, mission_velocity_world_mps
     course = _course(v)
     engaged: dict[int, Engagement] = {}
+    m = state.manoeuvre
     for o in obstacles:
         kept = state.engaged.get(o.id)
         if kept is not None:
             apart = _range(x, o) - _radius(o) - p.own_radius_m  # between the hulls, now
-            passed = _passed(x, v, o) and apart >= p.thresholds.preferred_passing_m
+            if m is None or kept.kind is EncounterType.OVERTAKING_GIVE_WAY:
+                gone = _passed(x, v, o)
+            else:  # past it on the way back to the mission course too
+                gone = _passed_turning(x, _velocity(m.course_rad, m.speed_mps), v, o)
+            passed = gone and apart >= p.thresholds.preferred_passing_m
             if not passed and _range(x, o) <= LOST_FACTOR * p.thresholds.entry_range_m:
                 engaged[o.id] = kept
         elif _moving(o, p) and _at_risk(x, v, o, p) and _in_time(x, v, o, p):
@@ -215,9 +223,9 @@ def update(
             manoeuvre = None  # resume the mission
         elif (
             manoeuvre.course_rad != manoeuvre.from_rad
-            and all(engaged[o.id].kind is EncounterType.OVERTAKING_GIVE_WAY for o in acting)
+            and all(_parallel_ok(engaged[o.id], x, held, o) for o in acting)
             and all(_gap(x, parallel, o, p) >= p.thresholds.preferred_passing_m for o in acting)
-        ):  # far enough to the side: pass the slow boat on a parallel course
+        ):  # far enough to the side: go on parallel to the mission course
             manoeuvre = replace(manoeuvre, course_rad=manoeuvre.from_rad)
         elif any(_gap(x, held, o, p) < p.thresholds.min_passing_m for o in acting):
             again = _choose(x, course, speed, acting, engaged, p, t_s)  # a boat changed
@@ -274,7 +282,36 @@ def _resolved(
     early brings the closest approach ahead of its bow, which rule 13 forbids)."""
     if e.kind is EncounterType.OVERTAKING_GIVE_WAY:
         return not _at_risk(x, v, o, p) and not _ahead_at_cpa(x, v, o, p)
-    return _passed(x, held, o) and _passed(x, v, o)
+    return _passed_turning(x, held, v, o)
+
+
+#: courses between the one held and the mission's checked by :func:`_passed_turning`
+TURN_SAMPLES = 8
+
+
+def _passed_turning(x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) -> bool:
+    """The boat is past its closest approach on the course held, on the mission course and on
+    every course the own vessel turns through between them (a boat on a bearing between the two
+    is neared while turning: passed on both ends only, the turn back came before its closest
+    approach)."""
+    a, speed_a = _course(held), float(np.hypot(*held))
+    turn, dspeed = wrap_angle(_course(v) - a), float(np.hypot(*v)) - speed_a
+    return all(
+        _passed(x, _velocity(a + turn * k / TURN_SAMPLES, speed_a + dspeed * k / TURN_SAMPLES), o)
+        for k in range(TURN_SAMPLES + 1)
+    )
+
+
+def _parallel_ok(e: Engagement, x: FloatArray, held: FloatArray, o: Obstacle) -> bool:
+    """Whether the own vessel may come back parallel to its mission course for this boat (when
+    that course clears it): a slow boat it overtakes, or a boat it stood on for that is past
+    its closest approach on the course held. Back on its course before the boat's closest
+    approach, not across it: no alteration to port of the course it had when the boat came
+    (rule 17 c); held to starboard instead until the boat passed on the mission course too,
+    a stand-on vessel ran for minutes beside a faster boat going its way (docs/colreg.md)."""
+    if e.kind is EncounterType.OVERTAKING_GIVE_WAY:
+        return True
+    return e.kind is EncounterType.CROSSING_STAND_ON and _passed(x, held, o)
 
 
 def _ahead_at_cpa(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bool:
