@@ -20,6 +20,7 @@ from seahelm.parameters import colreg_planning, planner_params, replanning_param
 from seahelm.planning import colreg_manoeuvres as cm
 from seahelm.planning.keep_out import KeepOut, polygons_for
 from seahelm.planning.mission import MissionPlan
+from seahelm.planning.relative_motion import cpa
 from seahelm.planning.replanning import ReplanState, Situation, plan_step
 from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance
@@ -190,8 +191,8 @@ def test_a_stand_on_vessel_comes_back_parallel_to_its_course_once_the_boat_is_pa
     for north_m, parallel in ((0.0, True), (30.0, False)):  # past on the course held, or not
         boat = Obstacle(0, 100.0, north_m, c, 12.0, 4.0, *v_boat)
         held = np.array([math.cos(math.radians(-65.0)), math.sin(math.radians(-65.0))])
-        assert (cm._cpa(OWN, held, boat)[0] <= 0.0) is parallel
-        assert cm._cpa(OWN, EAST, boat)[0] > 0.0  # not yet past on the mission course
+        assert (cpa(OWN, held, boat)[0] <= 0.0) is parallel
+        assert cpa(OWN, EAST, boat)[0] > 0.0  # not yet past on the mission course
         state = cm.update(_stood_on(-65.0), 100.0, OWN, EAST, [boat], P)
         assert state.manoeuvre is not None and 0 in state.engaged
         assert math.degrees(state.manoeuvre.course_rad) == pytest.approx(0.0 if parallel else -65.0)
@@ -208,7 +209,7 @@ def test_the_manoeuvre_ends_only_when_the_boat_is_past_on_every_course_of_the_tu
         away, across = np.array([math.cos(b), math.sin(b)]), np.array([math.sin(b), -math.cos(b)])
         v_boat = 0.97 * away + 0.8 * across
         boat = Obstacle(0, *(60.0 * away), math.atan2(v_boat[1], v_boat[0]), 12.0, 4.0, *v_boat)
-        assert cm._cpa(OWN, EAST, boat)[0] <= 0.0 and cm._cpa(OWN, north_east, boat)[0] <= 0.0
+        assert cpa(OWN, EAST, boat)[0] <= 0.0 and cpa(OWN, north_east, boat)[0] <= 0.0
         state = cm.update(_stood_on(0.0), 100.0, OWN, north_east, [boat], P)
         assert (state.manoeuvre is None) is ends, bearing_deg
         assert (0 in state.engaged) is not ends

@@ -57,11 +57,20 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from seahelm.colreg.encounter import EncounterType, Role, classify, closest_approach, role_of
+from seahelm.colreg.encounter import EncounterType, Role, classify, role_of
 from seahelm.colreg.thresholds import ColregThresholds
 from seahelm.geometry import wrap_angle
 from seahelm.messages import Obstacle
 from seahelm.planning.local_goal import Leg
+from seahelm.planning.relative_motion import (
+    boat_radius,
+    course_of,
+    cpa,
+    passed,
+    passed_turning,
+    range_to,
+    velocity_of,
+)
 from seahelm.planning.verification import MovingPolygon
 
 __all__ = [
@@ -126,20 +135,10 @@ class ColregState:
     manoeuvre: Manoeuvre | None = None
 
 
-def _cpa(x: FloatArray, v: FloatArray, o: Obstacle) -> tuple[float, float]:
-    """``(tcpa, dcpa)`` between the centres, the own vessel at ``x`` moving at ``v``."""
-    p_rel = (o.x_world_m - float(x[0]), o.y_world_m - float(x[1]))
-    return closest_approach(p_rel, (o.vx_world_mps - float(v[0]), o.vy_world_mps - float(v[1])))
-
-
-def _radius(o: Obstacle) -> float:
-    return 0.5 * math.hypot(o.length_m, o.width_m)
-
-
 def _hull_cpa(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> tuple[float, float]:
     """``(tcpa, dcpa)`` with dcpa between the hulls (circles about them)."""
-    tcpa, dcpa = _cpa(x, v, o)
-    return tcpa, dcpa - _radius(o) - p.own_radius_m
+    tcpa, dcpa = cpa(x, v, o)
+    return tcpa, dcpa - boat_radius(o) - p.own_radius_m
 
 
 def _at_risk(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bool:
@@ -151,19 +150,7 @@ def _at_risk(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bo
 def _in_time(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bool:
     """Seen early enough to act by the rules: beyond stage 3, or its closest approach at least
     ``engage_tcpa_s`` away."""
-    return _range(x, o) >= p.thresholds.stage3_range_m or _cpa(x, v, o)[0] >= p.engage_tcpa_s
-
-
-def _range(x: FloatArray, o: Obstacle) -> float:
-    return math.hypot(o.x_world_m - x[0], o.y_world_m - x[1])
-
-
-def _course(v: FloatArray) -> float:
-    return math.atan2(float(v[1]), float(v[0]))
-
-
-def _velocity(course_rad: float, speed_mps: float) -> FloatArray:
-    return np.array([speed_mps * math.cos(course_rad), speed_mps * math.sin(course_rad)])
+    return range_to(x, o) >= p.thresholds.stage3_range_m or cpa(x, v, o)[0] >= p.engage_tcpa_s
 
 
 def _moving(o: Obstacle, p: ColregPlanning) -> bool:
@@ -174,7 +161,7 @@ def _acting(e: Engagement, x: FloatArray, o: Obstacle, p: ColregPlanning) -> boo
     """Whether the role calls for action now: give-way and head-on within
     ``give_way_range_m``, stand-on inside stage 3."""
     limit = p.thresholds.stage3_range_m if e.role is Role.STAND_ON else p.give_way_range_m
-    return _range(x, o) <= limit
+    return range_to(x, o) <= limit
 
 
 def update(
@@ -188,19 +175,19 @@ def update(
     """The roles and the manoeuvre after a look at ``obstacles`` from ``x_world_m``, the own
     vessel on its way at ``mission_velocity_world_mps`` (the mission course and speed)."""
     x, v = x_world_m, mission_velocity_world_mps
-    course = _course(v)
+    course = course_of(v)
     engaged: dict[int, Engagement] = {}
     m = state.manoeuvre
     for o in obstacles:
         kept = state.engaged.get(o.id)
         if kept is not None:
-            apart = _range(x, o) - _radius(o) - p.own_radius_m  # between the hulls, now
+            apart = range_to(x, o) - boat_radius(o) - p.own_radius_m  # between the hulls, now
             if m is None or kept.kind is EncounterType.OVERTAKING_GIVE_WAY:
-                gone = _passed(x, v, o)
+                gone = passed(x, v, o)
             else:  # past it on the way back to the mission course too
-                gone = _passed_turning(x, _velocity(m.course_rad, m.speed_mps), v, o)
-            passed = gone and apart >= p.thresholds.preferred_passing_m
-            if not passed and _range(x, o) <= LOST_FACTOR * p.thresholds.entry_range_m:
+                gone = passed_turning(x, velocity_of(m.course_rad, m.speed_mps), v, o)
+            done = gone and apart >= p.thresholds.preferred_passing_m
+            if not done and range_to(x, o) <= LOST_FACTOR * p.thresholds.entry_range_m:
                 engaged[o.id] = kept
         elif _moving(o, p) and _at_risk(x, v, o, p) and _in_time(x, v, o, p):
             target_course = math.atan2(o.vy_world_mps, o.vx_world_mps)
@@ -217,8 +204,8 @@ def update(
     acting = [by_id[i] for i, e in engaged.items() if _acting(e, x, by_id[i], p)]
     manoeuvre, speed = state.manoeuvre, float(np.hypot(*v))
     if manoeuvre is not None:
-        held = _velocity(manoeuvre.course_rad, manoeuvre.speed_mps)
-        parallel = _velocity(manoeuvre.from_rad, manoeuvre.speed_mps)
+        held = velocity_of(manoeuvre.course_rad, manoeuvre.speed_mps)
+        parallel = velocity_of(manoeuvre.from_rad, manoeuvre.speed_mps)
         if all(_resolved(engaged[o.id], x, held, v, o, p) for o in acting):
             manoeuvre = None  # resume the mission
         elif (
@@ -263,7 +250,7 @@ def _choose(
         tries += [(course_rad + a, speed_mps) for a in p.alterations_rad]
     best, best_gap = tries[0], -math.inf
     for course, speed in tries:
-        v = _velocity(course, speed)
+        v = velocity_of(course, speed)
         gap = min(_gap(x, v, o, p) for o in acting)
         if gap >= p.thresholds.preferred_passing_m:
             return Manoeuvre(course, speed, t_s, course_rad)
@@ -282,24 +269,7 @@ def _resolved(
     early brings the closest approach ahead of its bow, which rule 13 forbids)."""
     if e.kind is EncounterType.OVERTAKING_GIVE_WAY:
         return not _at_risk(x, v, o, p) and not _ahead_at_cpa(x, v, o, p)
-    return _passed_turning(x, held, v, o)
-
-
-#: courses between the one held and the mission's checked by :func:`_passed_turning`
-TURN_SAMPLES = 8
-
-
-def _passed_turning(x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) -> bool:
-    """The boat is past its closest approach on the course held, on the mission course and on
-    every course the own vessel turns through between them (a boat on a bearing between the two
-    is neared while turning: passed on both ends only, the turn back came before its closest
-    approach)."""
-    a, speed_a = _course(held), float(np.hypot(*held))
-    turn, dspeed = wrap_angle(_course(v) - a), float(np.hypot(*v)) - speed_a
-    return all(
-        _passed(x, _velocity(a + turn * k / TURN_SAMPLES, speed_a + dspeed * k / TURN_SAMPLES), o)
-        for k in range(TURN_SAMPLES + 1)
-    )
+    return passed_turning(x, held, v, o)
 
 
 def _parallel_ok(e: Engagement, x: FloatArray, held: FloatArray, o: Obstacle) -> bool:
@@ -311,13 +281,13 @@ def _parallel_ok(e: Engagement, x: FloatArray, held: FloatArray, o: Obstacle) ->
     a stand-on vessel ran for minutes beside a faster boat going its way (docs/colreg.md)."""
     if e.kind is EncounterType.OVERTAKING_GIVE_WAY:
         return True
-    return e.kind is EncounterType.CROSSING_STAND_ON and _passed(x, held, o)
+    return e.kind is EncounterType.CROSSING_STAND_ON and passed(x, held, o)
 
 
 def _ahead_at_cpa(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> bool:
     """At the closest approach still ahead, the own vessel at ``v`` is within the evaluator's
     ``ahead_rad`` of the boat's bow."""
-    tcpa, _ = _cpa(x, v, o)
+    tcpa, _ = cpa(x, v, o)
     if tcpa <= 0.0:
         return False
     dx = float(x[0]) + float(v[0]) * tcpa - (o.x_world_m + o.vx_world_mps * tcpa)
@@ -326,15 +296,10 @@ def _ahead_at_cpa(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) 
     return off_bow < p.thresholds.ahead_rad
 
 
-def _passed(x: FloatArray, v: FloatArray, o: Obstacle) -> bool:
-    """The boat is at or past its closest approach to the own vessel at velocity ``v``."""
-    return _cpa(x, v, o)[0] <= 0.0
-
-
 def _gap(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> float:
     """The closest approach between the hulls ahead (the range now when it opens)."""
     tcpa, dcpa = _hull_cpa(x, v, o, p)
-    return dcpa if tcpa > 0.0 else _range(x, o) - _radius(o) - p.own_radius_m
+    return dcpa if tcpa > 0.0 else range_to(x, o) - boat_radius(o) - p.own_radius_m
 
 
 def give_way_region(
@@ -372,7 +337,7 @@ def planner_view(
         return (
             e is not None
             and e.role is Role.STAND_ON
-            and _range(x_world_m, o) > p.thresholds.stage3_range_m
+            and range_to(x_world_m, o) > p.thresholds.stage3_range_m
         )
 
     return tuple(o for o in obstacles if not left_out(o))
