@@ -35,6 +35,11 @@ pytest.importorskip("onnxruntime")
 TEST_FRAMES = 40
 PRECISION_MIN = 0.81
 RECALL_MIN = 0.85
+#: the same for the model trained under varied conditions ("model-varied") on the first 200
+#: dusk frames of the test split: precision 0.937 and recall 0.884, the 1st percentiles of
+#: TEST_FRAMES draws 0.843 and 0.789 (the committed daylight model there: 0.025 and 0.015)
+VARIED_DUSK_PRECISION_MIN = 0.84
+VARIED_DUSK_RECALL_MIN = 0.78
 
 
 @pytest.fixture(scope="module")
@@ -257,3 +262,18 @@ def test_seed_ranges_are_disjoint() -> None:
     a, b = make_sample(HELDOUT_SEED0 + 5), make_sample(HELDOUT_SEED0 + 5)
     assert np.array_equal(a.image, b.image) and np.array_equal(a.boxes, b.boxes)
     assert np.all(a.boxes[:, 3] - a.boxes[:, 1] >= 4.0)
+
+
+def test_the_varied_model_finds_the_boats_of_the_first_dusk_frames_of_the_test_split() -> None:
+    detector = make_detector("model-varied")
+    assert isinstance(detector, OnnxDetector) and detector.path != default_model_path()
+    (dusk,) = [c for c in CONDITIONS if c.name == "dusk"]
+    samples = [condition_sample(s, dusk) for s in condition_seeds("dusk", TEST_FRAMES)]
+    found = [detector.detect(smp.image) for smp in samples]
+    precision, recall, *_ = precision_recall(
+        found, [s.boxes for s in samples], [s.ignore for s in samples]
+    )
+    assert precision >= VARIED_DUSK_PRECISION_MIN and recall >= VARIED_DUSK_RECALL_MIN, (
+        precision,
+        recall,
+    )

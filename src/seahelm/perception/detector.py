@@ -115,9 +115,10 @@ class Detector(abc.ABC):
         return [self.detect(image) for image in images_bgr]
 
 
-def default_model_path() -> Path:
-    """The committed model ``seahelm/models/boat_detector.onnx`` inside the package."""
-    ref = importlib.resources.files("seahelm.models").joinpath("boat_detector.onnx")
+def default_model_path(file: str = "boat_detector.onnx") -> Path:
+    """A committed model inside the package: ``seahelm/models/boat_detector.onnx`` (trained on
+    daylight frames), or ``file`` there (``boat_detector_varied.onnx``: docs/detector.md)."""
+    ref = importlib.resources.files("seahelm.models").joinpath(file)
     return Path(str(ref))
 
 
@@ -337,6 +338,9 @@ class OracleDetector(Detector):
 #: detectors by name (the scenario's ``perception.detector``); any other is an .onnx file's path
 DETECTORS: dict[str, Callable[..., Detector]] = {
     "model": lambda camera, **kw: OnnxDetector(default_model_path(), camera=camera, **kw),
+    "model-varied": lambda camera, **kw: OnnxDetector(
+        default_model_path("boat_detector_varied.onnx"), camera=camera, **kw
+    ),
     "oracle-boxes": lambda camera: OracleDetector(noise_px=0.0),
 }
 
@@ -344,9 +348,10 @@ DETECTORS: dict[str, Callable[..., Detector]] = {
 def make_detector(
     name_or_path: str | Path, camera: CameraParams | None = None, **kwargs: float
 ) -> Detector:
-    """``"model"``: the committed ONNX model; ``"oracle-boxes"``: the exact boxes of the
-    camera's ground truth; a path to an ``.onnx`` file: that model (this project's format or an
-    Ultralytics export, see :class:`OnnxDetector`).
+    """``"model"``: the committed ONNX model; ``"model-varied"``: the one trained under varied
+    light, sea and boat sizes (it sees at dusk; it ranges less tightly: docs/detector.md);
+    ``"oracle-boxes"``: the exact boxes of the camera's ground truth; a path to an ``.onnx``
+    file: that model (this project's format or an Ultralytics export, see :class:`OnnxDetector`).
 
     Raises :class:`~seahelm.errors.UnknownNameError` for an unknown name and
     :class:`DetectorFileError` (a ``FileNotFoundError``) for a missing or non-ONNX file.

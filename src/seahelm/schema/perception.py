@@ -154,8 +154,9 @@ class Perception(Section):
     ``[Front, Starboard, Back, Port]``); the oracle covers each chosen camera's sector
     (``fov_deg`` about its axis).
     ``camera`` (the default kind): the camera pipeline of report III on the simulated cameras,
-    with ``detector`` "model" (the committed ONNX model), "oracle-boxes" (ground-truth boxes)
-    or a path (relative to the scenario file) to an .onnx file with the same outputs or an
+    with ``detector`` "model" (the committed ONNX model), "model-varied" (the one trained under
+    varied light: it sees at dusk, docs/detector.md), "oracle-boxes" (ground-truth boxes) or a
+    path (relative to the scenario file) to an .onnx file with the same outputs or an
     Ultralytics export (YOLOv8/YOLO11, or the end-to-end YOLOv10/YOLO26).
     ``search_every``: while no boat is ranged (no track's estimate published, or none left in
     view), the detector looks at one camera frame in that many; the tracker carries the boxes
