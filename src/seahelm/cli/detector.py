@@ -20,11 +20,12 @@ def detector_train(
     epochs: int = 40,
     threads: Annotated[int, typer.Option(help="torch threads (results depend on it)")] = 1,
     out: Annotated[
-        Path | None, typer.Option(help="ONNX file (default: the packaged model)")
+        Path | None,
+        typer.Option(help="ONNX file (default: the packaged model-varied, or model: --no-varied)"),
     ] = None,
     varied: Annotated[
         bool,
-        typer.Option(help="train under the varied conditions (--no-varied: the committed model's)"),
+        typer.Option(help="train under the varied conditions (--no-varied: daylight, as model)"),
     ] = True,
 ) -> None:
     """Train the detector on rendered frames and export it to ONNX (needs the train extra)."""
@@ -38,7 +39,7 @@ def detector_train(
     from seahelm.perception.detector import default_model_path
 
     figures = train(
-        out or default_model_path(),
+        out or default_model_path("boat_detector_varied.onnx" if varied else "boat_detector.onnx"),
         seed=seed,
         train_images=images,
         epochs=epochs,
@@ -51,7 +52,7 @@ def detector_train(
 
 def detector_eval(
     model: Annotated[
-        str, typer.Option(help="'model' (the packaged one) or an .onnx path")
+        str, typer.Option(help="'model', 'model-varied' (the packaged ones) or an .onnx path")
     ] = "model",
     images: Annotated[
         int | None,
