@@ -24,7 +24,7 @@ PerceptionKind = Literal["oracle", "camera"]
 #: the cameras a scenario sees with when it does not say (``perception.cameras``)
 DEFAULT_CAMERAS: tuple[CameraName, ...] = ("Front",)
 #: the detectors by name (seahelm.perception.detector.DETECTORS); any other is an .onnx path
-DetectorName = Literal["model", "oracle-boxes"]
+DetectorName = Literal["model", "model-varied", "oracle-boxes"]
 
 
 class Camera(Section):
