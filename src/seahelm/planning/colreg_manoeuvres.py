@@ -177,15 +177,16 @@ def update(
     x, v = x_world_m, mission_velocity_world_mps
     course = course_of(v)
     engaged: dict[int, Engagement] = {}
-    m = state.manoeuvre
+    manoeuvre, speed = state.manoeuvre, float(np.hypot(*v))
+    held = None if manoeuvre is None else velocity_of(manoeuvre.course_rad, manoeuvre.speed_mps)
     for o in obstacles:
         kept = state.engaged.get(o.id)
         if kept is not None:
             apart = range_to(x, o) - boat_radius(o) - p.own_radius_m  # between the hulls, now
-            if m is None or kept.kind is EncounterType.OVERTAKING_GIVE_WAY:
+            if held is None or kept.kind is EncounterType.OVERTAKING_GIVE_WAY:
                 gone = passed(x, v, o)
             else:  # past it on the way back to the mission course too
-                gone = passed_turning(x, velocity_of(m.course_rad, m.speed_mps), v, o)
+                gone = passed_turning(x, held, v, o)
             done = gone and apart >= p.thresholds.preferred_passing_m
             if not done and range_to(x, o) <= LOST_FACTOR * p.thresholds.entry_range_m:
                 engaged[o.id] = kept
@@ -202,9 +203,7 @@ def update(
                 engaged[o.id] = Engagement(kind, role_of(kind), t_s)
     by_id = {o.id: o for o in obstacles}
     acting = [by_id[i] for i, e in engaged.items() if _acting(e, x, by_id[i], p)]
-    manoeuvre, speed = state.manoeuvre, float(np.hypot(*v))
-    if manoeuvre is not None:
-        held = velocity_of(manoeuvre.course_rad, manoeuvre.speed_mps)
+    if manoeuvre is not None and held is not None:
         parallel = velocity_of(manoeuvre.from_rad, manoeuvre.speed_mps)
         if all(_resolved(engaged[o.id], x, held, v, o, p) for o in acting):
             manoeuvre = None  # resume the mission

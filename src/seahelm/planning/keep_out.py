@@ -75,21 +75,19 @@ class SafetyEllipse:
         H = 0.5 * (H + H.T)
         if H[0, 0] <= 0.0 or H[0, 0] * H[1, 1] - H[0, 1] ** 2 <= 0.0:
             raise ValueError("SafetyEllipse: H must be positive definite")
-        for arr in (c, H, v):
-            arr.setflags(write=False)
-        object.__setattr__(self, "center_world_m", c)
-        object.__setattr__(self, "H", H)
-        object.__setattr__(self, "velocity_world_mps", v)
-        k = (
-            float(c[0]),
-            float(c[1]),
-            float(H[0, 0]),
-            float(H[0, 1]),
-            float(H[1, 1]),
-            float(v[0]),
-            float(v[1]),
-        )
-        object.__setattr__(self, "_k", k)
+        _store(self, c, H, v)
+
+
+def _store(ellipse: SafetyEllipse, c: FloatArray, H: FloatArray, v: FloatArray) -> None:
+    """Set the checked centre, H and velocity on ``ellipse``, read-only, and their floats."""
+    for arr in (c, H, v):
+        arr.setflags(write=False)
+    object.__setattr__(ellipse, "center_world_m", c)
+    object.__setattr__(ellipse, "H", H)
+    object.__setattr__(ellipse, "velocity_world_mps", v)
+    k = (float(c[0]), float(c[1]), float(H[0, 0]), float(H[0, 1]), float(H[1, 1]),
+         float(v[0]), float(v[1]))  # fmt: skip
+    object.__setattr__(ellipse, "_k", k)
 
 
 def ellipse_for_obstacle(
@@ -110,23 +108,10 @@ def ellipse_for_obstacle(
     if not all(math.isfinite(v) for v in (x, y, vx, vy)):
         raise ValueError("SafetyEllipse: centre, H and velocity must be finite")
     ellipse = object.__new__(SafetyEllipse)  # its parts checked here and by _shape
-    for name, value in (
-        ("center_world_m", _frozen([x, y])),
-        ("H", H),
-        ("semi_major_m", A),
-        ("semi_minor_m", B),
-        ("yaw_rad", yaw),
-        ("velocity_world_mps", _frozen([vx, vy])),
-        ("_k", (x, y, float(H[0, 0]), float(H[0, 1]), float(H[1, 1]), vx, vy)),
-    ):
-        object.__setattr__(ellipse, name, value)  # fmt: skip
+    for name, value in (("semi_major_m", A), ("semi_minor_m", B), ("yaw_rad", yaw)):
+        object.__setattr__(ellipse, name, value)
+    _store(ellipse, np.array([x, y]), H, np.array([vx, vy]))
     return ellipse
-
-
-def _frozen(values: list[float]) -> FloatArray:
-    arr = np.array(values, dtype=np.float64)
-    arr.setflags(write=False)
-    return arr
 
 
 @functools.lru_cache(maxsize=1024)

@@ -28,9 +28,11 @@ __all__ = [
     "BuiltNlp",
     "PlannerParams",
     "Shape",
+    "SplineBasis",
     "build_nlp",
     "is_built",
     "nlp_for",
+    "spline_basis",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -106,7 +108,7 @@ def is_built(params: PlannerParams, shape: Shape) -> bool:
 
 
 @dataclass(frozen=True)
-class _Basis:
+class SplineBasis:
     """The constant matrices of the B-spline of ``params``: the derivative matrices M1 (velocity
     coefficients) and M2 (acceleration), the Gram matrix Q of the second derivatives, the
     control points spanning each knot interval, and n."""
@@ -118,20 +120,21 @@ class _Basis:
     n: int
 
 
-def _basis(params: PlannerParams) -> _Basis:
+def spline_basis(params: PlannerParams) -> SplineBasis:
+    """The constant matrices of the planner's B-spline (degree and knot intervals of ``params``)."""
     k, N = params.degree, params.intervals
     knots = bspline.clamped_uniform_knots(k, N)
     M1 = bspline.derivative_matrix(knots, k)  # (n-1, n)
     M2 = bspline.derivative_matrix(knots[1:-1], k - 1) @ M1  # (n-2, n)
     Q = bspline.gram_matrix(knots, k, derivative=2)
-    return _Basis(M1, M2, Q, bspline.interval_control_points(k, N), N + k)
+    return SplineBasis(M1, M2, Q, bspline.interval_control_points(k, N), N + k)
 
 
 def build_nlp(params: PlannerParams, shape: Shape) -> BuiltNlp:
     """The NLP of ``shape`` (static obstacles, moving obstacles, vertices, 1 for a soft goal),
     built afresh (:func:`nlp_for` keeps what was built)."""
     n_static, n_moving, n_vert, soft = shape
-    basis = _basis(params)
+    basis = spline_basis(params)
     t0 = time.perf_counter()
     p, n, N = params, basis.n, params.intervals
     n_obs = n_static + n_moving
@@ -182,7 +185,7 @@ def build_nlp(params: PlannerParams, shape: Shape) -> BuiltNlp:
 
 def _boundary_and_limits(
     add: Callable[[Any, float, float], None],
-    basis: _Basis,
+    basis: SplineBasis,
     p: PlannerParams,
     c: Any,
     par: Any,
@@ -208,7 +211,7 @@ def _boundary_and_limits(
 
 def _separating_hyperplanes(
     add: Callable[[Any, float, float], None],
-    basis: _Basis,
+    basis: SplineBasis,
     N: int,
     c: Any,
     a: Any,

@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 from seahelm.messages import BSplinePath
 from seahelm.planning import bspline
 from seahelm.planning.problem import PlanningProblem, initial_guess, start_accel
-from seahelm.planning.spline_nlp import PlannerParams, is_built, nlp_for
+from seahelm.planning.spline_nlp import PlannerParams, is_built, nlp_for, spline_basis
 from seahelm.planning.verification import MovingPolygon, Verification, verify_samples
 
 __all__ = ["PlanResult", "PlannerParams", "SplinePlanner"]
@@ -105,11 +105,8 @@ class SplinePlanner:
         self.params = params
         k, N = params.degree, params.intervals
         self.knots = bspline.clamped_uniform_knots(k, N)
-        self.n = N + k
-        self.M1 = bspline.derivative_matrix(self.knots, k)  # (n-1, n)
-        self.M2 = bspline.derivative_matrix(self.knots[1:-1], k - 1) @ self.M1  # (n-2, n)
-        self.Q = bspline.gram_matrix(self.knots, k, derivative=2)
-        self.spans = bspline.interval_control_points(k, N)
+        basis = spline_basis(params)  # the NLP's own: M1 (n-1, n), M2 (n-2, n), spans, n
+        self.n, self.M1, self.M2, self.spans = basis.n, basis.M1, basis.M2, basis.spans
         # dense sampling grid for verification, basis matrices precomputed once
         s = np.linspace(0.0, 1.0, N * params.samples_per_interval + 1)
         self.sample_s = s
