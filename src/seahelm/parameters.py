@@ -346,6 +346,7 @@ def colreg_planning(c: Colreg, v: Vessel, pl: Planner) -> ColregPlanning:
         own_radius_m=0.5 * math.hypot(v.length_m, v.width_m),
         overtaking_speed_factor=c.overtaking_speed_factor,
         top_speed_mps=0.95 * pl.max_speed_mps,
+        ends_within_s=c.ends_within_s,
     )
 
 

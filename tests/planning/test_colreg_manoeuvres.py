@@ -15,12 +15,14 @@ import numpy as np
 import pytest
 
 from seahelm.colreg.encounter import EncounterType, Role
+from seahelm.geometry import wrap_angle
 from seahelm.messages import Obstacle
 from seahelm.parameters import colreg_planning, planner_params, replanning_params
 from seahelm.planning import colreg_manoeuvres as cm
+from seahelm.planning import colreg_zones as cz
 from seahelm.planning.keep_out import KeepOut, polygons_for
 from seahelm.planning.mission import MissionPlan
-from seahelm.planning.relative_motion import cpa
+from seahelm.planning.relative_motion import boat_radius, cpa, passed_turning, time_to_pass
 from seahelm.planning.replanning import ReplanState, Situation, plan_step
 from seahelm.planning.spline_planner import SplinePlanner
 from seahelm.planning.verification import MovingPolygon, point_polygon_distance
@@ -139,12 +141,12 @@ def test_a_boat_crossing_from_port_is_stood_on_beyond_stage_3_and_never_turned_t
     state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
     assert state.engaged[0].kind is EncounterType.CROSSING_STAND_ON
     # keep course and speed: the planner does not avoid it yet
-    assert state.manoeuvre is None and cm.planner_view(state, OWN, [boat], P) == ()
+    assert state.manoeuvre is None and cz.planner_view(state, OWN, [boat], P) == ()
     # 110 s on, both on their courses: inside stage 3, act by slowing or to starboard
     x, near = EAST * 110.0, _moved(boat, 110.0)
     assert math.hypot(near.x_world_m - x[0], near.y_world_m - x[1]) < TH.stage3_range_m
     state = cm.update(state, 110.0, x, EAST, [near], P)
-    assert cm.planner_view(state, x, [near], P) == (near,)
+    assert cz.planner_view(state, x, [near], P) == (near,)
     assert state.manoeuvre is not None
     assert _course_change_deg(state.manoeuvre) >= 0.0  # never to port
     assert _course_change_deg(state.manoeuvre) > 0.0 or state.manoeuvre.speed_mps < 1.0
@@ -155,7 +157,7 @@ def test_a_boat_first_seen_inside_stage_3_is_left_to_the_planners_ordinary_avoid
     assert math.hypot(boat.x_world_m, boat.y_world_m) < TH.stage3_range_m
     state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
     assert state == cm.ColregState()
-    assert cm.planner_view(state, OWN, [boat], P) == (boat,)
+    assert cz.planner_view(state, OWN, [boat], P) == (boat,)
 
 
 def test_a_role_is_kept_while_the_bearings_change_and_let_go_once_the_boat_has_passed():
@@ -178,7 +180,7 @@ def _stood_on(course_deg: float) -> cm.ColregState:
     """A boat crossing from port stood on, the own vessel on ``course_deg`` (ccw from east) at
     1 m/s since its mission course east."""
     kept = cm.Engagement(EncounterType.CROSSING_STAND_ON, Role.STAND_ON, 0.0)
-    return cm.ColregState({0: kept}, cm.Manoeuvre(math.radians(course_deg), 1.0, 0.0, 0.0))
+    return cm.ColregState({0: kept}, cm.Manoeuvre(math.radians(course_deg), 1.0, 0.0, 0.0, 0.0))
 
 
 def test_a_stand_on_vessel_comes_back_parallel_to_its_course_once_the_boat_is_past_on_its_own():
@@ -215,6 +217,66 @@ def test_the_manoeuvre_ends_only_when_the_boat_is_past_on_every_course_of_the_tu
         assert (0 in state.engaged) is not ends
 
 
+def _passes_within(held: np.ndarray, mission: np.ndarray, boat: Obstacle, limit_s: float) -> bool:
+    """Both on straight lines, one second at a time: the boat is past on every course of the
+    turn back from ``held`` to ``mission`` within ``limit_s``."""
+    for t in np.arange(0.0, limit_s + 1.0, 1.0):
+        x = held * t
+        moved = _moved(boat, float(t))
+        if passed_turning(x, held, mission, moved):
+            return True
+    return False
+
+
+def test_a_stand_on_vessel_running_beside_a_boat_going_its_way_changes_to_a_manoeuvre_that_ends():
+    # altered 65 deg to starboard, with a boat from port now 60 m abeam to port on the same
+    # course at the same speed: it never draws ahead, and the manoeuvre would never end (the
+    # vessel ran hundreds of metres off its track, out of time). Looked at again, the vessel
+    # takes a manoeuvre no further to port (rule 17 c) after which the boat is past within
+    # ends_within_s
+    c = math.radians(-65.0)
+    held = np.array([math.cos(c), math.sin(c)])
+    abeam = 60.0 * np.array([-math.sin(c), math.cos(c)])  # to port of the course held
+    boat = Obstacle(0, *abeam, c, 12.0, 4.0, *held)
+    assert not _passes_within(held, EAST, boat, 3600.0)
+    state = cm.update(_stood_on(-65.0), cm.REVIEW_S, OWN, EAST, [boat], P)
+    m = state.manoeuvre
+    assert m is not None and 0 in state.engaged
+    assert math.degrees(wrap_angle(m.course_rad - c)) <= 1e-6  # not to port of the course held
+    v = np.array([m.speed_mps * math.cos(m.course_rad), m.speed_mps * math.sin(m.course_rad)])
+    assert _passes_within(v, EAST, boat, P.ends_within_s)
+    # the boat stays clear on it: its straight-line closest approach beyond the passing distance
+    tcpa, dcpa = cpa(OWN, v, boat)
+    assert dcpa - boat_radius(boat) - P.own_radius_m >= TH.preferred_passing_m or tcpa <= 0.0
+
+
+def test_time_to_pass_is_when_the_boat_is_first_past_on_every_course_of_the_turn_back():
+    rng = np.random.default_rng(20261225)
+    checked = 0
+    for _ in range(300):
+        held = rng.uniform(0.2, 1.5) * _unit(rng.uniform(-math.pi, math.pi))
+        mission = rng.uniform(0.2, 1.5) * _unit(rng.uniform(-math.pi, math.pi))
+        v_boat = rng.uniform(0.0, 2.0) * _unit(rng.uniform(-math.pi, math.pi))
+        at = rng.uniform(-150.0, 150.0, 2)
+        boat = Obstacle(0, *at, 0.0, 12.0, 4.0, *v_boat)
+        t = time_to_pass(OWN, held, mission, boat)
+        steps = np.arange(0.0, 1200.0, 0.25)
+        first = next(
+            (s for s in steps if passed_turning(held * s, held, mission, _moved(boat, float(s)))),
+            math.inf,
+        )
+        if math.isinf(first):
+            assert t > 1200.0 - 0.25
+        else:
+            assert t == pytest.approx(first, abs=0.25)
+            checked += 1
+    assert checked > 100  # most draws pass within the window
+
+
+def _unit(angle_rad: float) -> np.ndarray:
+    return np.array([math.cos(angle_rad), math.sin(angle_rad)])
+
+
 def test_without_the_rules_the_planner_sees_every_boat_and_nothing_is_engaged():
     """The same stand-on boat beyond stage 3, with the rules (left out of the path's obstacles)
     and with ``plan_by_rules: false`` (planned around, no role kept)."""
@@ -241,7 +303,7 @@ def _inside(point: np.ndarray, polygon: MovingPolygon) -> bool:
 def test_a_give_way_region_holds_the_zone_and_its_bow_and_starboard_translates():
     boat = Obstacle(0, 50.0, 20.0, 0.3, 12.0, 4.0, math.cos(0.3), math.sin(0.3))
     (zone,) = polygons_for([boat], KeepOut(0.6, 3.0))
-    grown = cm.give_way_region(zone, 0.3, 30.0, 20.0)
+    grown = cz.give_way_region(zone, 0.3, 30.0, 20.0)
     assert grown.vertices_world_m.shape == zone.vertices_world_m.shape  # one NLP shape
     np.testing.assert_array_equal(grown.velocity_world_mps, zone.velocity_world_mps)
     ahead = 30.0 * np.array([math.cos(0.3), math.sin(0.3)])
@@ -263,7 +325,7 @@ def test_a_head_on_boats_zone_grows_to_its_starboard_side_and_a_stand_on_boats_n
     state = cm.update(cm.ColregState(), -60.0, -60.0 * EAST, EAST, seen, P)
     assert set(state.engaged) == {0, 1}
     zones = polygons_for([head_on, crossing], KeepOut(0.6, 3.0))
-    grown = cm.grown(state, OWN, [head_on, crossing], zones, P)
+    grown = cz.grown(state, OWN, [head_on, crossing], zones, P)
     north = np.array([100.0, 0.0]) + np.array([0.0, 25.0])
     south = np.array([100.0, 0.0]) - np.array([0.0, 25.0])
     assert _inside(north, grown[0]) and not _inside(south, grown[0])

@@ -13,7 +13,8 @@ is kept until the boat has passed (closest approach behind, the hulls at least
 entry ranges: the rules fix a role once the situation exists (rule 13 d), so it does not
 flicker as bearings change during the manoeuvre.
 
-What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
+What the roles do to the planner (:func:`manoeuvre_leg`; the zones and the boats it sees:
+seahelm.planning.colreg_zones):
 
 - **give-way** (crossing from starboard, overtaking) and **head-on**: once the boat is within
   ``give_way_range_m``, a manoeuvre: the own vessel takes the first course alteration of
@@ -22,13 +23,11 @@ What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
   or the one that comes closest to it, and holds it (the planner's horizon goal lies on that
   course) until every engaged boat is past its closest approach on that course, on the
   mission course and on every course between (turning back earlier would be a turn to port,
-  or towards a boat it has not passed), or, for a boat it overtakes,
-  until the mission course clears it, on a course parallel to the mission's from when the
-  offset clears the boat (a slow boat takes long to pass; holding the alteration ran the vessel
-  hundreds of metres off its track), and at ``overtaking_speed_factor`` times the mission
-  speed (up to ``top_speed_mps``: at the mission speed a boat at 0.75 of it took longer to
-  pass than the run lasted); a course
-  alteration of 30 deg or more is what rule 8 calls readily apparent. The boat's keep-out zone
+  or towards a boat it has not passed), or, for a boat it overtakes, until the mission course
+  clears it, parallel to the mission's from when the offset clears the boat, and at
+  ``overtaking_speed_factor`` times the mission speed (up to ``top_speed_mps``: a slow boat
+  took longer to pass than the run lasted); a course alteration of 30 deg or more is what
+  rule 8 calls readily apparent. The boat's keep-out zone
   grows ahead of its bow by its speed times ``bow_block_s`` (rules 15 and 13: do not cross
   ahead of it) and, head-on, as far again to its starboard side (rule 14: pass port to port),
   so that the separating hyperplanes (eq. 3) can only pass it on the side the rules ask.
@@ -41,6 +40,11 @@ What the roles do to the planner (:func:`planner_view`, :func:`manoeuvre_leg`):
   back parallel to the mission course (not to port of it) once every boat is past on the
   course held and the parallel course clears them; for a boat overtaking, the alterations to
   either side.
+- **a manoeuvre that ends**: of those that clear, the first whose boats are past on the way
+  back within ``ends_within_s``, else the one that ends soonest (a starboard alteration beside
+  a boat from port going the vessel's way at its speed never ended); one that would last
+  longer is looked at again every :data:`REVIEW_S` and changed for one that ends in time, no
+  further to port (:func:`_review`).
 
 The alteration search is the finite set of course offsets of scenario-based MPC (Johansen,
 Perez and Cristofaro, IEEE T-ITS 2016), taken in the order of the rules' preference rather
@@ -69,19 +73,16 @@ from seahelm.planning.relative_motion import (
     passed,
     passed_turning,
     range_to,
+    time_to_pass,
     velocity_of,
 )
-from seahelm.planning.verification import MovingPolygon
 
 __all__ = [
     "ColregPlanning",
     "ColregState",
     "Engagement",
     "Manoeuvre",
-    "give_way_region",
-    "grown",
     "manoeuvre_leg",
-    "planner_view",
     "update",
 ]
 
@@ -89,6 +90,8 @@ FloatArray = NDArray[np.float64]
 
 #: a boat engaged is let go beyond this many entry ranges (hysteresis: it was engaged inside)
 LOST_FACTOR = 1.2
+#: a manoeuvre that would last longer than ``ends_within_s`` is looked at again this often [s]
+REVIEW_S = 10.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,6 +109,7 @@ class ColregPlanning:
     own_radius_m: float
     overtaking_speed_factor: float
     top_speed_mps: float
+    ends_within_s: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,12 +125,14 @@ class Engagement:
 @dataclass(frozen=True, slots=True)
 class Manoeuvre:
     """The course held [rad] (ccw from east) at ``speed_mps``, from ``since_s``; ``from_rad``:
-    the mission course it altered (overtaking, the own vessel comes back parallel to it)."""
+    the mission course it altered (the own vessel comes back parallel to it); ``reviewed_s``:
+    when it was last looked at again (:func:`_review`)."""
 
     course_rad: float
     speed_mps: float
     since_s: float
     from_rad: float
+    reviewed_s: float = field(compare=False)  # bookkeeping: the same manoeuvre, no new plan
 
 
 @dataclass(frozen=True, slots=True)
@@ -177,7 +183,7 @@ def update(
     x, v = x_world_m, mission_velocity_world_mps
     course = course_of(v)
     engaged: dict[int, Engagement] = {}
-    manoeuvre, speed = state.manoeuvre, float(np.hypot(*v))
+    manoeuvre = state.manoeuvre
     held = None if manoeuvre is None else velocity_of(manoeuvre.course_rad, manoeuvre.speed_mps)
     for o in obstacles:
         kept = state.engaged.get(o.id)
@@ -203,59 +209,138 @@ def update(
                 engaged[o.id] = Engagement(kind, role_of(kind), t_s)
     by_id = {o.id: o for o in obstacles}
     acting = [by_id[i] for i, e in engaged.items() if _acting(e, x, by_id[i], p)]
-    if manoeuvre is not None and held is not None:
-        parallel = velocity_of(manoeuvre.from_rad, manoeuvre.speed_mps)
-        if all(_resolved(engaged[o.id], x, held, v, o, p) for o in acting):
-            manoeuvre = None  # resume the mission
-        elif (
-            manoeuvre.course_rad != manoeuvre.from_rad
-            and all(_parallel_ok(engaged[o.id], x, held, o) for o in acting)
-            and all(_gap(x, parallel, o, p) >= p.thresholds.preferred_passing_m for o in acting)
-        ):  # far enough to the side: go on parallel to the mission course
-            manoeuvre = replace(manoeuvre, course_rad=manoeuvre.from_rad)
-        elif any(_gap(x, held, o, p) < p.thresholds.min_passing_m for o in acting):
-            again = _choose(x, course, speed, acting, engaged, p, t_s)  # a boat changed
-            if (again.course_rad, again.speed_mps) != (manoeuvre.course_rad, manoeuvre.speed_mps):
-                manoeuvre = again
+    if manoeuvre is not None:
+        manoeuvre = _review(manoeuvre, x, v, acting, engaged, p, t_s)
     elif any(_at_risk(x, v, o, p) for o in acting):
-        manoeuvre = _choose(x, course, speed, acting, engaged, p, t_s)
+        manoeuvre = _choose(x, v, acting, engaged, p, t_s)[0]
     return ColregState(engaged, manoeuvre)
 
 
-def _choose(
+def _review(
+    m: Manoeuvre,
     x: FloatArray,
-    course_rad: float,
-    speed_mps: float,
+    v: FloatArray,
     acting: Sequence[Obstacle],
     engaged: Mapping[int, Engagement],
     p: ColregPlanning,
     t_s: float,
-) -> Manoeuvre:
-    """The first manoeuvre that clears every acting boat by ``preferred_passing_m``, else the
-    one that comes nearest to it. Tried in this order: standing on for a boat crossing from
-    port, the mission course at each of ``stand_on_speed_fractions`` (it passes ahead); then
-    the course alterations to starboard; then, when every acting boat is one overtaking or
-    overtaken, to port. Overtaking only, the alterations are at ``overtaking_speed_factor``
-    times the mission speed, up to ``top_speed_mps``."""
-    kinds = {engaged[o.id].kind for o in acting}
-    tries: list[tuple[float, float]] = []
-    if EncounterType.CROSSING_STAND_ON in kinds:
-        tries += [(course_rad, f * speed_mps) for f in p.stand_on_speed_fractions]
-    if kinds == {EncounterType.OVERTAKING_GIVE_WAY}:  # overtaking: pass at a higher speed
-        speed_mps = min(p.overtaking_speed_factor * speed_mps, max(p.top_speed_mps, speed_mps))
-    tries += [(course_rad - a, speed_mps) for a in p.alterations_rad]
-    overtaking = {EncounterType.OVERTAKING_GIVE_WAY, EncounterType.OVERTAKING_STAND_ON}
-    if kinds <= overtaking:
-        tries += [(course_rad + a, speed_mps) for a in p.alterations_rad]
+) -> Manoeuvre | None:
+    """The manoeuvre ``m`` after a look at the acting boats, mission velocity ``v``: ended
+    (None) when they are past; parallel to the mission course when they are past on the course
+    held and that course clears them; chosen again when a boat changed (the gap held fell below
+    ``min_passing_m``); and, every :data:`REVIEW_S` while it would last longer than
+    ``ends_within_s``, changed for one no further to port that ends within it (a boat it
+    altered for has passed, and slowing lets another draw ahead)."""
+    held = velocity_of(m.course_rad, m.speed_mps)
+    parallel = velocity_of(m.from_rad, m.speed_mps)
+    if all(_resolved(engaged[o.id], x, held, v, o, p) for o in acting):
+        return None  # resume the mission
+    if (
+        m.course_rad != m.from_rad
+        and all(_parallel_ok(engaged[o.id], x, held, o) for o in acting)
+        and all(_gap(x, parallel, o, p) >= p.thresholds.preferred_passing_m for o in acting)
+    ):  # far enough to the side: go on parallel to the mission course
+        return replace(m, course_rad=m.from_rad)
+    # a manoeuvre to starboard goes on no further to port while it lasts (rule 17 c; chosen
+    # again from the mission course, the stand-on vessel's half speed on it came first)
+    limit = m.course_rad if wrap_angle(m.course_rad - m.from_rad) <= 1e-9 else None
+    if any(_gap(x, held, o, p) < p.thresholds.min_passing_m for o in acting):
+        again = _choose(x, v, acting, engaged, p, t_s, limit)[0]  # a boat changed
+        if again is None or (again.course_rad, again.speed_mps) == (m.course_rad, m.speed_mps):
+            return m
+        return again
+    if t_s - m.reviewed_s >= REVIEW_S:
+        if max(_ends_in(engaged[o.id], x, held, v, o) for o in acting) > p.ends_within_s:
+            again, ends = _choose(x, v, acting, engaged, p, t_s, limit, slower=True)
+            if again is not None and ends <= p.ends_within_s:
+                return again
+        return replace(m, reviewed_s=t_s)
+    return m
+
+
+def _choose(
+    x: FloatArray,
+    mission: FloatArray,
+    acting: Sequence[Obstacle],
+    engaged: Mapping[int, Engagement],
+    p: ColregPlanning,
+    t_s: float,
+    starboard_of: float | None = None,
+    slower: bool = False,
+) -> tuple[Manoeuvre | None, float]:
+    """The first manoeuvre of :func:`_tries` that clears every acting boat by
+    ``preferred_passing_m`` and ends within ``ends_within_s``; else, of those that clear, the
+    one that ends soonest; else the one that comes nearest to clearing; with how long it lasts
+    (``inf``: it does not clear). With ``starboard_of``, only the courses not to port of it,
+    that course first (at the stand-on fractions of the speed, ``slower``); None: there is
+    none."""
+    course_rad, kinds = course_of(mission), {engaged[o.id].kind for o in acting}
+    tries = _tries(mission, kinds, p, slower)
+    if starboard_of is not None:
+        tries = [t for t in tries if wrap_angle(t[0] - starboard_of) <= 1e-9]
+        if slower and EncounterType.CROSSING_STAND_ON in kinds:
+            speed_mps = float(np.hypot(*mission))
+            tries = [(starboard_of, f * speed_mps) for f in p.stand_on_speed_fractions] + tries
+        if not tries:
+            return None, math.inf
     best, best_gap = tries[0], -math.inf
+    clear, clear_ends = None, math.inf
     for course, speed in tries:
         v = velocity_of(course, speed)
         gap = min(_gap(x, v, o, p) for o in acting)
         if gap >= p.thresholds.preferred_passing_m:
-            return Manoeuvre(course, speed, t_s, course_rad)
+            ends = max(_ends_in(engaged[o.id], x, v, mission, o) for o in acting)
+            if ends <= p.ends_within_s:
+                return Manoeuvre(course, speed, t_s, course_rad, t_s), ends
+            if clear is None or ends < clear_ends:
+                clear, clear_ends = (course, speed), ends
         if gap > best_gap:
             best, best_gap = (course, speed), gap
-    return Manoeuvre(*best, t_s, course_rad)
+    return Manoeuvre(*(clear or best), t_s, course_rad, t_s), clear_ends
+
+
+def _tries(
+    mission: FloatArray, kinds: set[EncounterType], p: ColregPlanning, slower: bool
+) -> list[tuple[float, float]]:
+    """The manoeuvres (course, speed) in the rules' order of preference: standing on for a boat
+    crossing from port, the mission course at each of ``stand_on_speed_fractions`` (it passes
+    ahead); then the course alterations to starboard; then, when every acting boat is one
+    overtaking or overtaken, to port; last, ``slower`` and standing on for a boat from port,
+    the alterations to starboard at each of the fractions (a boat going the vessel's way draws
+    ahead: at its speed the vessel ran beside it for minutes; only on review, since slowing
+    while it turns away from a near boat let one come within 6 m). Overtaking only, the
+    alterations are at ``overtaking_speed_factor`` times the mission speed, up to
+    ``top_speed_mps``."""
+    course_rad, speed_mps = course_of(mission), float(np.hypot(*mission))
+    tries: list[tuple[float, float]] = []
+    stand_on = EncounterType.CROSSING_STAND_ON in kinds
+    if stand_on:
+        tries += [(course_rad, f * speed_mps) for f in p.stand_on_speed_fractions]
+    alter_speed = speed_mps
+    if kinds == {EncounterType.OVERTAKING_GIVE_WAY}:  # overtaking: pass at a higher speed
+        alter_speed = min(p.overtaking_speed_factor * speed_mps, max(p.top_speed_mps, speed_mps))
+    tries += [(course_rad - a, alter_speed) for a in p.alterations_rad]
+    overtaking = {EncounterType.OVERTAKING_GIVE_WAY, EncounterType.OVERTAKING_STAND_ON}
+    if kinds <= overtaking:
+        tries += [(course_rad + a, alter_speed) for a in p.alterations_rad]
+    if stand_on and slower:
+        tries += [
+            (course_rad - a, f * speed_mps)
+            for f in p.stand_on_speed_fractions
+            for a in p.alterations_rad
+        ]
+    return tries
+
+
+def _ends_in(
+    e: Engagement, x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle
+) -> float:
+    """How long the manoeuvre ``held`` lasts for this boat (:func:`_resolved`, both on straight
+    lines): until the boat is past on the way back to the mission velocity ``v``; 0 for a boat
+    the own vessel overtakes (it comes back parallel, :func:`_parallel_ok`)."""
+    if e.kind is EncounterType.OVERTAKING_GIVE_WAY:
+        return 0.0
+    return time_to_pass(x, held, v, o)
 
 
 def _resolved(
@@ -299,80 +384,6 @@ def _gap(x: FloatArray, v: FloatArray, o: Obstacle, p: ColregPlanning) -> float:
     """The closest approach between the hulls ahead (the range now when it opens)."""
     tcpa, dcpa = _hull_cpa(x, v, o, p)
     return dcpa if tcpa > 0.0 else range_to(x, o) - boat_radius(o) - p.own_radius_m
-
-
-def give_way_region(
-    polygon: MovingPolygon, course_rad: float, ahead_m: float, starboard_m: float
-) -> MovingPolygon:
-    """``polygon`` (convex, counter-clockwise) grown ``ahead_m`` along ``course_rad`` and
-    ``starboard_m`` to the right of it: the polygon with the same edge directions that holds it
-    and its translates, so with as many vertices (the NLP is built per vertex count), moving
-    with it."""
-    v = polygon.vertices_world_m
-    ahead = ahead_m * np.array([math.cos(course_rad), math.sin(course_rad)])
-    right = starboard_m * np.array([math.sin(course_rad), -math.cos(course_rad)])
-    points = np.vstack([v, v + ahead, v + right, v + ahead + right])
-    edges = np.roll(v, -1, axis=0) - v
-    normals = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward, counter-clockwise
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    support = (points @ normals.T).max(axis=0)  # each edge's line moved out to the points
-    vertices = np.empty_like(v)
-    for i in range(len(v)):  # vertex i: where the lines of edges i - 1 and i meet
-        m = np.array([normals[i - 1], normals[i]])
-        vertices[i] = np.linalg.solve(m, np.array([support[i - 1], support[i]]))
-    return MovingPolygon(vertices, polygon.velocity_world_mps)
-
-
-def planner_view(
-    state: ColregState,
-    x_world_m: FloatArray,
-    obstacles: Sequence[Obstacle],
-    p: ColregPlanning,
-) -> tuple[Obstacle, ...]:
-    """The obstacles the planner considers: all but a stand-on boat beyond stage 3."""
-
-    def left_out(o: Obstacle) -> bool:
-        e = state.engaged.get(o.id)
-        return (
-            e is not None
-            and e.role is Role.STAND_ON
-            and range_to(x_world_m, o) > p.thresholds.stage3_range_m
-        )
-
-    return tuple(o for o in obstacles if not left_out(o))
-
-
-def grown(
-    state: ColregState,
-    x_world_m: FloatArray,
-    near: Sequence[Obstacle],
-    zones: Sequence[MovingPolygon],
-    p: ColregPlanning,
-) -> tuple[MovingPolygon, ...]:
-    """Each obstacle's keep-out zone (``zones``, in the order of ``near``), grown for a boat
-    the own vessel gives way to (module docstring): ahead of its bow while the own vessel is
-    ahead of its beam (or overtaking it), head-on also to its starboard side."""
-    out = []
-    for o, zone in zip(near, zones, strict=True):
-        e = state.engaged.get(o.id)
-        overtaking = e is not None and e.kind is EncounterType.OVERTAKING_GIVE_WAY
-        if (
-            e is not None
-            and e.role is not Role.STAND_ON
-            and (overtaking or _ahead_of(x_world_m, o))
-        ):
-            course = math.atan2(o.vy_world_mps, o.vx_world_mps)
-            ahead = math.hypot(o.vx_world_mps, o.vy_world_mps) * p.bow_block_s
-            side = ahead if e.kind is EncounterType.HEAD_ON else 0.0
-            zone = give_way_region(zone, course, ahead, side)
-        out.append(zone)
-    return tuple(out)
-
-
-def _ahead_of(x: FloatArray, o: Obstacle) -> bool:
-    """The own vessel lies ahead of the boat's beam."""
-    along = (float(x[0]) - o.x_world_m) * o.vx_world_mps
-    return along + (float(x[1]) - o.y_world_m) * o.vy_world_mps > 0.0
 
 
 def manoeuvre_leg(

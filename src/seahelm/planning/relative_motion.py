@@ -23,6 +23,7 @@ __all__ = [
     "passed",
     "passed_turning",
     "range_to",
+    "time_to_pass",
     "velocity_of",
 ]
 
@@ -70,3 +71,28 @@ def passed_turning(x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) 
         passed(x, velocity_of(a + turn * k / TURN_SAMPLES, speed_a + dspeed * k / TURN_SAMPLES), o)
         for k in range(TURN_SAMPLES + 1)
     )
+
+
+def time_to_pass(x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) -> float:
+    """How long the own vessel holds ``held`` until :func:`passed_turning` holds (``inf``: never,
+    as when it runs beside a boat going its way at its speed), both on straight lines.
+
+    The boat is past on a velocity u when its position relative to the own vessel, ``p``, has
+    ``p . (v_boat - u) >= 0`` (:func:`passed`). Holding ``held`` for t seconds,
+    p(t) = p + (v_boat - held) t, so each course of the turn back asks a + b t >= 0: the
+    answer is the least t >= 0 that meets all of them."""
+    a0, speed_a = course_of(held), float(np.hypot(*held))
+    turn, dspeed = wrap_angle(course_of(v) - a0), float(np.hypot(*v)) - speed_a
+    vo = np.array([o.vx_world_mps, o.vy_world_mps])
+    p = np.array([o.x_world_m - float(x[0]), o.y_world_m - float(x[1])])
+    lo, hi = 0.0, math.inf
+    for k in range(TURN_SAMPLES + 1):
+        w = vo - velocity_of(a0 + turn * k / TURN_SAMPLES, speed_a + dspeed * k / TURN_SAMPLES)
+        a, b = float(p @ w), float((vo - held) @ w)
+        if b > 0.0:
+            lo = max(lo, -a / b)
+        elif b < 0.0:
+            hi = min(hi, -a / b)
+        elif a < 0.0:
+            return math.inf
+    return lo if lo <= hi else math.inf

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seahelm.messages import BSplinePath, Obstacle, PlannerStatus
-from seahelm.planning import bspline
+from seahelm.planning import bspline, colreg_zones
 from seahelm.planning import colreg_manoeuvres as colreg
 from seahelm.planning.colreg_manoeuvres import ColregPlanning, ColregState
 from seahelm.planning.escape import EscapeSearch
@@ -286,7 +286,7 @@ def attempt(
     clearance = params.safety_distance_m + params.start_margin_m
     zones = polygons_for(near, keep_out)
     if rules is not None and params.colreg is not None:
-        zones = colreg.grown(rules, x, near, zones, params.colreg)
+        zones = colreg_zones.grown(rules, x, near, zones, params.colreg)
     shrunk = (clear_of_start(q, x, clearance) for q in zones)
     polygons = tuple(p for p in shrunk if p is not None)
     cruise = mission.speeds_mps[now.index]
@@ -327,7 +327,7 @@ def plan_step(
         rules = colreg.update(
             rules, now.t_s, now.x_world_m, _mission_velocity(now), seen, params.colreg
         )
-        seen = colreg.planner_view(rules, now.x_world_m, seen, params.colreg)
+        seen = colreg_zones.planner_view(rules, now.x_world_m, seen, params.colreg)
         requested = requested or rules.manoeuvre != state.colreg.manoeuvre
     state = replace(state, colreg=rules)
     near = near_obstacles(seen, now.x_world_m, params)

@@ -113,6 +113,11 @@ class Colreg(Section):
     #: speed, up to the planner's top speed: at the mission speed, a 35 deg alteration gains
     #: 0.07 m/s on a boat at 0.75 m/s, and the passing outlasts the run
     overtaking_speed_factor: Annotated[float, Field(ge=1.0, le=3.0)] = 1.5
+    #: of the manoeuvres that clear, the first whose boats are past on the way back to the
+    #: mission course within this time [s] (both on straight lines), else the one that ends
+    #: soonest: a starboard alteration beside a boat from port going the vessel's way at its
+    #: speed never ends, and the run timed out hundreds of metres off its track
+    ends_within_s: Annotated[float, Field(gt=0.0, le=1e5)] = 300.0
 
     @model_validator(mode="after")
     def _ordered(self) -> Colreg:
