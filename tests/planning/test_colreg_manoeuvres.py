@@ -250,6 +250,42 @@ def test_a_stand_on_vessel_running_beside_a_boat_going_its_way_changes_to_a_mano
     assert dcpa - boat_radius(boat) - P.own_radius_m >= TH.preferred_passing_m or tcpa <= 0.0
 
 
+def _hull_gap(v: np.ndarray, boat: Obstacle) -> float:
+    """The straight-line closest approach between the hulls ahead (the range now if opening)."""
+    tcpa, dcpa = cpa(OWN, v, boat)
+    if tcpa <= 0.0:
+        dcpa = math.hypot(boat.x_world_m, boat.y_world_m)
+    return dcpa - boat_radius(boat) - P.own_radius_m
+
+
+def test_a_stand_on_vessel_chosen_again_for_a_boat_that_changed_turns_to_port_only_if_it_must():
+    # rule 17 c: altered to starboard for a boat from port, the vessel chooses again when the
+    # boat's gap on the course held falls below min_passing_m; to port of the course held only
+    # when no course from it to the largest alteration to starboard clears the boat
+    rng = np.random.default_rng(17)
+    largest = -max(P.alterations_rad)
+    chosen_again = 0
+    for _ in range(400):
+        held_deg = -float(rng.choice(np.degrees(P.alterations_rad)))
+        c = math.radians(held_deg)
+        held = np.array([math.cos(c), math.sin(c)])
+        bearing = c + rng.uniform(0.2, 1.4)  # to port of the course held, ahead of the beam
+        at = rng.uniform(40.0, 140.0) * np.array([math.cos(bearing), math.sin(bearing)])
+        meet = held * rng.uniform(30.0, 120.0)  # heading for a point on the course held
+        v_boat = (meet - at) / float(np.hypot(*(meet - at))) * rng.uniform(0.5, 1.5)
+        boat = Obstacle(0, *at, math.atan2(v_boat[1], v_boat[0]), 12.0, 4.0, *v_boat)
+        if _hull_gap(held, boat) >= TH.min_passing_m:
+            continue
+        chosen_again += 1
+        m = cm.update(_stood_on(held_deg), 1.0, OWN, EAST, [boat], P).manoeuvre
+        assert m is not None
+        if wrap_angle(m.course_rad - c) > 1e-9:  # to port of the course held
+            starboard = np.linspace(c, largest, 16) if c > largest else np.array([c])
+            units = np.column_stack([np.cos(starboard), np.sin(starboard)])
+            assert all(_hull_gap(u, boat) < TH.preferred_passing_m for u in units)
+    assert chosen_again > 100
+
+
 def test_time_to_pass_is_when_the_boat_is_first_past_on_every_course_of_the_turn_back():
     rng = np.random.default_rng(20261225)
     checked = 0

@@ -241,17 +241,18 @@ def _review(
         and all(_gap(x, parallel, o, p) >= p.thresholds.preferred_passing_m for o in acting)
     ):  # far enough to the side: go on parallel to the mission course
         return replace(m, course_rad=m.from_rad)
-    # a manoeuvre to starboard goes on no further to port while it lasts (rule 17 c; chosen
-    # again from the mission course, the stand-on vessel's half speed on it came first)
+    # a manoeuvre to starboard goes no further to port while it lasts (rule 17 c)
     limit = m.course_rad if wrap_angle(m.course_rad - m.from_rad) <= 1e-9 else None
     if any(_gap(x, held, o, p) < p.thresholds.min_passing_m for o in acting):
-        again = _choose(x, v, acting, engaged, p, t_s, limit)[0]  # a boat changed
+        again, _, clears = _choose(x, v, acting, engaged, p, t_s, limit)  # a boat changed
+        if not clears:  # to port after all, if only that clears (rule 17 b: best aid)
+            again = _choose(x, v, acting, engaged, p, t_s)[0]
         if again is None or (again.course_rad, again.speed_mps) == (m.course_rad, m.speed_mps):
             return m
         return again
     if t_s - m.reviewed_s >= REVIEW_S:
         if max(_ends_in(engaged[o.id], x, held, v, o) for o in acting) > p.ends_within_s:
-            again, ends = _choose(x, v, acting, engaged, p, t_s, limit, slower=True)
+            again, ends, _ = _choose(x, v, acting, engaged, p, t_s, limit, slower=True)
             if again is not None and ends <= p.ends_within_s:
                 return again
         return replace(m, reviewed_s=t_s)
@@ -267,13 +268,12 @@ def _choose(
     t_s: float,
     starboard_of: float | None = None,
     slower: bool = False,
-) -> tuple[Manoeuvre | None, float]:
+) -> tuple[Manoeuvre | None, float, bool]:
     """The first manoeuvre of :func:`_tries` that clears every acting boat by
     ``preferred_passing_m`` and ends within ``ends_within_s``; else, of those that clear, the
-    one that ends soonest; else the one that comes nearest to clearing; with how long it lasts
-    (``inf``: it does not clear). With ``starboard_of``, only the courses not to port of it,
-    that course first (at the stand-on fractions of the speed, ``slower``); None: there is
-    none."""
+    one that ends soonest; else the one nearest to clearing; with how long it lasts (``inf``:
+    never, or it does not clear) and whether it clears. With ``starboard_of``, only the courses
+    not to port of it, and (``slower``) that course first at the stand-on fractions."""
     course_rad, kinds = course_of(mission), {engaged[o.id].kind for o in acting}
     tries = _tries(mission, kinds, p, slower)
     if starboard_of is not None:
@@ -282,7 +282,7 @@ def _choose(
             speed_mps = float(np.hypot(*mission))
             tries = [(starboard_of, f * speed_mps) for f in p.stand_on_speed_fractions] + tries
         if not tries:
-            return None, math.inf
+            return None, math.inf, False
     best, best_gap = tries[0], -math.inf
     clear, clear_ends = None, math.inf
     for course, speed in tries:
@@ -291,12 +291,12 @@ def _choose(
         if gap >= p.thresholds.preferred_passing_m:
             ends = max(_ends_in(engaged[o.id], x, v, mission, o) for o in acting)
             if ends <= p.ends_within_s:
-                return Manoeuvre(course, speed, t_s, course_rad, t_s), ends
+                return Manoeuvre(course, speed, t_s, course_rad, t_s), ends, True
             if clear is None or ends < clear_ends:
                 clear, clear_ends = (course, speed), ends
         if gap > best_gap:
             best, best_gap = (course, speed), gap
-    return Manoeuvre(*(clear or best), t_s, course_rad, t_s), clear_ends
+    return Manoeuvre(*(clear or best), t_s, course_rad, t_s), clear_ends, clear is not None
 
 
 def _tries(
