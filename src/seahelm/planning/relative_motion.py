@@ -61,16 +61,22 @@ def passed(x: FloatArray, v: FloatArray, o: Obstacle) -> bool:
     return cpa(x, v, o)[0] <= 0.0
 
 
+def _turn_velocities(held: FloatArray, v: FloatArray) -> list[FloatArray]:
+    """The velocities from ``held`` to ``v``: the courses (and speeds, linearly) between them at
+    :data:`TURN_SAMPLES` steps, both ends included."""
+    a, speed_a = course_of(held), float(np.hypot(*held))
+    turn, dspeed = wrap_angle(course_of(v) - a), float(np.hypot(*v)) - speed_a
+    return [
+        velocity_of(a + turn * k / TURN_SAMPLES, speed_a + dspeed * k / TURN_SAMPLES)
+        for k in range(TURN_SAMPLES + 1)
+    ]
+
+
 def passed_turning(x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) -> bool:
     """The boat is past its closest approach on the course ``held``, on ``v``'s and on every
     course (and speed, linearly) the own vessel turns through between them: a boat on a bearing
     between the two is neared while turning, though past on both ends."""
-    a, speed_a = course_of(held), float(np.hypot(*held))
-    turn, dspeed = wrap_angle(course_of(v) - a), float(np.hypot(*v)) - speed_a
-    return all(
-        passed(x, velocity_of(a + turn * k / TURN_SAMPLES, speed_a + dspeed * k / TURN_SAMPLES), o)
-        for k in range(TURN_SAMPLES + 1)
-    )
+    return all(passed(x, u, o) for u in _turn_velocities(held, v))
 
 
 def time_to_pass(x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) -> float:
@@ -81,13 +87,11 @@ def time_to_pass(x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) ->
     ``p . (v_boat - u) >= 0`` (:func:`passed`). Holding ``held`` for t seconds,
     p(t) = p + (v_boat - held) t, so each course of the turn back asks a + b t >= 0: the
     answer is the least t >= 0 that meets all of them."""
-    a0, speed_a = course_of(held), float(np.hypot(*held))
-    turn, dspeed = wrap_angle(course_of(v) - a0), float(np.hypot(*v)) - speed_a
     vo = np.array([o.vx_world_mps, o.vy_world_mps])
     p = np.array([o.x_world_m - float(x[0]), o.y_world_m - float(x[1])])
     lo, hi = 0.0, math.inf
-    for k in range(TURN_SAMPLES + 1):
-        w = vo - velocity_of(a0 + turn * k / TURN_SAMPLES, speed_a + dspeed * k / TURN_SAMPLES)
+    for u in _turn_velocities(held, v):
+        w = vo - u
         a, b = float(p @ w), float((vo - held) @ w)
         if b > 0.0:
             lo = max(lo, -a / b)
