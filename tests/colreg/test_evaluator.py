@@ -122,12 +122,17 @@ def test_a_stand_on_vessel_turning_to_port_for_a_target_on_its_port_side_fails_r
     assert port.kind is starboard.kind is EncounterType.CROSSING_STAND_ON
     assert set(port.rules) == {"17"}
     assert not port.rules["17"].passed and "to port 40.0 deg (>=" in port.rules["17"].why
+    # the port turn, not the course kept to stage 3, is what failed
+    assert dict(port.rules["17"].tests) == {
+        "keep course and speed": True, "act when need be": True, "not to port": False
+    }  # fmt: skip
     assert starboard.rules["17"].passed, starboard.rules["17"].why
 
 
 def test_a_stand_on_vessel_that_turns_before_stage_3_fails_to_keep_its_course() -> None:
     early = _one(_own(_turn(60.0, 40.0)), CROSSING_FROM_PORT)
     assert not early.rules["17"].passed and "not kept" in early.rules["17"].why
+    assert dict(early.rules["17"].tests)["keep course and speed"] is False
 
 
 def test_an_encounter_without_a_risk_of_collision_is_not_scored() -> None:

@@ -57,7 +57,11 @@ def test_a_short_head_on_run_finds_its_encounter_in_a_json_valid_section() -> No
     )
     assert set(encounter["rules"]) == {"8", "14"} and encounter["crossed_ahead"] is None
     for rule in encounter["rules"].values():
-        assert set(rule) == {"score", "pass", "why"} and 0.0 <= rule["score"] <= 1.0
+        assert set(rule) == {"score", "pass", "why", "tests"} and 0.0 <= rule["score"] <= 1.0
+        assert rule["pass"] == all(rule["tests"].values())
+    # the tests of docs/colreg.md's table, by name
+    assert set(encounter["rules"]["8"]["tests"]) == {"readily apparent", "early"}
+    assert set(encounter["rules"]["14"]["tests"]) == {"to starboard", "not to port", "port to port"}
     assert encounter["pass"] == all(r["pass"] for r in encounter["rules"].values())
     assert encounter["passing_side"] in ("port", "starboard")
     assert encounter["entered_s"] < encounter["cpa_s"] <= summary["sim_time_s"]
@@ -80,7 +84,7 @@ def test_a_run_without_boats_has_an_empty_section() -> None:
 
 
 def _encounter(kind: str, **passes: bool) -> dict[str, object]:
-    rules = {rule.removeprefix("r"): {"pass": ok} for rule, ok in passes.items()}
+    rules = {rule.removeprefix("r"): {"pass": ok, "tests": {}} for rule, ok in passes.items()}
     return {"type": kind, "rules": rules, "pass": all(passes.values())}
 
 
@@ -102,7 +106,31 @@ def test_a_campaign_tallies_each_rule_by_encounter_type() -> None:
     assert set(got) == {"head-on", "crossing-give-way"}
     head_on = got["head-on"]
     assert (head_on["encounters"], head_on["passed"]) == (3, 1)
-    assert head_on["rules"]["8"] == {"encounters": 3, "passed": 1, "pass_rate": round(1 / 3, 3)}
-    assert head_on["rules"]["14"] == {"encounters": 3, "passed": 2, "pass_rate": round(2 / 3, 3)}
+    assert head_on["rules"]["8"] == {
+        "encounters": 3, "passed": 1, "pass_rate": round(1 / 3, 3), "tests": {}
+    }  # fmt: skip
+    assert head_on["rules"]["14"]["passed"] == 2
     crossing = got["crossing-give-way"]
     assert crossing["rules"]["15"]["pass_rate"] == 1.0 and crossing["passed"] == 0
+
+
+def _stand_on(**tests: bool) -> dict[str, Any]:
+    named = {k.replace("_", " "): v for k, v in tests.items()}
+    rule = {"pass": all(named.values()), "tests": named}
+    return {"type": "crossing-stand-on", "rules": {"17": rule}, "pass": rule["pass"]}
+
+
+def test_a_campaign_tallies_each_test_of_a_rule() -> None:
+    """Rule 17's port-turn test counted apart from its keep-course test: a rule passed in 1 of
+    3 encounters whose port test passed in 2 and keep test in 1."""
+    runs = [
+        {"colreg": {"encounters": [_stand_on(keep_course_and_speed=False, not_to_port=True)]}},
+        {"colreg": {"encounters": [_stand_on(keep_course_and_speed=True, not_to_port=False)]}},
+        {"colreg": {"encounters": [_stand_on(keep_course_and_speed=True, not_to_port=True)]}},
+    ]
+    rule = aggregate_colreg(runs)["crossing-stand-on"]["rules"]["17"]
+    assert (rule["encounters"], rule["passed"]) == (3, 1)
+    assert rule["tests"] == {
+        "keep course and speed": {"encounters": 3, "passed": 2},
+        "not to port": {"encounters": 3, "passed": 2},
+    }

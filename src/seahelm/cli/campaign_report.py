@@ -71,14 +71,20 @@ def _print(result: dict[str, Any]) -> None:
         )  # fmt: skip
     out.print(runs)
     rules = Table(title="COLREG, by encounter type")
-    for col in ("encounter type", "encounters", "rule", "passed", "pass rate"):
-        first = col == "encounter type"
+    for col in ("encounter type", "encounters", "rule", "passed", "pass rate", "failed tests"):
+        first = col in ("encounter type", "failed tests")
         rules.add_column(col, justify="left" if first else "right", no_wrap=first)
     for kind, tally in result["colreg"].items():
         for rule, t in tally["rules"].items():
-            rules.add_row(
-                kind, str(tally["encounters"]), rule, str(t["passed"]), _pct(t["pass_rate"])
+            failed = ", ".join(
+                f"{name} {c['encounters'] - c['passed']}"
+                for name, c in t.get("tests", {}).items()
+                if c["passed"] < c["encounters"]
             )
+            rules.add_row(
+                kind, str(tally["encounters"]), rule, str(t["passed"]), _pct(t["pass_rate"]),
+                failed,
+            )  # fmt: skip
     out.print(rules)
     if result["errors"]:
         out.print(f"{len(result['errors'])} runs raised an error: see their summaries")

@@ -68,13 +68,18 @@ class Measures:
 
 @dataclass(frozen=True, slots=True)
 class RuleScore:
+    """``tests``: each test of the rule by its name (the table of docs/colreg.md), and whether
+    it met its threshold."""
+
     score: float
     passed: bool
     why: str
+    tests: tuple[tuple[str, bool], ...]
 
 
 @dataclass(frozen=True, slots=True)
 class _Test:
+    name: str
     measure: float
     ok: bool
     why: str
@@ -92,7 +97,10 @@ FAILED_AT_MOST = 0.999
 def _rule(*tests: _Test) -> RuleScore:
     measures = [t.measure if t.ok else min(t.measure, FAILED_AT_MOST) for t in tests]
     return RuleScore(
-        round(min(measures), 3), all(t.ok for t in tests), "; ".join(t.why for t in tests)
+        round(min(measures), 3),
+        all(t.ok for t in tests),
+        "; ".join(t.why for t in tests),
+        tuple((t.name, t.ok) for t in tests),
     )
 
 
@@ -130,23 +138,24 @@ def _apparent(m: Measures, th: ColregThresholds) -> _Test:
         f"({'' if ok else 'neither '}readily apparent: {_deg(th.apparent_course_rad)} or "
         f"{th.apparent_speed_change:.2f})"
     )
-    return _Test(measure, ok, why)
+    return _Test("readily apparent", measure, ok, why)
 
 
 def _early(m: Measures, th: ColregThresholds) -> _Test:
     onset = m.action.onset_range_m
     if onset is None:
-        return _Test(0.0, False, "no detectable action before the closest approach")
+        return _Test("early", 0.0, False, "no detectable action before the closest approach")
     early = _early_range_m(m, th)
     ok = _at_least(onset, early)
     measure = _ramp(onset, th.stage4_range_m, early)
-    return _Test(measure, ok, f"begun at {onset:.1f} m ({_cmp(ok)} {early:.1f} m: early)")
+    why = f"begun at {onset:.1f} m ({_cmp(ok)} {early:.1f} m: early)"
+    return _Test("early", measure, ok, why)
 
 
-def _clear(m: Measures, th: ColregThresholds) -> _Test:
+def _clear(name: str, m: Measures, th: ColregThresholds) -> _Test:
     ok = _at_least(m.cpa_m, th.min_passing_m)
     why = f"closest approach {m.cpa_m:.1f} m ({_cmp(ok)} {th.min_passing_m:.1f} m)"
-    return _Test(safety_score(m.cpa_m, th), ok, why)
+    return _Test(name, safety_score(m.cpa_m, th), ok, why)
 
 
 def rule_8(m: Measures, th: ColregThresholds) -> RuleScore:
@@ -159,11 +168,12 @@ def rule_8(m: Measures, th: ColregThresholds) -> RuleScore:
 def rule_13(m: Measures, th: ColregThresholds) -> RuleScore:
     """Overtaking: keep clear of the overtaken vessel, not passing ahead of it."""
     ahead = _Test(
+        "not ahead",
         0.0 if m.ahead_at_cpa else 1.0,
         not m.ahead_at_cpa,
         f"{'ahead' if m.ahead_at_cpa else 'not ahead'} of its bow at the closest approach",
     )
-    return _rule(_clear(m, th), ahead)
+    return _rule(_clear("keep clear", m, th), ahead)
 
 
 def rule_14(m: Measures, th: ColregThresholds) -> RuleScore:
@@ -175,16 +185,19 @@ def rule_14(m: Measures, th: ColregThresholds) -> RuleScore:
     side_ok = m.passing_side == "port"
     return _rule(
         _Test(
+            "to starboard",
             _ramp(a.starboard_rad, 0.0, th.manoeuvre_rad),
             starboard_ok,
             f"to starboard {_deg(a.starboard_rad)} ({_cmp(starboard_ok)} {_deg(th.manoeuvre_rad)})",
         ),
         _Test(
+            "not to port",
             1.0 - _ramp(a.port_rad, th.manoeuvre_rad, th.apparent_course_rad),
             port_ok,
             f"to port {_deg(a.port_rad)} ({'<' if port_ok else '>='} {_deg(th.manoeuvre_rad)})",
         ),
         _Test(
+            "port to port",
             float(side_ok),
             side_ok,
             f"passed on the own {m.passing_side} side ({'' if side_ok else 'not '}port to port)",
@@ -195,16 +208,17 @@ def rule_14(m: Measures, th: ColregThresholds) -> RuleScore:
 def rule_15(m: Measures, th: ColregThresholds) -> RuleScore:
     """Crossing give-way: keep out of the way and avoid crossing ahead of the target."""
     ahead = _Test(
+        "not crossing ahead",
         0.0 if m.crossed_ahead else 1.0,
         not m.crossed_ahead,
         "crossed ahead of it" if m.crossed_ahead else "did not cross ahead of it",
     )
-    return _rule(ahead, _clear(m, th))
+    return _rule(ahead, _clear("keep out of the way", m, th))
 
 
 def rule_16(m: Measures, th: ColregThresholds) -> RuleScore:
     """Give-way: early and substantial action (rule 8's tests), keeping well clear."""
-    return _rule(_apparent(m, th), _early(m, th), _clear(m, th))
+    return _rule(_apparent(m, th), _early(m, th), _clear("well clear", m, th))
 
 
 def _kept(k: Manoeuvre, th: ColregThresholds) -> _Test:
@@ -221,12 +235,12 @@ def _kept(k: Manoeuvre, th: ColregThresholds) -> _Test:
         f"({'kept' if ok else 'not kept'}: the limits {_deg(th.manoeuvre_rad)} and "
         f"{th.detectable_speed_change:.2f})"
     )
-    return _Test(measure, ok, why)
+    return _Test("keep course and speed", measure, ok, why)
 
 
 def _acted(m: Measures, th: ColregThresholds) -> _Test:
     if not m.must_act or m.late is None:
-        return _Test(1.0, True, "no action needed at stage 4")
+        return _Test("act when need be", 1.0, True, "no action needed at stage 4")
     late = m.late
     course = max(late.starboard_rad, late.port_rad)
     ok = _at_least(course, th.manoeuvre_rad) or _at_least(
@@ -237,7 +251,7 @@ def _acted(m: Measures, th: ColregThresholds) -> _Test:
         _ramp(late.speed_change, 0.0, th.detectable_speed_change),
     )
     why = f"at stage 4 {'acted' if ok else 'did not act'}: course {_deg(course)}, speed "
-    return _Test(measure, ok, why + f"{late.speed_change:.2f}")
+    return _Test("act when need be", measure, ok, why + f"{late.speed_change:.2f}")
 
 
 def rule_17(m: Measures, th: ColregThresholds) -> RuleScore:
@@ -250,6 +264,7 @@ def rule_17(m: Measures, th: ColregThresholds) -> RuleScore:
         ok = not _at_least(port, th.manoeuvre_rad)
         tests.append(
             _Test(
+                "not to port",
                 1.0 - _ramp(port, th.manoeuvre_rad, th.apparent_course_rad),
                 ok,
                 f"to port {_deg(port)} ({'<' if ok else '>='} {_deg(th.manoeuvre_rad)})",
