@@ -72,8 +72,8 @@ def _print(result: dict[str, Any]) -> None:
     out.print(runs)
     rules = Table(title="COLREG, by encounter type")
     for col in ("encounter type", "encounters", "rule", "passed", "pass rate", "failed tests"):
-        first = col in ("encounter type", "failed tests")
-        rules.add_column(col, justify="left" if first else "right", no_wrap=first)
+        left = col in ("encounter type", "failed tests")
+        rules.add_column(col, justify="left" if left else "right", no_wrap=col != "failed tests")
     for kind, tally in result["colreg"].items():
         for rule, t in tally["rules"].items():
             failed = ", ".join(
