@@ -152,12 +152,30 @@ def test_a_boat_crossing_from_port_is_stood_on_beyond_stage_3_and_never_turned_t
     assert _course_change_deg(state.manoeuvre) > 0.0 or state.manoeuvre.speed_mps < 1.0
 
 
-def test_a_boat_first_seen_inside_stage_3_is_left_to_the_planners_ordinary_avoidance():
-    boat = _collision_course(0, 60.0, 1.0, 60.0)  # crossing from starboard, 60 s off
-    assert math.hypot(boat.x_world_m, boat.y_world_m) < TH.stage3_range_m
-    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, [boat], P)
-    assert state == cm.ColregState()
-    assert cz.planner_view(state, OWN, [boat], P) == (boat,)
+def test_a_boat_first_seen_inside_stage_3_gets_no_manoeuvre_only_its_zone_grown_the_rules_way():
+    """Too close for a manoeuvre by the rules (a camera's velocity of a few frames), but rules
+    14 and 15 still say on which side to pass: ahead of a crossing boat's bow is closed, and
+    a head-on boat's starboard side."""
+    crossing = _collision_course(0, 60.0, 1.0, 60.0)  # from starboard, 60 s off
+    head_on = _boat(1, 100.0, 0.0, 180.0, 1.0)  # heading west, 50 s off: its starboard is north
+    boats = [crossing, head_on]
+    for boat in boats:
+        assert math.hypot(boat.x_world_m, boat.y_world_m) < TH.stage3_range_m
+        assert cpa(OWN, EAST, boat)[0] < P.engage_tcpa_s
+    state = cm.update(cm.ColregState(), 0.0, OWN, EAST, boats, P)
+    assert state.manoeuvre is None
+    kinds = {i: (e.kind, e.late) for i, e in state.engaged.items()}
+    assert kinds == {0: (EncounterType.CROSSING_GIVE_WAY, True), 1: (EncounterType.HEAD_ON, True)}
+    assert cz.planner_view(state, OWN, boats, P) == tuple(boats)
+    zones = polygons_for(boats, KeepOut(0.6, 3.0))
+    grown = cz.grown(state, OWN, boats, zones, P)
+    bow = np.array([crossing.x_world_m, crossing.y_world_m]) + 20.0 * _unit(crossing.yaw_rad)
+    assert _inside(bow, grown[0]) and not _inside(bow, zones[0])
+    north = np.array([100.0, 25.0])
+    assert _inside(north, grown[1]) and not _inside(north, zones[1])
+    # and still no manoeuvre for them as they close
+    later = cm.update(state, 10.0, 10.0 * EAST, EAST, [_moved(b, 10.0) for b in boats], P)
+    assert later.manoeuvre is None and set(later.engaged) == {0, 1}
 
 
 def test_a_role_is_kept_while_the_bearings_change_and_let_go_once_the_boat_has_passed():

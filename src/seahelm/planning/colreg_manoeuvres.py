@@ -6,12 +6,13 @@ straight-line closest approach, own vessel on its mission course, less than
 ``preferred_passing_m`` between the hulls within ``horizon_s``. The first time it has one, seen
 early enough to act by the rules (at least ``stage3_range_m`` off, or its closest approach at
 least ``engage_tcpa_s`` away; a boat first seen closer, as the cameras see them, with a
-velocity estimated from a few frames, is left to the planner's ordinary avoidance), the boat's
-encounter is classified (seahelm.colreg.encounter, the evaluator's own criteria) and the role
-is kept until the boat has passed (closest approach behind, the hulls at least
-``preferred_passing_m`` apart), is lost from the map or is farther than :data:`LOST_FACTOR`
-entry ranges: the rules fix a role once the situation exists (rule 13 d), so it does not
-flicker as bearings change during the manoeuvre.
+velocity estimated from a few frames, gets no manoeuvre, only, head-on or crossing from
+starboard, its zone grown to the side rules 14 and 15 forbid: ``late``), the boat's encounter
+is classified (seahelm.colreg.encounter, the evaluator's own criteria) and the role is kept
+until the boat has passed (closest approach behind, the hulls at least ``preferred_passing_m``
+apart), is lost from the map or is farther than :data:`LOST_FACTOR` entry ranges: the rules fix
+a role once the situation exists (rule 13 d), so it does not flicker as bearings change during
+the manoeuvre.
 
 What the roles do to the planner (:func:`manoeuvre_leg`; the zones and the boats it sees:
 seahelm.planning.colreg_zones):
@@ -92,6 +93,9 @@ FloatArray = NDArray[np.float64]
 LOST_FACTOR = 1.2
 #: a manoeuvre that would last longer than ``ends_within_s`` is looked at again this often [s]
 REVIEW_S = 10.0
+#: the encounters whose rules name a side to pass on (14: port to port; 15: astern of the
+#: boat), kept for a boat first at risk too late for a manoeuvre (its zone grows that way)
+SIDED = (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,11 +119,12 @@ class ColregPlanning:
 @dataclass(frozen=True, slots=True)
 class Engagement:
     """One boat's encounter as the planner keeps it: its type, the own vessel's role, when it
-    was classified."""
+    was classified, and whether that was too late for a manoeuvre (:func:`_in_time`)."""
 
     kind: EncounterType
     role: Role
     since_s: float
+    late: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -196,19 +201,15 @@ def update(
             done = gone and apart >= p.thresholds.preferred_passing_m
             if not done and range_to(x, o) <= LOST_FACTOR * p.thresholds.entry_range_m:
                 engaged[o.id] = kept
-        elif _moving(o, p) and _at_risk(x, v, o, p) and _in_time(x, v, o, p):
-            target_course = math.atan2(o.vy_world_mps, o.vx_world_mps)
-            kind = classify(
-                (float(x[0]), float(x[1])),
-                course,
-                (o.x_world_m, o.y_world_m),
-                target_course,
-                p.thresholds.criteria,
-            )
-            if kind is not EncounterType.NO_RISK:
-                engaged[o.id] = Engagement(kind, role_of(kind), t_s)
+        elif _moving(o, p) and _at_risk(x, v, o, p):
+            own, boat = (float(x[0]), float(x[1])), (o.x_world_m, o.y_world_m)
+            boat_course = math.atan2(o.vy_world_mps, o.vx_world_mps)
+            kind = classify(own, course, boat, boat_course, p.thresholds.criteria)
+            late = not _in_time(x, v, o, p)
+            if kind is not EncounterType.NO_RISK and (not late or kind in SIDED):
+                engaged[o.id] = Engagement(kind, role_of(kind), t_s, late)
     by_id = {o.id: o for o in obstacles}
-    acting = [by_id[i] for i, e in engaged.items() if _acting(e, x, by_id[i], p)]
+    acting = [by_id[i] for i, e in engaged.items() if not e.late and _acting(e, x, by_id[i], p)]
     if manoeuvre is not None:
         manoeuvre = _review(manoeuvre, x, v, acting, engaged, p, t_s)
     elif any(_at_risk(x, v, o, p) for o in acting):
@@ -332,9 +333,7 @@ def _tries(
     return tries
 
 
-def _ends_in(
-    e: Engagement, x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle
-) -> float:
+def _ends_in(e: Engagement, x: FloatArray, held: FloatArray, v: FloatArray, o: Obstacle) -> float:
     """How long the manoeuvre ``held`` lasts for this boat (:func:`_resolved`, both on straight
     lines): until the boat is past on the way back to the mission velocity ``v``; 0 for a boat
     the own vessel overtakes (it comes back parallel, :func:`_parallel_ok`)."""
