@@ -176,6 +176,10 @@ def test_a_boat_first_seen_inside_stage_3_gets_no_manoeuvre_only_its_zone_grown_
     # and still no manoeuvre for them as they close
     later = cm.update(state, 10.0, 10.0 * EAST, EAST, [_moved(b, 10.0) for b in boats], P)
     assert later.manoeuvre is None and set(later.engaged) == {0, 1}
+    # first at risk inside stage 4 (close quarters), a boat is the planner's alone
+    close = _collision_course(2, 60.0, 1.0, 15.0)
+    assert math.hypot(close.x_world_m, close.y_world_m) < TH.stage4_range_m
+    assert cm.update(cm.ColregState(), 0.0, OWN, EAST, [close], P) == cm.ColregState()
 
 
 def test_a_role_is_kept_while_the_bearings_change_and_let_go_once_the_boat_has_passed():

@@ -5,14 +5,14 @@ Every planning step, :func:`update` looks at each boat on the map with a risk of
 straight-line closest approach, own vessel on its mission course, less than
 ``preferred_passing_m`` between the hulls within ``horizon_s``. The first time it has one, seen
 early enough to act by the rules (at least ``stage3_range_m`` off, or its closest approach at
-least ``engage_tcpa_s`` away; a boat first seen closer, as the cameras see them, with a
-velocity estimated from a few frames, gets no manoeuvre, only, head-on or crossing from
-starboard, its zone grown to the side rules 14 and 15 forbid: ``late``), the boat's encounter
-is classified (seahelm.colreg.encounter, the evaluator's own criteria) and the role is kept
-until the boat has passed (closest approach behind, the hulls at least ``preferred_passing_m``
-apart), is lost from the map or is farther than :data:`LOST_FACTOR` entry ranges: the rules fix
-a role once the situation exists (rule 13 d), so it does not flicker as bearings change during
-the manoeuvre.
+least ``engage_tcpa_s`` away; a boat first seen closer, as the cameras see them, with a velocity
+estimated from a few frames, gets no manoeuvre, only, head-on or crossing from starboard outside
+stage 4, its zone grown to the side rules 14 and 15 forbid: ``late``), the boat's encounter is
+classified (seahelm.colreg.encounter, the evaluator's own criteria) and the role is kept until
+the boat has passed (closest approach behind, the hulls at least ``preferred_passing_m`` apart),
+is lost from the map or is farther than :data:`LOST_FACTOR` entry ranges: the rules fix a role
+once the situation exists (rule 13 d), so it does not flicker as bearings change during the
+manoeuvre.
 
 What the roles do to the planner (:func:`manoeuvre_leg`; the zones and the boats it sees:
 seahelm.planning.colreg_zones):
@@ -93,8 +93,8 @@ FloatArray = NDArray[np.float64]
 LOST_FACTOR = 1.2
 #: a manoeuvre that would last longer than ``ends_within_s`` is looked at again this often [s]
 REVIEW_S = 10.0
-#: the encounters whose rules name a side to pass on (14: port to port; 15: astern of the
-#: boat), kept for a boat first at risk too late for a manoeuvre (its zone grows that way)
+#: the encounters whose rules name a side (14: port to port; 15: astern), kept for a boat at
+#: risk too late for a manoeuvre, outside stage 4 (inside, the zone grown left no path)
 SIDED = (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
 
 
@@ -206,7 +206,8 @@ def update(
             boat_course = math.atan2(o.vy_world_mps, o.vx_world_mps)
             kind = classify(own, course, boat, boat_course, p.thresholds.criteria)
             late = not _in_time(x, v, o, p)
-            if kind is not EncounterType.NO_RISK and (not late or kind in SIDED):
+            near = range_to(x, o) < p.thresholds.stage4_range_m  # close quarters: the planner's
+            if kind is not EncounterType.NO_RISK and (not late or (kind in SIDED and not near)):
                 engaged[o.id] = Engagement(kind, role_of(kind), t_s, late)
     by_id = {o.id: o for o in obstacles}
     acting = [by_id[i] for i, e in engaged.items() if not e.late and _acting(e, x, by_id[i], p)]
