@@ -50,14 +50,19 @@ def _encounter(e: Encounter) -> dict[str, Any]:
     }
 
 
+def _count(verdicts: Iterable[tuple[str, bool]]) -> dict[str, dict[str, int]]:
+    """Per name: how many verdicts there were and how many passed, in first-seen order."""
+    tally: dict[str, dict[str, int]] = {}
+    for name, ok in verdicts:
+        t = tally.setdefault(name, {"encounters": 0, "passed": 0})
+        t["encounters"] += 1
+        t["passed"] += bool(ok)
+    return tally
+
+
 def _tally(encounters: Sequence[dict[str, Any]]) -> dict[str, dict[str, int]]:
     """Per rule: the encounters it applied to and those that passed it."""
-    tally: dict[str, dict[str, int]] = {}
-    for e in encounters:
-        for rule, s in e["rules"].items():
-            t = tally.setdefault(rule, {"encounters": 0, "passed": 0})
-            t["encounters"] += 1
-            t["passed"] += bool(s["pass"])
+    tally = _count((rule, s["pass"]) for e in encounters for rule, s in e["rules"].items())
     return {rule: tally[rule] for rule in _by_number(tally)}
 
 
@@ -73,13 +78,11 @@ def colreg_section(encounters: Sequence[Encounter]) -> dict[str, Any]:
 def _tally_tests(encounters: Sequence[dict[str, Any]], rule: str) -> dict[str, dict[str, int]]:
     """Per test of ``rule``: the encounters it applied to and those that met it (summaries
     written before the tests were listed have none)."""
-    tally: dict[str, dict[str, int]] = {}
-    for e in encounters:
-        for test, ok in e["rules"].get(rule, {}).get("tests", {}).items():
-            t = tally.setdefault(test, {"encounters": 0, "passed": 0})
-            t["encounters"] += 1
-            t["passed"] += bool(ok)
-    return tally
+    return _count(
+        (test, ok)
+        for e in encounters
+        for test, ok in e["rules"].get(rule, {}).get("tests", {}).items()
+    )
 
 
 def aggregate_colreg(summaries: Sequence[dict[str, Any]]) -> dict[str, Any]:

@@ -206,7 +206,7 @@ def update(
             boat_course = math.atan2(o.vy_world_mps, o.vx_world_mps)
             kind = classify(own, course, boat, boat_course, p.thresholds.criteria)
             late = not _in_time(x, v, o, p)
-            near = range_to(x, o) < p.thresholds.stage4_range_m  # close quarters: the planner's
+            near = range_to(x, o) < p.thresholds.stage4_range_m  # close quarters: planner only
             if kind is not EncounterType.NO_RISK and (not late or (kind in SIDED and not near)):
                 engaged[o.id] = Engagement(kind, role_of(kind), t_s, late)
     by_id = {o.id: o for o in obstacles}
